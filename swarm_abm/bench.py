@@ -1,0 +1,114 @@
+"""``swarm-abm bench``: standard scenarios, timed.
+
+Each scenario runs in a fresh worker process (so its peak memory is its own)
+after one short warm-up run in that process (so the on-disk kernel cache is
+loaded and nothing is compiled inside the timing). The timing is the wall
+time of ``model.run()`` on one core, data collection included, as a user's
+``swarm-abm run`` does it; model construction is reported separately.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import resource
+import statistics
+import time
+from dataclasses import dataclass
+
+from swarm_abm.runner import RunConfig
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A benchmark scenario: a configuration, how many seeds, and a target."""
+
+    name: str
+    config: RunConfig
+    repeats: int
+    target_seconds: float | None = None
+    note: str = ""
+
+
+SCENARIOS = (
+    Scenario(
+        "study-heaviest",
+        RunConfig(arena="side", robots=40, cluster_size=3, boxes=20, ticks=3000),
+        repeats=5,
+        target_seconds=1.5,
+        note="the study's heaviest run: side layout, 40 robots, N=3, 20 boxes, 3000 ticks",
+    ),
+    Scenario(
+        "swarm-200",
+        RunConfig(arena="open_10x10", robots=200, cluster_size=3, boxes=40, ticks=1000),
+        repeats=2,
+        note="200 robots, 10 x 10 m, 40 boxes",
+    ),
+    Scenario(
+        "swarm-1000",
+        RunConfig(arena="open_20x20", robots=1000, cluster_size=3, boxes=200, ticks=300),
+        repeats=1,
+        note="1000 robots, 20 x 20 m, 200 boxes",
+    ),
+)
+
+
+def _measure(config: RunConfig, seeds: list[int]) -> dict:
+    """Worker: warm up, then time one run per seed."""
+    warm = RunConfig(arena=config.arena, robots=min(config.robots, 20), boxes=0, ticks=20)
+    warm.build(0).run()
+    build, wall = [], []
+    for seed in seeds:
+        t0 = time.perf_counter()
+        model = config.build(seed)
+        t1 = time.perf_counter()
+        model.run()
+        wall.append(time.perf_counter() - t1)
+        build.append(t1 - t0)
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"wall": wall, "build": build, "peak_mib": peak_kib / 1024.0}
+
+
+def run_scenario(scenario: Scenario, repeats: int | None = None) -> dict:
+    """Time one scenario in a fresh process and summarise it."""
+    n = repeats or scenario.repeats
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(1) as pool:
+        raw = pool.apply(_measure, (scenario.config, list(range(n))))
+    wall = statistics.median(raw["wall"])
+    ticks = scenario.config.ticks
+    return {
+        "scenario": scenario.name,
+        "robots": scenario.config.robots,
+        "boxes": scenario.config.boxes,
+        "arena": scenario.config.arena,
+        "ticks": ticks,
+        "runs": n,
+        "median_s": wall,
+        "min_s": min(raw["wall"]),
+        "max_s": max(raw["wall"]),
+        "ticks_per_s": ticks / wall,
+        "ms_per_tick": 1000.0 * wall / ticks,
+        "build_ms": 1000.0 * statistics.median(raw["build"]),
+        "peak_mib": raw["peak_mib"],
+        "target_s": scenario.target_seconds,
+    }
+
+
+def format_table(rows: list[dict]) -> str:
+    """The bench results as an aligned text table."""
+    head = ("scenario", "robots", "boxes", "ticks", "runs", "median s", "ticks/s", "ms/tick",
+            "build ms", "peak MiB", "target")  # fmt: skip
+    lines = []
+    for r in rows:
+        target = ""
+        if r["target_s"] is not None:
+            ok = "met" if r["median_s"] <= r["target_s"] else "MISSED"
+            target = f"<= {r['target_s']:g} s {ok} ({r['median_s'] / r['target_s']:.2f}x)"
+        lines.append((r["scenario"], str(r["robots"]), str(r["boxes"]), str(r["ticks"]),
+                      str(r["runs"]), f"{r['median_s']:.3f}", f"{r['ticks_per_s']:.0f}",
+                      f"{r['ms_per_tick']:.3f}", f"{r['build_ms']:.0f}", f"{r['peak_mib']:.0f}",
+                      target))  # fmt: skip
+    widths = [max(len(h), *(len(row[i]) for row in lines)) for i, h in enumerate(head)]
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+    return "\n".join([fmt.format(*head), fmt.format(*("-" * w for w in widths))]
+                     + [fmt.format(*row) for row in lines])  # fmt: skip

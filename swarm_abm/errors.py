@@ -1,0 +1,38 @@
+"""The one exception type for bad input, and how it is worded.
+
+Every problem a user can cause (a malformed arena file, an unknown behaviour name,
+an impossible layout, a negative count) is raised as :class:`SwarmConfigError`
+with a message that names where the problem is (file, key), the value found and
+what is allowed. The CLI prints the message alone and exits with status 2.
+"""
+
+from __future__ import annotations
+
+
+class SwarmConfigError(ValueError):
+    """Bad user input: the message says where, what was found and what is allowed."""
+
+    def __init__(
+        self,
+        problem: str,
+        *,
+        source: str | None = None,
+        key: str | None = None,
+        value: object = None,
+        allowed: str | None = None,
+    ) -> None:
+        self.problem = problem
+        self.source = source
+        self.key = key
+        self.value = value
+        self.allowed = allowed
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        where = ": ".join(p for p in (self.source, self.key) if p)
+        text = f"{where}: {self.problem}" if where else self.problem
+        if self.value is not None:
+            text += f" (got {self.value!r})"
+        if self.allowed:
+            text += f"; allowed: {self.allowed}"
+        return text

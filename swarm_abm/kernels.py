@@ -1,0 +1,521 @@
+"""Compiled kernels for the hot geometric work of a tick.
+
+Everything here loops over robots and nearby bodies, which NumPy cannot do
+without large temporary arrays; Numba compiles each function once and caches
+the machine code on disk (``cache=True``), so only the first run after an
+install pays the compile. Plugin authors never see this module: behaviours
+receive ready sensor arrays.
+
+Geometry conventions (shared by every kernel):
+
+* *Discs* are all round bodies, robots first then landmarks, in one ``(B, 2)``
+  position array with a radius per body. Robots are the first ``n`` rows.
+* *Segments* are the edges of static polygons (walls, boxes, user obstacles)
+  as ``(S, 4)`` rows ``x1, y1, x2, y2`` with a height per segment.
+* Two uniform grids index them: a *disc grid* rebuilt every tick
+  (:func:`build_grid`) and a *segment grid* built once per layout, whose cell
+  lists hold every segment within a reach of the cell (see
+  :mod:`swarm_abm.geometry`). A grid is ``(start, items, x0, y0, cell, nx, ny)``
+  with CSR-style ``start`` of length ``nx * ny + 1``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_EPS = 1e-12
+
+
+@njit(cache=True)
+def build_grid(points, x0, y0, cell, nx, ny):
+    """Bucket points into a uniform grid (counting sort).
+
+    Returns:
+        ``(start, items)``: the indices of the points in cell ``c`` are
+        ``items[start[c]:start[c + 1]]``. Points outside the grid are clamped
+        to the border cells.
+
+    """
+    n = points.shape[0]
+    cells = np.empty(n, np.int64)
+    counts = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        cx = int((points[i, 0] - x0) / cell)
+        cy = int((points[i, 1] - y0) / cell)
+        cx = min(max(cx, 0), nx - 1)
+        cy = min(max(cy, 0), ny - 1)
+        c = cy * nx + cx
+        cells[i] = c
+        counts[c + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    items = np.empty(n, np.int64)
+    for i in range(n):
+        c = cells[i]
+        items[fill[c]] = i
+        fill[c] += 1
+    return start, items
+
+
+@njit(cache=True, inline="always")
+def _wrap(a):
+    """Angle wrapped to [-π, π)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True, inline="always")
+def _cell_range(x, y, reach, x0, y0, cell, nx, ny):
+    cx0 = min(max(int((x - reach - x0) / cell), 0), nx - 1)
+    cx1 = min(max(int((x + reach - x0) / cell), 0), nx - 1)
+    cy0 = min(max(int((y - reach - y0) / cell), 0), ny - 1)
+    cy1 = min(max(int((y + reach - y0) / cell), 0), ny - 1)
+    return cx0, cx1, cy0, cy1
+
+
+@njit(cache=True, inline="always")
+def _closest_on_segment(px, py, x1, y1, x2, y2):
+    dx = x2 - x1
+    dy = y2 - y1
+    ll = dx * dx + dy * dy
+    t = 0.0
+    if ll > _EPS:
+        t = ((px - x1) * dx + (py - y1) * dy) / ll
+        t = min(max(t, 0.0), 1.0)
+    return x1 + t * dx, y1 + t * dy
+
+
+@njit(cache=True, inline="always")
+def _ray_circle(ox, oy, ux, uy, cx, cy, r):
+    """Smallest s >= 0 with |o + s u - c| = r (u unit); inf if none; 0 if o is inside."""
+    fx = ox - cx
+    fy = oy - cy
+    c = fx * fx + fy * fy - r * r
+    if c <= 0.0:
+        return 0.0
+    b = fx * ux + fy * uy
+    disc = b * b - c
+    if disc < 0.0 or b > 0.0:
+        return np.inf
+    return -b - math.sqrt(disc)
+
+
+@njit(cache=True, inline="always")
+def _ray_segment(ox, oy, ux, uy, x1, y1, x2, y2):
+    """Distance s >= 0 along the ray o + s u to segment (x1,y1)-(x2,y2); inf if missed."""
+    ex = x2 - x1
+    ey = y2 - y1
+    den = ux * ey - uy * ex
+    if abs(den) < _EPS:
+        return np.inf
+    wx = x1 - ox
+    wy = y1 - oy
+    s = (wx * ey - wy * ex) / den
+    q = (wx * uy - wy * ux) / den
+    if s < 0.0 or q < 0.0 or q > 1.0:
+        return np.inf
+    return s
+
+
+@njit(cache=True)
+def proximity(
+    robots, pos, heading, radius, angles, ray_len,
+    d_start, d_items, gx0, gy0, gcell, gnx, gny,
+    segs, s_start, s_items, sx0, sy0, scell, snx, sny,
+    near_value, k_num, k_off,
+):  # fmt: skip
+    """Proximity readings of the given robots (SPEC §4).
+
+    Each ray starts on the body surface; with d the distance from the surface
+    to the nearest hit within ``ray_len`` the reading is 1 if d < near_value
+    else ``k_num / (d + k_off)``; 0 when nothing is in range.
+    """
+    k = robots.shape[0]
+    na = angles.shape[0]
+    out = np.zeros((k, na))
+    rmax = 0.0
+    for b in range(radius.shape[0]):
+        rmax = max(rmax, radius[b])
+    ux = np.empty(na)
+    uy = np.empty(na)
+    best = np.empty(na)
+    for q in range(k):
+        i = robots[q]
+        px = pos[i, 0]
+        py = pos[i, 1]
+        ri = radius[i]
+        reach = ri + ray_len + rmax
+        for a in range(na):
+            th = heading[i] + angles[a]
+            ux[a] = math.cos(th)
+            uy[a] = math.sin(th)
+            best[a] = np.inf
+        # discs: other robots and landmarks
+        cx0, cx1, cy0, cy1 = _cell_range(px, py, reach, gx0, gy0, gcell, gnx, gny)
+        for cy in range(cy0, cy1 + 1):
+            for cx in range(cx0, cx1 + 1):
+                c = cy * gnx + cx
+                for t in range(d_start[c], d_start[c + 1]):
+                    j = d_items[t]
+                    if j == i:
+                        continue
+                    dx = pos[j, 0] - px
+                    dy = pos[j, 1] - py
+                    lim = ri + ray_len + radius[j]
+                    if dx * dx + dy * dy > lim * lim:
+                        continue
+                    for a in range(na):
+                        # a disc wholly behind the ray's origin cannot be hit
+                        if dx * ux[a] + dy * uy[a] + radius[j] <= ri:
+                            continue
+                        s = _ray_circle(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a],
+                                        pos[j, 0], pos[j, 1], radius[j])
+                        if s < best[a]:
+                            best[a] = s
+        # static segments near the robot's cell
+        cx = min(max(int((px - sx0) / scell), 0), snx - 1)
+        cy = min(max(int((py - sy0) / scell), 0), sny - 1)
+        c = cy * snx + cx
+        for t in range(s_start[c], s_start[c + 1]):
+            g = s_items[t]
+            for a in range(na):
+                s = _ray_segment(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a],
+                                 segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+                if s < best[a]:
+                    best[a] = s
+        for a in range(na):
+            d = best[a]
+            if d <= ray_len:
+                out[q, a] = 1.0 if d < near_value else k_num / (d + k_off)
+    return out
+
+
+@njit(cache=True, inline="always")
+def _segment_blocked_by_discs(ax, ay, bx, by, s_max_disc, skip1, skip2, pos, radius,
+                              d_start, d_items, gx0, gy0, gcell, gnx, gny):
+    """True if a disc (other than skip1, skip2) crosses segment a-b before s_max_disc."""
+    mx = 0.5 * (ax + bx)
+    my = 0.5 * (ay + by)
+    half = 0.5 * math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
+    length = 2.0 * half
+    if length < _EPS:
+        return False
+    ux = (bx - ax) / length
+    uy = (by - ay) / length
+    rmax = 0.0
+    for b in range(radius.shape[0]):
+        rmax = max(rmax, radius[b])
+    cx0, cx1, cy0, cy1 = _cell_range(mx, my, half + rmax, gx0, gy0, gcell, gnx, gny)
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            c = cy * gnx + cx
+            for t in range(d_start[c], d_start[c + 1]):
+                j = d_items[t]
+                if j == skip1 or j == skip2:
+                    continue
+                s = _ray_circle(ax, ay, ux, uy, pos[j, 0], pos[j, 1], radius[j])
+                if s < length * s_max_disc:
+                    return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _segment_blocked_by_segments(ax, ay, bx, by, segs, seg_smax, s_start, s_items,
+                                 sx0, sy0, scell, snx, sny):
+    """True if a static segment g crosses a-b at a fraction below seg_smax[g]."""
+    length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
+    if length < _EPS:
+        return False
+    ux = (bx - ax) / length
+    uy = (by - ay) / length
+    cx0 = min(max(int((min(ax, bx) - sx0) / scell), 0), snx - 1)
+    cx1 = min(max(int((max(ax, bx) - sx0) / scell), 0), snx - 1)
+    cy0 = min(max(int((min(ay, by) - sy0) / scell), 0), sny - 1)
+    cy1 = min(max(int((max(ay, by) - sy0) / scell), 0), sny - 1)
+    # distance from a cell centre to the line beyond which the cell cannot matter
+    slack = scell * 0.7072
+    for cy in range(cy0, cy1 + 1):
+        ccy = sy0 + (cy + 0.5) * scell
+        for cx in range(cx0, cx1 + 1):
+            ccx = sx0 + (cx + 0.5) * scell
+            if abs((ccx - ax) * uy - (ccy - ay) * ux) > slack:
+                continue
+            c = cy * snx + cx
+            for t in range(s_start[c], s_start[c + 1]):
+                g = s_items[t]
+                s = _ray_segment(ax, ay, ux, uy, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+                if s < length * seg_smax[g]:
+                    return True
+    return False
+
+
+@njit(cache=True)
+def line_of_sight_pairs(
+    receivers, emitters, max_range, pos, radius,
+    d_start, d_items, gx0, gy0, gcell, gnx, gny,
+    segs, s_start, s_items, sx0, sy0, scell, snx, sny,
+):  # fmt: skip
+    """Range-and-bearing links from emitters to receivers (SPEC §4, RAB).
+
+    A link exists when the centres are within ``max_range`` and no other body
+    (disc or static segment) crosses the segment between them.
+
+    Returns:
+        ``(rec, emi, rng, ang)``: for each link the position of the receiver
+        in ``receivers``, the emitter body index, the centre distance and the
+        world-frame angle from receiver to emitter.
+
+    """
+    k = receivers.shape[0]
+    e = emitters.shape[0]
+    cap = k * e
+    rec = np.empty(cap, np.int64)
+    emi = np.empty(cap, np.int64)
+    rng = np.empty(cap)
+    ang = np.empty(cap)
+    ones = np.ones(segs.shape[0])
+    m = 0
+    r2 = max_range * max_range
+    for q in range(k):
+        i = receivers[q]
+        ax = pos[i, 0]
+        ay = pos[i, 1]
+        for w in range(e):
+            j = emitters[w]
+            if j == i:
+                continue
+            bx = pos[j, 0]
+            by = pos[j, 1]
+            d2 = (bx - ax) ** 2 + (by - ay) ** 2
+            if d2 > r2:
+                continue
+            if _segment_blocked_by_discs(ax, ay, bx, by, 1.0, i, j, pos, radius,
+                                         d_start, d_items, gx0, gy0, gcell, gnx, gny):
+                continue
+            if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
+                                            sx0, sy0, scell, snx, sny):
+                continue
+            rec[m] = q
+            emi[m] = j
+            rng[m] = math.sqrt(d2)
+            ang[m] = math.atan2(by - ay, bx - ax)
+            m += 1
+    return rec[:m], emi[:m], rng[:m], ang[:m]
+
+
+@njit(cache=True)
+def light(
+    robots, pos, heading, radius, body_height, ring_height, angles,
+    lights, max_distance, decay,
+    d_start, d_items, gx0, gy0, gcell, gnx, gny,
+    segs, seg_height, s_start, s_items, sx0, sy0, scell, snx, sny,
+):  # fmt: skip
+    """Light readings of the given robots (SPEC §4), with occlusion.
+
+    ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
+    the sensor ring to a light, divided by its intensity, the on-axis value is
+    ``exp(-decay * d)`` for d <= max_distance; a sensor at angular distance α
+    from the light's bearing reads that value times ``1 - 2α/π`` for α < π/2.
+    Contributions of several lights add up (clipped to 1). A light is hidden
+    when a body (box, wall, robot, landmark) of height h cuts the 3-D ray from
+    the ring to the light below h: the horizontal crossing must happen before
+    the fraction ``(h - ring) / (light height - ring)`` of the way.
+    """
+    k = robots.shape[0]
+    na = angles.shape[0]
+    out = np.zeros((k, na))
+    for li in range(lights.shape[0]):
+        lx = lights[li, 0]
+        ly = lights[li, 1]
+        lh = lights[li, 2]
+        inten = lights[li, 3]
+        rise = lh - ring_height
+        seg_smax = np.empty(segs.shape[0])
+        for g in range(segs.shape[0]):
+            seg_smax[g] = (seg_height[g] - ring_height) / rise if rise > _EPS else 2.0
+        disc_smax = (body_height - ring_height) / rise if rise > _EPS else 2.0
+        for q in range(k):
+            i = robots[q]
+            px = pos[i, 0]
+            py = pos[i, 1]
+            dx = lx - px
+            dy = ly - py
+            d = math.sqrt(dx * dx + dy * dy + rise * rise) / inten
+            if d > max_distance:
+                continue
+            if _segment_blocked_by_discs(px, py, lx, ly, disc_smax, i, -1, pos, radius,
+                                         d_start, d_items, gx0, gy0, gcell, gnx, gny):
+                continue
+            if _segment_blocked_by_segments(px, py, lx, ly, segs, seg_smax, s_start, s_items,
+                                            sx0, sy0, scell, snx, sny):
+                continue
+            value = math.exp(-decay * d)
+            bearing = math.atan2(dy, dx) - heading[i]
+            for a in range(na):
+                alpha = abs(_wrap(angles[a] - bearing))
+                if alpha < 0.5 * math.pi:
+                    out[q, a] += value * (1.0 - 2.0 * alpha / math.pi)
+    for q in range(k):
+        for a in range(na):
+            if out[q, a] > 1.0:
+                out[q, a] = 1.0
+    return out
+
+
+@njit(cache=True, inline="always")
+def _overlaps(i, pos, radius, movable_end, tol,
+              d_start, d_items, gx0, gy0, gcell, gnx, gny,
+              segs, s_start, s_items, sx0, sy0, scell, snx, sny, pad):
+    """True if body i overlaps another disc or a static segment by more than tol."""
+    px = pos[i, 0]
+    py = pos[i, 1]
+    ri = radius[i]
+    cx0, cx1, cy0, cy1 = _cell_range(px, py, 2.0 * ri + pad, gx0, gy0, gcell, gnx, gny)
+    for cy in range(cy0, cy1 + 1):
+        for cx in range(cx0, cx1 + 1):
+            c = cy * gnx + cx
+            for t in range(d_start[c], d_start[c + 1]):
+                j = d_items[t]
+                if j == i:
+                    continue
+                lim = ri + radius[j] - tol
+                dx = pos[j, 0] - px
+                dy = pos[j, 1] - py
+                if dx * dx + dy * dy < lim * lim:
+                    return True
+    cx = min(max(int((px - sx0) / scell), 0), snx - 1)
+    cy = min(max(int((py - sy0) / scell), 0), sny - 1)
+    c = cy * snx + cx
+    lim = ri - tol
+    for t in range(s_start[c], s_start[c + 1]):
+        g = s_items[t]
+        qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+        if (qx - px) ** 2 + (qy - py) ** 2 < lim * lim:
+            return True
+    return False
+
+
+@njit(cache=True)
+def move_and_collide(
+    pos, heading, v, omega, dt, moving, radius, iterations, tol,
+    gx0, gy0, gcell, gnx, gny,
+    segs, s_start, s_items, sx0, sy0, scell, snx, sny,
+):  # fmt: skip
+    """Integrate unicycle kinematics and resolve contacts in place.
+
+    Robots are bodies ``0..n-1`` of ``pos`` (``n = v.shape[0]``); the remaining
+    discs (landmarks) never move. Moving robots advance by
+    ``v dt`` along the mid-tick heading and turn by ``omega dt``; overlaps are
+    then pushed apart (moving robots share a push, a robot that stands still,
+    a landmark or a wall does not yield) for a few Gauss–Seidel sweeps. Any
+    robot still overlapping by more than ``tol`` afterwards returns to where it
+    started the tick (its heading change is kept), repeated until no overlap
+    is left, so bodies never interpenetrate by more than ``tol``.
+
+    Returns:
+        Per robot: 1 if it touched another body this tick, else 0.
+
+    """
+    n = v.shape[0]
+    old = pos[:n].copy()
+    for i in range(n):
+        if moving[i]:
+            mid = heading[i] + 0.5 * omega[i] * dt
+            pos[i, 0] += v[i] * dt * math.cos(mid)
+            pos[i, 1] += v[i] * dt * math.sin(mid)
+            heading[i] = _wrap(heading[i] + omega[i] * dt)
+    d_start, d_items = build_grid(pos, gx0, gy0, gcell, gnx, gny)
+    contact = np.zeros(n, np.int8)
+    pad = 0.05
+    for _ in range(iterations):
+        for i in range(n):
+            if not moving[i]:
+                continue
+            ri = radius[i]
+            cx0, cx1, cy0, cy1 = _cell_range(pos[i, 0], pos[i, 1], 2.0 * ri + pad,
+                                             gx0, gy0, gcell, gnx, gny)
+            for cy in range(cy0, cy1 + 1):
+                for cx in range(cx0, cx1 + 1):
+                    c = cy * gnx + cx
+                    for t in range(d_start[c], d_start[c + 1]):
+                        j = d_items[t]
+                        if j == i:
+                            continue
+                        dx = pos[i, 0] - pos[j, 0]
+                        dy = pos[i, 1] - pos[j, 1]
+                        lim = ri + radius[j]
+                        d2 = dx * dx + dy * dy
+                        if d2 >= lim * lim:
+                            continue
+                        d = math.sqrt(d2)
+                        if d < _EPS:
+                            dx = 1.0
+                            dy = 0.0
+                            d = 1.0
+                            depth = lim
+                        else:
+                            depth = lim - d
+                        depth += 1e-6
+                        contact[i] = 1
+                        if j < n:
+                            contact[j] = 1
+                        share = 0.5 if (j < n and moving[j]) else 1.0
+                        pos[i, 0] += share * depth * dx / d
+                        pos[i, 1] += share * depth * dy / d
+                        if share < 1.0:
+                            pos[j, 0] -= share * depth * dx / d
+                            pos[j, 1] -= share * depth * dy / d
+            px = pos[i, 0]
+            py = pos[i, 1]
+            cx = min(max(int((px - sx0) / scell), 0), snx - 1)
+            cy = min(max(int((py - sy0) / scell), 0), sny - 1)
+            c = cy * snx + cx
+            for t in range(s_start[c], s_start[c + 1]):
+                g = s_items[t]
+                qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1],
+                                             segs[g, 2], segs[g, 3])
+                dx = px - qx
+                dy = py - qy
+                d2 = dx * dx + dy * dy
+                if d2 >= ri * ri or d2 < _EPS:
+                    continue
+                d = math.sqrt(d2)
+                push = ri - d + 1e-6
+                px += push * dx / d
+                py += push * dy / d
+                contact[i] = 1
+            pos[i, 0] = px
+            pos[i, 1] = py
+    # guarantee: any robot still overlapping goes back to its start-of-tick position
+    changed = True
+    while changed:
+        changed = False
+        for i in range(n):
+            if pos[i, 0] == old[i, 0] and pos[i, 1] == old[i, 1]:
+                continue
+            if _overlaps(i, pos, radius, n, tol, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+                         segs, s_start, s_items, sx0, sy0, scell, snx, sny, pad):
+                pos[i, 0] = old[i, 0]
+                pos[i, 1] = old[i, 1]
+                changed = True
+    return contact
+
+
+@njit(cache=True)
+def ground_disc(robots, pos, heading, offsets, cx, cy, r):
+    """Ground readings over a disc-shaped black base on a white floor (0 inside, 1 outside)."""
+    k = robots.shape[0]
+    m = offsets.shape[0]
+    out = np.ones((k, m))
+    for q in range(k):
+        i = robots[q]
+        c = math.cos(heading[i])
+        s = math.sin(heading[i])
+        for p in range(m):
+            x = pos[i, 0] + c * offsets[p, 0] - s * offsets[p, 1] - cx
+            y = pos[i, 1] + s * offsets[p, 0] + c * offsets[p, 1] - cy
+            if x * x + y * y <= r * r:
+                out[q, p] = 0.0
+    return out

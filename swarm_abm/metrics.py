@@ -1,0 +1,592 @@
+"""Metrics of an exploration run: goodness, E(t), worst case, coverage, time per state.
+
+Conventions (SPEC section 7):
+
+- A run's result is an array of M landmark *exploration times* in ticks. A landmark
+  never explored has time T, the horizon. Because a landmark explored exactly at tick
+  T is then indistinguishable from one never explored, the functions where it matters
+  also take an optional boolean ``explored`` mask; when it is given, the times of the
+  unexplored landmarks are ignored (they may be anything, NaN included) and treated
+  as T.
+- *Goodness* is the normalised area under E(t), the number of landmarks explored by
+  tick t: ``sum_i (T - t_i) / (T * M)``, in [0, 1]; 1 means every landmark explored
+  at tick 0, 0 means none explored before T.
+- Several runs of one configuration are an ``(R, M)`` array, one row per run. The
+  *worst case* (the study's "minimum guaranteed level of service") sorts each run's
+  times and takes, for each rank, the latest time over the runs. Because the worst
+  case alone misleads, :func:`summarise_runs` reports means and spread beside it.
+
+Everything here is pure and vectorised; the only randomness (:func:`bootstrap_ci`)
+comes from a caller's :class:`numpy.random.Generator`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+
+from swarm_abm.errors import SwarmConfigError
+
+__all__ = [
+    "CoverageGrid",
+    "RunSummary",
+    "WorstCase",
+    "bootstrap_ci",
+    "cluster_weighted_goodness",
+    "explored_curve",
+    "goodness",
+    "summarise_runs",
+    "time_in_states",
+    "worst_case",
+]
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _check_horizon(horizon: int) -> int:
+    """Return the horizon as an ``int``, or raise if it is not a positive integer."""
+    if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
+        raise SwarmConfigError(
+            "the horizon must be a positive whole number of ticks",
+            key="horizon",
+            value=horizon,
+            allowed="an integer >= 1",
+        )
+    return int(horizon)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """Return ``a`` marked read-only, so frozen results cannot be changed in place."""
+    a.setflags(write=False)
+    return a
+
+
+def _prepare_times(
+    times: Any, horizon: int, explored: Any = None, *, ndim: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
+    """Validate exploration times and return ``(times, explored)`` as arrays.
+
+    Args:
+        times: Exploration ticks, ``ndim``-dimensional, landmarks on the last axis.
+        horizon: The horizon T (already validated).
+        explored: Optional boolean mask of the same shape; ``None`` means "explored
+            if and only if the time is below T".
+        ndim: The number of dimensions required.
+
+    Returns:
+        The times as float64, clipped to [0, T], with unexplored landmarks set to T,
+        and the boolean explored mask.
+
+    Raises:
+        SwarmConfigError: On a wrong shape, no landmarks, or a non-finite time of an
+            explored landmark.
+
+    """
+    t = np.array(times, dtype=np.float64, copy=True)
+    if t.ndim != ndim:
+        raise SwarmConfigError(
+            f"exploration times must be a {ndim}-D array",
+            key="times",
+            value=t.shape,
+            allowed="(M,) landmarks" if ndim == 1 else "(R, M): runs x landmarks",
+        )
+    if t.shape[-1] == 0 or t.size == 0:
+        raise SwarmConfigError(
+            "there are no landmarks (or no runs): nothing to explore, nothing to score",
+            key="times",
+            value=t.shape,
+        )
+    if explored is None:
+        if not np.all(np.isfinite(t)):
+            raise SwarmConfigError(
+                "exploration times must be finite (use T for a landmark never explored)",
+                key="times",
+            )
+        mask = t < horizon
+    else:
+        mask = np.asarray(explored)
+        if mask.shape != t.shape or mask.dtype != np.bool_:
+            raise SwarmConfigError(
+                "the explored mask must be a boolean array shaped like the times",
+                key="explored",
+                value=(mask.dtype.name, mask.shape),
+                allowed=f"bool array of shape {t.shape}",
+            )
+        if not np.all(np.isfinite(t[mask])):
+            raise SwarmConfigError(
+                "exploration times of explored landmarks must be finite", key="times"
+            )
+    t = np.where(mask, np.clip(t, 0.0, float(horizon)), float(horizon))
+    return t, mask
+
+
+def _goodness_rows(t: np.ndarray, horizon: int) -> np.ndarray:
+    """Goodness along the last axis of prepared (clipped) times."""
+    return np.sum(horizon - t, axis=-1) / (horizon * t.shape[-1])
+
+
+# --------------------------------------------------------------------------- goodness
+
+
+def goodness(times: Any, horizon: int, explored: Any = None) -> float:
+    """Goodness of one run: the normalised area under E(t).
+
+    ``G = sum_i (T - t_i) / (T * M)`` with times clipped to [0, T]. A landmark
+    explored at tick 0 contributes 1/M, one never explored (time T) contributes 0.
+
+    Args:
+        times: The M landmark exploration ticks (T for a landmark never explored).
+        horizon: The horizon T in ticks.
+        explored: Optional boolean mask; landmarks marked ``False`` count as time T
+            whatever their time says (which may then be NaN).
+
+    Returns:
+        The goodness, in [0, 1].
+
+    Raises:
+        SwarmConfigError: (a ``ValueError``) if there are no landmarks (M = 0: there
+            is nothing to explore, so no score is meaningful), if the horizon is not
+            a positive integer, or on a non-finite time.
+
+    Examples:
+        >>> goodness([500, 1500, 2000, 2300], 3000)
+        0.475
+
+    """
+    horizon = _check_horizon(horizon)
+    t, _ = _prepare_times(times, horizon, explored)
+    return float(_goodness_rows(t, horizon))
+
+
+def explored_curve(times: Any, horizon: int, explored: Any = None) -> np.ndarray:
+    """E(t): the number of landmarks explored by tick t, for t = 0, 1, ..., T.
+
+    A landmark with time t_i counts from tick ``ceil(t_i)`` on. Without a mask, a
+    landmark whose time is T (or more) counts as never explored, so E(T) leaves it
+    out; pass ``explored`` to count a landmark explored exactly at tick T.
+
+    The curve and :func:`goodness` are two views of one quantity: goodness is
+    exactly the mean of E(t)/M over t = 0, ..., T-1 (a left Riemann sum) for integer
+    times, and the mean over t = 1, ..., T exceeds it by at most 1/T.
+
+    Args:
+        times: The M landmark exploration ticks (T for a landmark never explored).
+        horizon: The horizon T in ticks.
+        explored: Optional boolean mask of the landmarks actually explored.
+
+    Returns:
+        An int64 array of length T + 1, non-decreasing, from E(0) to E(T) <= M.
+
+    Raises:
+        SwarmConfigError: As for :func:`goodness`.
+
+    """
+    horizon = _check_horizon(horizon)
+    t, mask = _prepare_times(times, horizon, explored)
+    ticks = np.ceil(t[mask]).astype(np.intp)
+    return np.cumsum(np.bincount(ticks, minlength=horizon + 1), dtype=np.int64)
+
+
+def cluster_weighted_goodness(times: Any, horizon: int, cluster_size: int) -> float:
+    """Cluster-size-aware score: ``cluster_size * goodness``, in [0, N].
+
+    The study notes that goodness alone cannot compare cluster sizes: completing a
+    cluster of 5 is far harder than "completing" a cluster of 1 (a single robot),
+    yet at equal times both score the same. This score counts *robot-visits*: every
+    explored landmark received the reconnaissance of N robots, so a configuration
+    that completes clusters of 3 earns three times the credit of one that completes
+    clusters of 1 at the same times. It equals the normalised area under N * E(t).
+
+    Limitation: it does not normalise for swarm size (nor for the robot-time spent
+    waiting in incomplete clusters); compare configurations with the same number of
+    robots, or report robots beside the score.
+
+    Args:
+        times: The M landmark exploration ticks (T for a landmark never explored).
+        horizon: The horizon T in ticks.
+        cluster_size: The expected cluster size N (robots per landmark), >= 1.
+
+    Returns:
+        The score, in [0, N].
+
+    Raises:
+        SwarmConfigError: If ``cluster_size`` is not an integer >= 1, or as for
+            :func:`goodness`.
+
+    """
+    if (
+        isinstance(cluster_size, bool)
+        or not isinstance(cluster_size, int | np.integer)
+        or cluster_size < 1
+    ):
+        raise SwarmConfigError(
+            "the cluster size must be a positive whole number of robots",
+            key="cluster_size",
+            value=cluster_size,
+            allowed="an integer >= 1",
+        )
+    return int(cluster_size) * goodness(times, horizon)
+
+
+# --------------------------------------------------------------------------- several runs
+
+
+@dataclass(frozen=True, eq=False)
+class WorstCase:
+    """The minimum guaranteed level of service over several runs.
+
+    Attributes:
+        times: For each rank k (first landmark explored, second, ...), the latest
+            k-th exploration time over the runs; ascending, length M, read-only.
+        goodness: The goodness of those times.
+
+    """
+
+    times: np.ndarray
+    goodness: float
+
+
+@dataclass(frozen=True, eq=False)
+class RunSummary:
+    """Worst case, central tendency and spread of one configuration's runs.
+
+    Attributes:
+        n_runs: R, the number of runs.
+        n_landmarks: M, the number of landmarks.
+        horizon: T, in ticks.
+        worst: The worst case (:func:`worst_case`).
+        goodness: Per-run goodness, length R, read-only.
+        mean_goodness: Mean of ``goodness``.
+        std_goodness: Sample standard deviation (ddof = 1) of ``goodness``; NaN for
+            a single run, whose spread is unknown.
+        median_goodness: Median of ``goodness``.
+        rank_mean_times: For each rank, the mean over runs of the sorted times.
+        rank_std_times: For each rank, the sample standard deviation (ddof = 1) over
+            runs of the sorted times; NaN for a single run.
+        unexplored_fraction: Fraction of all R * M landmark slots never explored
+            (time T).
+
+    """
+
+    n_runs: int
+    n_landmarks: int
+    horizon: int
+    worst: WorstCase
+    goodness: np.ndarray
+    mean_goodness: float
+    std_goodness: float
+    median_goodness: float
+    rank_mean_times: np.ndarray
+    rank_std_times: np.ndarray
+    unexplored_fraction: float
+
+    @property
+    def worst_times(self) -> np.ndarray:
+        """The worst-case times per rank (shortcut for ``worst.times``)."""
+        return self.worst.times
+
+    @property
+    def worst_goodness(self) -> float:
+        """The goodness of the worst case (shortcut for ``worst.goodness``)."""
+        return self.worst.goodness
+
+
+def _sorted_runs(times_runs: Any, horizon: int) -> np.ndarray:
+    """Validate an (R, M) array of times, clip it and sort each run ascending."""
+    t, _ = _prepare_times(times_runs, horizon, ndim=2)
+    return np.sort(t, axis=1)
+
+
+def _sample_std(a: np.ndarray) -> np.ndarray:
+    """Sample standard deviation (ddof = 1) along axis 0; NaN with a single row."""
+    if a.shape[0] < 2:
+        return np.full(a.shape[1:], np.nan)
+    return a.std(axis=0, ddof=1)
+
+
+def worst_case(times_runs: Any, horizon: int) -> WorstCase:
+    """Worst case over runs: sort each run, take the latest time of each rank.
+
+    Args:
+        times_runs: An (R, M) array, one row of exploration times per run (T for a
+            landmark never explored).
+        horizon: The horizon T in ticks.
+
+    Returns:
+        The worst-case times per rank and their goodness.
+
+    Raises:
+        SwarmConfigError: If the array is not 2-D with R, M >= 1, or as for
+            :func:`goodness`.
+
+    """
+    horizon = _check_horizon(horizon)
+    worst = _sorted_runs(times_runs, horizon).max(axis=0)
+    return WorstCase(times=_readonly(worst), goodness=float(_goodness_rows(worst, horizon)))
+
+
+def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
+    """Summarise several runs of one configuration: worst case, means and spread.
+
+    Args:
+        times_runs: An (R, M) array, one row of exploration times per run (T for a
+            landmark never explored).
+        horizon: The horizon T in ticks.
+
+    Returns:
+        The :class:`RunSummary`.
+
+    Raises:
+        SwarmConfigError: As for :func:`worst_case`.
+
+    """
+    horizon = _check_horizon(horizon)
+    ranked = _sorted_runs(times_runs, horizon)
+    n_runs, n_landmarks = ranked.shape
+    worst = ranked.max(axis=0)
+    per_run = _goodness_rows(ranked, horizon)
+    return RunSummary(
+        n_runs=n_runs,
+        n_landmarks=n_landmarks,
+        horizon=horizon,
+        worst=WorstCase(_readonly(worst), float(_goodness_rows(worst, horizon))),
+        goodness=_readonly(per_run),
+        mean_goodness=float(per_run.mean()),
+        std_goodness=float(_sample_std(per_run)),
+        median_goodness=float(np.median(per_run)),
+        rank_mean_times=_readonly(ranked.mean(axis=0)),
+        rank_std_times=_readonly(_sample_std(ranked)),
+        unexplored_fraction=float(np.mean(ranked >= horizon)),
+    )
+
+
+# --------------------------------------------------------------------------- statistics
+
+_BOOT_CHUNK_ELEMENTS = 1 << 22  # bound the index matrix to ~32 MB at a time
+
+
+def bootstrap_ci(
+    values: Any,
+    rng: np.random.Generator,
+    statistic: Callable[..., Any] = np.mean,
+    n_boot: int = 10_000,
+    level: float = 0.95,
+) -> tuple[float, float]:
+    """Percentile bootstrap confidence interval of a statistic.
+
+    Resamples ``values`` with replacement ``n_boot`` times by drawing an index
+    matrix (no Python loop over resamples; very large problems are drawn in a few
+    blocks to bound memory), applies ``statistic`` along each resample, and returns
+    the ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the results. The
+    same generator state gives the same interval.
+
+    Args:
+        values: A 1-D sample of at least one finite value.
+        rng: The generator the resamples are drawn from (it is advanced).
+        statistic: A reduction accepting ``axis=`` (``np.mean``, ``np.median``,
+            ``np.std``, ...), applied with ``axis=1`` to the resample matrix.
+        n_boot: The number of resamples, >= 1.
+        level: The confidence level, in (0, 1).
+
+    Returns:
+        ``(low, high)``, with ``low <= high``.
+
+    Raises:
+        SwarmConfigError: On an empty or non-finite sample, ``n_boot < 1`` or a level
+            outside (0, 1).
+
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
+        raise SwarmConfigError(
+            "bootstrap needs a non-empty 1-D sample of finite values",
+            key="values",
+            value=v.shape,
+        )
+    if isinstance(n_boot, bool) or not isinstance(n_boot, int | np.integer) or n_boot < 1:
+        raise SwarmConfigError(
+            "n_boot must be a positive integer", key="n_boot", value=n_boot, allowed=">= 1"
+        )
+    if not 0.0 < level < 1.0:
+        raise SwarmConfigError(
+            "the confidence level must lie strictly between 0 and 1",
+            key="level",
+            value=level,
+            allowed="0 < level < 1",
+        )
+    n = v.size
+    rows = max(1, _BOOT_CHUNK_ELEMENTS // n)
+    stats = np.empty(int(n_boot), dtype=np.float64)
+    for start in range(0, int(n_boot), rows):  # one block unless the problem is huge
+        stop = min(int(n_boot), start + rows)
+        idx = rng.integers(0, n, size=(stop - start, n))
+        stats[start:stop] = statistic(v[idx], axis=1)
+    alpha = (1.0 - level) / 2.0
+    low, high = np.quantile(stats, [alpha, 1.0 - alpha])
+    return float(low), float(high)
+
+
+# --------------------------------------------------------------------------- coverage
+
+
+class CoverageGrid:
+    """Fraction of the free arena swept by robot centres, on a square grid.
+
+    The rectangle ``bounds`` is cut into square cells of side ``cell`` (the last
+    row/column may reach past ``xmax``/``ymax`` if the size is not a multiple of the
+    cell). A cell is *coverable* if its centre lies in ``free_space``; a cell is
+    *visited* once a point passed to :meth:`update` falls in it. :attr:`fraction` is
+    the share of coverable cells visited.
+
+    Args:
+        free_space: The free region (arena interior minus obstacles), any shapely
+            geometry.
+        bounds: ``(xmin, xmax, ymin, ymax)`` of the grid, in metres.
+        cell: The cell side, in metres.
+
+    Raises:
+        SwarmConfigError: On empty or inverted bounds, a non-positive cell, or a
+            free space that covers no cell centre.
+
+    """
+
+    def __init__(
+        self,
+        free_space: shapely.Geometry,
+        bounds: tuple[float, float, float, float],
+        cell: float = 0.1,
+    ) -> None:
+        xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+        if not (np.isfinite([xmin, xmax, ymin, ymax]).all() and xmax > xmin and ymax > ymin):
+            raise SwarmConfigError(
+                "coverage bounds must be finite with xmin < xmax and ymin < ymax",
+                key="bounds",
+                value=bounds,
+                allowed="(xmin, xmax, ymin, ymax)",
+            )
+        if not (np.isfinite(cell) and cell > 0):
+            raise SwarmConfigError(
+                "the coverage cell must be a positive length", key="cell", value=cell
+            )
+        self.cell = float(cell)
+        self.bounds = (xmin, xmax, ymin, ymax)
+        # a tiny tolerance so that 4.0 / 0.1 gives 40 cells, not 41
+        nx = max(1, int(np.ceil((xmax - xmin) / self.cell - 1e-9)))
+        ny = max(1, int(np.ceil((ymax - ymin) / self.cell - 1e-9)))
+        self.shape = (ny, nx)
+        xc = xmin + (np.arange(nx) + 0.5) * self.cell
+        yc = ymin + (np.arange(ny) + 0.5) * self.cell
+        gx, gy = np.meshgrid(xc, yc)  # row = y index, column = x index
+        coverable = np.asarray(shapely.contains_xy(free_space, gx, gy), dtype=bool)
+        self._n_coverable = int(np.count_nonzero(coverable))
+        if self._n_coverable == 0:
+            raise SwarmConfigError(
+                "the free space contains no coverage cell centre",
+                key="free_space",
+                value=(self.bounds, self.cell),
+                allowed="a geometry overlapping the bounds, or a smaller cell",
+            )
+        self._coverable = _readonly(coverable)
+        # Visits are recorded in a grid padded by one cell on every side: a point
+        # outside the grid (or NaN) is clamped into the padding, which is never read.
+        # That keeps update() branch-free: a handful of ufuncs, ~5 us for 40 points.
+        self._padded = np.zeros((ny + 2, nx + 2), dtype=bool)
+        self._padded_flat = self._padded.reshape(-1)  # a view: writes land in _padded
+        self._visited = self._padded[1:-1, 1:-1]  # a view of the real cells
+        self._inv_cell = 1.0 / self.cell
+        # padded cell coordinate = xy / cell - (lo / cell - 1)
+        self._offset = np.array([xmin, ymin]) * self._inv_cell - 1.0
+        self._clamp_hi = np.array([nx + 1.0, ny + 1.0])
+        self._stride = np.array([1, nx + 2], dtype=np.intp)
+
+    def update(self, xy: np.ndarray) -> None:
+        """Mark the cells containing the given points as visited.
+
+        Cells are half-open, ``[x0, x0 + cell)``; points falling in no cell (outside
+        the grid, or NaN) are ignored.
+
+        Args:
+            xy: An ``(n, 2)`` array of positions in metres (a single ``(2,)`` point
+                is accepted).
+
+        """
+        q = np.multiply(xy, self._inv_cell)
+        q -= self._offset
+        # fmin/fmax (unlike clip) send NaN to the bound, i.e. into the padding
+        np.fmin(q, self._clamp_hi, out=q)
+        np.fmax(q, 0.0, out=q)
+        self._padded_flat[q.astype(np.intp) @ self._stride] = True
+
+    def reset(self) -> None:
+        """Forget every visit."""
+        self._padded[...] = False
+
+    @property
+    def fraction(self) -> float:
+        """Visited coverable cells over coverable cells, in [0, 1]."""
+        return np.count_nonzero(self._visited & self._coverable) / self._n_coverable
+
+    @property
+    def visited(self) -> np.ndarray:
+        """Boolean ``(ny, nx)`` array of visited cells (row = y index), a read-only view.
+
+        It includes visited cells that are not coverable (a robot centre in a cell
+        whose centre lies inside an obstacle); mask with :attr:`coverable` if needed.
+        """
+        view = self._visited.view()
+        view.setflags(write=False)
+        return view
+
+    @property
+    def coverable(self) -> np.ndarray:
+        """Boolean ``(ny, nx)`` array of the cells whose centre lies in the free space."""
+        return self._coverable
+
+    @property
+    def n_coverable(self) -> int:
+        """The number of coverable cells."""
+        return self._n_coverable
+
+
+# --------------------------------------------------------------------------- states
+
+
+def time_in_states(state_ticks: Any, state_names: Sequence[str]) -> dict[str, float]:
+    """Fraction of the swarm's robot-time spent in each state.
+
+    Args:
+        state_ticks: An ``(n_robots, n_states)`` array: ticks each robot spent in
+            each state.
+        state_names: The ``n_states`` state names, in column order.
+
+    Returns:
+        ``{state name: fraction}``, fractions summing to 1, in ``state_names`` order.
+
+    Raises:
+        SwarmConfigError: On a shape that does not match the names, duplicate names,
+            negative or non-finite ticks, or no time at all.
+
+    """
+    names = list(state_names)
+    ticks = np.asarray(state_ticks, dtype=np.float64)
+    if ticks.ndim != 2 or ticks.shape[1] != len(names):
+        raise SwarmConfigError(
+            "state ticks must be an (n_robots, n_states) array with one column per name",
+            key="state_ticks",
+            value=ticks.shape,
+            allowed=f"(n_robots, {len(names)})",
+        )
+    if len(set(names)) != len(names):
+        raise SwarmConfigError("state names must be unique", key="state_names", value=names)
+    if not np.all(np.isfinite(ticks)) or np.any(ticks < 0):
+        raise SwarmConfigError("state ticks must be finite and non-negative", key="state_ticks")
+    per_state = ticks.sum(axis=0)
+    total = per_state.sum()
+    if total <= 0:
+        raise SwarmConfigError("no robot-time recorded in any state", key="state_ticks")
+    return {name: float(share) for name, share in zip(names, per_state / total, strict=True)}

@@ -1,0 +1,293 @@
+"""The swarm model: a Mesa model whose tick works on all robots at once.
+
+One tick (0.1 s), in order:
+
+1. the sensors index the bodies at their current positions;
+2. landmarks hear last tick's explored notifications and become explored;
+3. the state machine fires its transitions on arrays of robots;
+4. every moving state's motor schema turns readings into forces, the forces
+   become wheel speeds, and the kinematics move the robots and resolve contacts;
+5. robots and landmarks set what they broadcast (heard next tick), and the
+   data collector records the tick.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import mesa
+import numpy as np
+
+from swarm_abm import kernels
+from swarm_abm.agents import Landmark, Robot
+from swarm_abm.arena import ArenaSpec, build_layout, load_arena
+from swarm_abm.behaviour import MotorSchema, RobotView
+from swarm_abm.controller import ControllerParams, default_schemas, study_controller
+from swarm_abm.datacollection import make_datacollector
+from swarm_abm.errors import SwarmConfigError
+from swarm_abm.geometry import compile_world
+from swarm_abm.metrics import CoverageGrid, goodness
+from swarm_abm.robot import RobotSpec, forces_to_motion
+from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
+from swarm_abm.space import make_space, position_array
+from swarm_abm.statemachine import StateMachine, group_by_state
+
+TICK_SECONDS = 0.1
+DEFAULT_HORIZON = 3000
+
+
+def _whole(value, key: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+        raise SwarmConfigError("invalid model parameter", key=key, value=value,
+                               allowed=f"a whole number >= {low}")  # fmt: skip
+    return int(value)
+
+
+class SwarmModel(mesa.Model):
+    """A foot-bot swarm exploring landmarks (SPEC §1–§7).
+
+    Args:
+        arena: a built-in arena name, a path to an arena TOML file, or an
+            :class:`~swarm_abm.arena.ArenaSpec`.
+        n_robots: swarm size.
+        cluster_size: expected cluster size N (overrides ``controller``).
+        n_boxes: random boxes; None takes the arena file's default.
+        horizon: T, the number of ticks of a run.
+        join: "formula" or "always" (overrides ``controller``).
+        controller: all state-machine numbers; SPEC defaults when None.
+        schemas: motor schema per moving state; the study's when None.
+        robot: robot constants; SPEC defaults when None.
+        agent_every: collect agent-level data every k ticks (0: never).
+        rng: seed (int) of the model's generator; a fresh one (recorded in
+            ``model.seed``) when None.
+
+    Attributes:
+        seed: the seed the run can be reproduced with.
+        layout: the concrete arena of this run.
+        positions: ``(n, 2)`` robot positions, a view of the Mesa space's array.
+        heading: ``(n,)`` robot headings.
+        state: ``(n,)`` state index per robot (see ``machine.names``).
+        t_in_state: ticks each robot has spent in its state.
+        landmark_time: tick each landmark was explored (-1: not yet).
+        counts: robots per state at the end of the last tick (a list).
+
+    """
+
+    def __init__(
+        self,
+        arena: str | os.PathLike | ArenaSpec = "side",
+        n_robots: int = 20,
+        cluster_size: int | None = None,
+        n_boxes: int | None = None,
+        horizon: int = DEFAULT_HORIZON,
+        join: str | None = None,
+        controller: ControllerParams | None = None,
+        schemas: dict[str, MotorSchema | None] | None = None,
+        robot: RobotSpec | None = None,
+        agent_every: int = 0,
+        rng: int | None = None,
+    ) -> None:
+        if rng is None:
+            rng = int(np.random.SeedSequence().entropy % (2**63))
+        self.seed = _whole(rng, "seed", 0)
+        super().__init__(rng=self.seed)
+        self.horizon = _whole(horizon, "ticks", 1)
+        self.agent_every = _whole(agent_every, "agent_every", 0)
+        n_robots = _whole(n_robots, "robots", 1)
+        overrides = {k: v for k, v in (("cluster_size", cluster_size), ("join", join))
+                     if v is not None}  # fmt: skip
+        self.params = dataclasses.replace(controller or ControllerParams(), **overrides)
+        self.robot = robot or RobotSpec()
+        spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
+        self.layout = build_layout(spec, n_robots=n_robots, n_boxes=n_boxes, rng=self.rng,
+                                   robot_radius=self.robot.radius)  # fmt: skip
+        self.n_robots = n_robots
+        self.n_landmarks = len(self.layout.landmarks)
+
+        reach = self.robot.radius + self.robot.proximity_range + 0.05
+        self.world = compile_world(self.layout, reach=reach)
+        self.space = make_space(self.layout.bounds, n_robots + self.n_landmarks, self.random)
+        self.robots = Robot.create_agents(self, n_robots, self.space, index=list(range(n_robots)))
+        self.landmarks = Landmark.create_agents(
+            self, self.n_landmarks, self.space, index=list(range(self.n_landmarks))
+        )
+        self.bodies = position_array(self.space)
+        self.bodies[:n_robots] = self.layout.robot_positions
+        self.bodies[n_robots:] = self.layout.landmarks
+        self.positions = self.bodies[:n_robots]
+        self.radius = np.concatenate([
+            np.full(n_robots, self.robot.radius),
+            np.full(self.n_landmarks, self.layout.landmark_radius),
+        ])  # fmt: skip
+        self.body_heading = np.zeros(n_robots + self.n_landmarks)
+        self.heading = self.body_heading[:n_robots]
+        self.heading[:] = self.layout.robot_headings
+
+        base_disc = None
+        if self.layout.base_radius is not None:
+            base_disc = (*self.layout.base_centre, self.layout.base_radius)
+        lights = np.array([[*li.position, li.height, li.intensity] for li in self.layout.lights],
+                          dtype=np.float64).reshape(-1, 4)  # fmt: skip
+        self.sensors = Sensors(self.world, self.robot, self.bodies, self.body_heading, self.radius,
+                               self.robot.height, lights, self.layout.base, base_disc,
+                               n_robots)  # fmt: skip
+
+        graph = study_controller(self.params, default_schemas() if schemas is None else schemas)
+        self.machine = StateMachine(graph, initial="resting")
+        for schema in self.machine.schemas:
+            if schema is not None:
+                schema.bind(n_robots)
+        self.state = np.full(n_robots, self.machine.initial, dtype=np.int64)
+        self.t_in_state = np.zeros(n_robots, dtype=np.int64)
+        lo, hi = self.params.join_interval()
+        self.join_distance = (
+            self.rng.uniform(lo, hi, n_robots) if hi > lo else np.full(n_robots, lo)
+        )
+
+        self.landmark_explored = np.zeros(self.n_landmarks, dtype=bool)
+        self.landmark_time = np.full(self.n_landmarks, -1, dtype=np.int64)
+        self.state_ticks = np.zeros((n_robots, len(self.machine.names)), dtype=np.int64)
+        self.collisions = np.zeros(n_robots, dtype=np.int64)
+        self.distance = np.zeros(n_robots)
+        self.coverage = CoverageGrid(self.layout.free_space, self.layout.bounds, cell=0.1)
+        self.coverage.update(self.positions)
+        self._v = np.zeros(n_robots)
+        self._omega = np.zeros(n_robots)
+        self._broadcast()
+        self.counts = self.state_counts().tolist()
+        self.datacollector = make_datacollector(self)
+        self.datacollector.collect(self)
+
+    # -- the tick -----------------------------------------------------------------
+
+    def step(self) -> None:
+        """Advance the swarm by one tick (0.1 s)."""
+        tick = self.steps
+        self.sensors.begin_tick()
+        self._hear_explored(tick)
+
+        old = self.state
+        new = self.machine.step(self, old)
+        changed = new != old
+        self.state = new
+        self._move(changed)
+        self.t_in_state = np.where(changed, 0, self.t_in_state) + 1
+        self.state_ticks[np.arange(self.n_robots), new] += 1
+        self._broadcast()
+        self.coverage.update(self.positions)
+        self.counts = self.state_counts().tolist()
+        self.datacollector.collect(self)
+        if tick >= self.horizon:
+            self.running = False
+
+    def _hear_explored(self, tick: int) -> None:
+        """Unexplored landmarks that hear an explored notification become explored."""
+        pending = np.flatnonzero(~self.landmark_explored)
+        if pending.size == 0:
+            return
+        links = self.sensors.rab(pending + self.n_robots, EXPLORED_NOTIFICATION,
+                                 self.params.explored_range)  # fmt: skip
+        heard = pending[links.count() > 0]
+        self.landmark_explored[heard] = True
+        self.landmark_time[heard] = tick
+
+    def _move(self, changed: np.ndarray) -> None:
+        """Motor schemas → wheel speeds → kinematics with contact resolution."""
+        v, omega = self._v, self._omega
+        v[:] = 0.0
+        omega[:] = 0.0
+        movers, forces = [], []
+        groups = group_by_state(self.state, len(self.machine.names))
+        for schema, idx in zip(self.machine.schemas, groups, strict=True):
+            if schema is None or idx.size == 0:
+                continue
+            schema.reset(idx[changed[idx]])
+            movers.append(idx)
+            forces.append(schema.forces(RobotView(self, idx)))
+        moving = np.zeros(self.n_robots, dtype=bool)
+        if movers:
+            idx = np.concatenate(movers) if len(movers) > 1 else movers[0]
+            force = np.concatenate(forces) if len(forces) > 1 else forces[0]
+            v[idx], omega[idx] = forces_to_motion(force, self.robot)
+            moving[idx] = True
+        before = self.positions.copy()
+        w = self.world
+        contact = kernels.move_and_collide(
+            self.bodies, self.heading, v, omega, TICK_SECONDS, moving, self.radius, 4, 5e-4,
+            *w.disc_grid.args, *w.seg_args,
+        )  # fmt: skip
+        self.collisions += contact
+        self.distance += np.hypot(*(self.positions - before).T)
+
+    def _broadcast(self) -> None:
+        """What every body sends this tick, heard by the others next tick."""
+        b = self.sensors.broadcast
+        b[: self.n_robots] = self.machine.broadcast[self.state]
+        b[self.n_robots :] = 0
+        b[self.n_robots :, LANDMARK_SIGNAL] = ~self.landmark_explored
+
+    def place(
+        self,
+        positions: np.ndarray,
+        headings: np.ndarray | None = None,
+        states: list[str] | None = None,
+    ) -> None:
+        """Put the robots where an experiment needs them (crafted situations, tests).
+
+        Args:
+            positions: ``(n, 2)`` robot positions (m).
+            headings: ``(n,)`` headings (rad); unchanged when None.
+            states: a state name per robot; unchanged when None. Robots placed in a
+                state start with 0 ticks spent in it, and broadcast accordingly
+                from the next tick on.
+
+        """
+        positions = np.asarray(positions, dtype=float)
+        if positions.shape != (self.n_robots, 2):
+            raise SwarmConfigError("wrong shape of robot positions", key="positions",
+                                   value=positions.shape,
+                                   allowed=f"({self.n_robots}, 2)")  # fmt: skip
+        self.positions[:] = positions
+        if headings is not None:
+            self.heading[:] = headings
+        if states is not None:
+            unknown = [s for s in states if s not in self.machine.code]
+            if unknown or len(states) != self.n_robots:
+                raise SwarmConfigError(
+                    "bad robot states", key="states", value=unknown or states,
+                    allowed=f"{self.n_robots} of " + ", ".join(self.machine.names),
+                )  # fmt: skip
+            self.state[:] = [self.machine.code[s] for s in states]
+            self.t_in_state[:] = 0
+            self.counts = self.state_counts().tolist()
+        self._broadcast()
+
+    # -- results ------------------------------------------------------------------
+
+    def run(self, progress=None) -> SwarmModel:
+        """Run to the horizon; ``progress`` is called with the tick after each step."""
+        while self.running:
+            self.step()
+            if progress is not None:
+                progress(self.steps)
+        return self
+
+    @property
+    def exploration_times(self) -> np.ndarray:
+        """Tick each landmark was explored; the horizon T when it was not (SPEC §7)."""
+        return np.where(self.landmark_explored, self.landmark_time, self.horizon)
+
+    @property
+    def n_explored(self) -> int:
+        """Landmarks explored so far."""
+        return int(np.count_nonzero(self.landmark_explored))
+
+    @property
+    def goodness(self) -> float:
+        """Goodness of the run so far (final once the horizon is reached)."""
+        return goodness(self.exploration_times, self.horizon, explored=self.landmark_explored)
+
+    def state_counts(self) -> np.ndarray:
+        """Number of robots in each state."""
+        return np.bincount(self.state, minlength=len(self.machine.names))

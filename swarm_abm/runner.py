@@ -1,0 +1,120 @@
+"""Running one configuration and recording what came out, seed included.
+
+:class:`RunConfig` is everything that defines a run except the seed;
+:func:`run_one` builds the model, runs it to the horizon and returns a
+:class:`RunRecord` — the configuration, the seed, the package version and
+every metric — which serialises to a flat dict (one row of a results table)
+and to JSON.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swarm_abm import __version__
+from swarm_abm.metrics import time_in_states
+from swarm_abm.model import DEFAULT_HORIZON, SwarmModel
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One simulated configuration (the seed is separate).
+
+    Attributes:
+        arena: built-in arena name or path to an arena file.
+        robots: swarm size.
+        cluster_size: expected cluster size N.
+        boxes: random boxes (None: the arena file's default).
+        ticks: horizon T.
+        join: join rule, "formula" or "always".
+        agent_every: agent-level data every k ticks (0: off).
+
+    """
+
+    arena: str = "side"
+    robots: int = 30
+    cluster_size: int = 3
+    boxes: int | None = 10
+    ticks: int = DEFAULT_HORIZON
+    join: str = "formula"
+    agent_every: int = 0
+
+    def build(self, seed: int) -> SwarmModel:
+        """The model of this configuration for one seed."""
+        return SwarmModel(
+            arena=self.arena, n_robots=self.robots, cluster_size=self.cluster_size,
+            n_boxes=self.boxes, horizon=self.ticks, join=self.join,
+            agent_every=self.agent_every, rng=seed,
+        )  # fmt: skip
+
+
+@dataclass
+class RunRecord:
+    """Everything one run produced, with what is needed to reproduce it."""
+
+    config: RunConfig
+    seed: int
+    version: str
+    exploration_times: list[int]
+    explored: list[bool]
+    goodness: float
+    coverage: float
+    time_in_states: dict[str, float]
+    collisions: int
+    distance_m: float
+    wall_seconds: float
+    landmarks: list[list[float]] = field(default_factory=list)
+    boxes_placed: int = 0
+
+    def row(self) -> dict:
+        """A flat dict: one row of a results table."""
+        row = dict(dataclasses.asdict(self.config))
+        row.update(seed=self.seed, version=self.version, goodness=self.goodness,
+                   coverage=self.coverage, collisions=self.collisions,
+                   distance_m=self.distance_m, wall_seconds=self.wall_seconds,
+                   boxes_placed=self.boxes_placed,
+                   unexplored=int(len(self.explored) - sum(self.explored)))  # fmt: skip
+        for i, t in enumerate(self.exploration_times):
+            row[f"t{i + 1}"] = t
+        for name, share in self.time_in_states.items():
+            row[f"share_{name}"] = share
+        return row
+
+    def to_json(self) -> dict:
+        """The record as JSON-ready data."""
+        out = dataclasses.asdict(self)
+        return out
+
+
+def record(model: SwarmModel, config: RunConfig, wall_seconds: float) -> RunRecord:
+    """The record of a finished model."""
+    return RunRecord(
+        config=config,
+        seed=model.seed,
+        version=__version__,
+        exploration_times=[int(t) for t in model.exploration_times],
+        explored=[bool(e) for e in model.landmark_explored],
+        goodness=float(model.goodness),
+        coverage=float(model.coverage.fraction),
+        time_in_states=time_in_states(model.state_ticks, model.machine.names),
+        collisions=int(model.collisions.sum()),
+        distance_m=float(model.distance.sum()),
+        wall_seconds=float(wall_seconds),
+        landmarks=np.round(model.layout.landmarks, 6).tolist(),
+        boxes_placed=int(model.layout.n_boxes),
+    )
+
+
+def run_one(
+    config: RunConfig, seed: int, progress: Callable[[int], None] | None = None
+) -> tuple[RunRecord, SwarmModel]:
+    """Build and run one configuration; return its record and the finished model."""
+    model = config.build(seed)
+    start = time.perf_counter()
+    model.run(progress)
+    return record(model, config, time.perf_counter() - start), model

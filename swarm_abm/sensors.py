@@ -1,0 +1,222 @@
+"""The robots' sensors (SPEC §4), computed lazily for the robots that read them.
+
+A :class:`Sensors` object belongs to one model. At the start of each tick
+:meth:`Sensors.begin_tick` indexes the bodies in a grid and forgets last tick's
+readings; each reading is then computed on first request, for the requested
+robots only, and cached for the rest of the tick. So a resting robot never
+casts a ray, and the light is read only by robots that are going home.
+
+Range and bearing (RAB) has one-tick delay: :meth:`Sensors.rab` delivers what
+emitters broadcast on the previous tick (:attr:`Sensors.broadcast`, set by
+the model after the controllers ran), received at the current positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from swarm_abm import kernels
+from swarm_abm.geometry import StaticWorld
+from swarm_abm.robot import RobotSpec
+
+#: RAB channel indices (SPEC §4): landmark signal, explored notification, neighbour signal.
+LANDMARK_SIGNAL, EXPLORED_NOTIFICATION, NEIGHBOUR_SIGNAL = 0, 1, 2
+N_CHANNELS = 3
+
+
+@dataclass(frozen=True)
+class Links:
+    """RAB messages received on one channel.
+
+    One entry per (receiver, emitter) link. ``receiver`` is the position in the
+    queried receiver array; ``emitter`` is a body index (robots first, then
+    landmarks); ``range`` is centre to centre (m); ``world_angle`` is the
+    direction from receiver to emitter in the world frame. ``receiver_bodies``
+    are the queried receivers and ``body_heading`` every body's heading, from
+    which :attr:`bearing` is derived on demand.
+    """
+
+    receiver: np.ndarray
+    emitter: np.ndarray
+    range: np.ndarray
+    world_angle: np.ndarray
+    receiver_bodies: np.ndarray
+    body_heading: np.ndarray
+
+    @property
+    def n_receivers(self) -> int:
+        """Number of receivers queried."""
+        return self.receiver_bodies.shape[0]
+
+    @property
+    def bearing(self) -> np.ndarray:
+        """Direction of each emitter in the receiver's frame, in [-π, π) (rad)."""
+        heading = self.body_heading[self.receiver_bodies[self.receiver]]
+        return np.remainder(self.world_angle - heading + np.pi, 2 * np.pi) - np.pi
+
+    def any_within(self, limit: np.ndarray) -> np.ndarray:
+        """Per receiver: whether some message came from within ``limit[receiver]``."""
+        out = np.zeros(self.n_receivers, dtype=bool)
+        out[self.receiver[self.range <= limit[self.receiver]]] = True
+        return out
+
+    def count(self) -> np.ndarray:
+        """Number of messages each receiver got."""
+        return np.bincount(self.receiver, minlength=self.n_receivers)
+
+    def nearest_range(self) -> np.ndarray:
+        """Range of the nearest emitter per receiver (inf when none)."""
+        out = np.full(self.n_receivers, np.inf)
+        np.minimum.at(out, self.receiver, self.range)
+        return out
+
+
+class _Cache:
+    """Per-tick cache of one per-robot reading."""
+
+    def __init__(self, n: int, width: int) -> None:
+        self.values = np.zeros((n, width))
+        self.valid = np.zeros(n, dtype=bool)
+
+    def reset(self) -> None:
+        self.valid[:] = False
+
+    def get(self, idx: np.ndarray, compute) -> np.ndarray:
+        missing = idx[~self.valid[idx]]
+        if missing.size:
+            self.values[missing] = compute(missing)
+            self.valid[missing] = True
+        return self.values[idx]
+
+
+class Sensors:
+    """All sensors of all robots of one model.
+
+    Args:
+        world: compiled static geometry.
+        spec: robot constants.
+        positions: live ``(B, 2)`` body positions, robots first then landmarks.
+        heading: live ``(B,)`` body headings (robots first; landmarks 0).
+        radius: ``(B,)`` body radii.
+        body_height: height of robots and landmarks (for light occlusion).
+        lights: ``(L, 4)`` rows ``x, y, height, intensity``.
+        base: the black floor region (shapely geometry).
+        base_disc: ``(cx, cy, r)`` when the base is a disc (fast path), else None.
+        n_robots: the first ``n_robots`` bodies are robots.
+
+    """
+
+    def __init__(
+        self,
+        world: StaticWorld,
+        spec: RobotSpec,
+        positions: np.ndarray,
+        heading: np.ndarray,
+        radius: np.ndarray,
+        body_height: float,
+        lights: np.ndarray,
+        base,
+        base_disc: tuple[float, float, float] | None,
+        n_robots: int,
+    ) -> None:
+        self.world = world
+        self.spec = spec
+        self.positions = positions
+        self.heading = heading
+        self.radius = radius
+        self.body_height = float(body_height)
+        self.lights = np.ascontiguousarray(lights, dtype=np.float64)
+        self.base = base
+        self.base_disc = base_disc
+        self.n = int(n_robots)
+        self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
+        self._prox_angles = spec.proximity_angles
+        self._light_angles = spec.light_angles
+        self._ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
+        self._prox = _Cache(self.n, spec.proximity_rays)
+        self._light = _Cache(self.n, spec.light_sensors)
+        self._ground = _Cache(self.n, len(spec.ground_points))
+        self._grid: tuple = ()
+        shapely.prepare(base)
+
+    def begin_tick(self) -> None:
+        """Index the bodies at their current positions and forget cached readings."""
+        g = self.world.disc_grid
+        start, items = kernels.build_grid(self.positions, *g.args)
+        self._grid = (start, items, *g.args)
+        self._prox.reset()
+        self._light.reset()
+        self._ground.reset()
+
+    def proximity(self, idx: np.ndarray) -> np.ndarray:
+        """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
+        return self._prox.get(idx, self._compute_proximity)
+
+    def light(self, idx: np.ndarray) -> np.ndarray:
+        """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
+        return self._light.get(idx, self._compute_light)
+
+    def ground(self, idx: np.ndarray) -> np.ndarray:
+        """``(k, 4)`` floor grey levels under the ground sensors (0 black … 1 white)."""
+        return self._ground.get(idx, self._compute_ground)
+
+    def in_base(self, idx: np.ndarray) -> np.ndarray:
+        """Whether each robot is in the base: every ground reading <= the threshold."""
+        return np.all(self.ground(idx) <= self.spec.ground_threshold, axis=1)
+
+    def rab(self, receivers: np.ndarray, channel: int, max_range: float | None = None) -> Links:
+        """Messages with a non-zero value on ``channel`` received by ``receivers``.
+
+        Args:
+            receivers: body indices (robots, or landmarks for the explored notification).
+            channel: one of :data:`LANDMARK_SIGNAL`, :data:`EXPLORED_NOTIFICATION`,
+                :data:`NEIGHBOUR_SIGNAL`.
+            max_range: only links up to this range (m), at most the RAB range. A
+                reader that ignores farther messages passes its own range: this
+                only saves work, it changes no reading.
+
+        """
+        rng = self.spec.rab_range if max_range is None else min(max_range, self.spec.rab_range)
+        emitters = np.flatnonzero(self.broadcast[:, channel])
+        if receivers.size == 0 or emitters.size == 0:
+            empty = np.zeros(0, dtype=np.int64)
+            return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
+        rec, emi, ranges, ang = kernels.line_of_sight_pairs(
+            receivers, emitters, rng, self.positions, self.radius, *self._grid,
+            *self.world.seg_args,
+        )  # fmt: skip
+        return Links(rec, emi, ranges, ang, receivers, self.heading)
+
+    # -- kernels -----------------------------------------------------------------
+
+    def _compute_proximity(self, idx: np.ndarray) -> np.ndarray:
+        s = self.spec
+        return kernels.proximity(
+            idx, self.positions, self.heading, self.radius, self._prox_angles,
+            s.proximity_range, *self._grid, *self.world.seg_args,
+            s.proximity_saturation, s.proximity_numerator, s.proximity_offset,
+        )  # fmt: skip
+
+    def _compute_light(self, idx: np.ndarray) -> np.ndarray:
+        s = self.spec
+        w = self.world
+        return kernels.light(
+            idx, self.positions, self.heading, self.radius, self.body_height,
+            s.light_ring_height, self._light_angles, self.lights, s.light_max_distance,
+            s.light_decay, *self._grid, w.segments, w.segment_height, w.seg_start,
+            w.seg_items, *w.seg_grid.args,
+        )  # fmt: skip
+
+    def _compute_ground(self, idx: np.ndarray) -> np.ndarray:
+        if self.base_disc is not None:
+            return kernels.ground_disc(idx, self.positions, self.heading, self._ground_offsets,
+                                       *self.base_disc)  # fmt: skip
+        h = self.heading[idx]
+        c, s = np.cos(h)[:, None], np.sin(h)[:, None]
+        ox, oy = self._ground_offsets[:, 0], self._ground_offsets[:, 1]
+        px = self.positions[idx, 0][:, None] + c * ox - s * oy
+        py = self.positions[idx, 1][:, None] + s * ox + c * oy
+        return np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)

@@ -1,0 +1,93 @@
+"""The swarm-abm command as a user types it."""
+
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from swarm_abm.cli import main
+
+
+def test_run_prints_times_goodness_seed_and_wall_time(capsys):
+    assert main(["run", "--ticks", "200", "--seed", "11", "--robots", "10", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "seed=11" in out and "goodness" in out and "wall time" in out
+    assert out.count("never (T = 200)") + out.count("tick ") >= 4
+
+
+def test_run_writes_parquet_data_and_a_json_record_with_the_seed(tmp_path, capsys):
+    out = tmp_path / "run.parquet"
+    assert main(["run", "--ticks", "100", "--seed", "5", "--robots", "8", "--quiet",
+                 "--out", str(out), "--agent-every", "50"]) == 0
+    frame = pd.read_parquet(out)
+    assert len(frame) == 101 and (frame["seed"] == 5).all()
+    agents = pd.read_parquet(tmp_path / "run.agents.parquet")
+    assert set(agents["state"]) <= {"resting", "exploring", "returning", "waiting",
+                                    "biased_exploration", "reconnaissance", "unexplored",
+                                    "explored"}
+    record = json.loads((tmp_path / "run.parquet.json").read_text())
+    assert record["seed"] == 5 and record["config"]["robots"] == 8
+    assert len(record["exploration_times"]) == 4
+
+
+def test_run_writes_csv(tmp_path):
+    out = tmp_path / "run.csv"
+    assert main(["run", "--ticks", "20", "--seed", "1", "--robots", "4", "--quiet",
+                 "--out", str(out)]) == 0
+    assert len(pd.read_csv(out)) == 21
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True,
+                          text=True)
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["run", "--arena", "nope"], "unknown built-in arena"),
+        (["run", "--robots", "-3"], "--robots"),
+        (["run", "--boxes", "-1"], "--boxes"),
+        (["run", "--boxes", "400", "--ticks", "5"], "boxes"),
+        (["run", "--robots", "300", "--ticks", "5"], "robots"),
+        (["run", "--out", "results.xlsx"], ".parquet or .csv"),
+        (["run", "--out", "/no/such/folder/r.csv"], "does not exist"),
+        (["run", "--join", "sometimes"], "--join"),
+        (["bench", "--only", "fastest"], "unknown benchmark scenario"),
+    ],
+)
+def test_bad_input_is_one_clear_line_and_exit_2_without_traceback(args, expected):
+    res = cli(*args)
+    assert res.returncode == 2
+    assert expected in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_malformed_arena_file_names_the_file_and_key(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[arena]\nsize = [4.0, 'wide']\n")
+    res = cli("run", "--arena", str(bad), "--ticks", "5")
+    assert res.returncode == 2 and "bad.toml" in res.stderr and "arena.size" in res.stderr
+    assert "Traceback" not in res.stderr
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[arena\n")
+    res = cli("run", "--arena", str(broken), "--ticks", "5")
+    assert res.returncode == 2 and "broken.toml" in res.stderr
+
+
+def test_arenas_lists_the_built_ins(capsys):
+    assert main(["arenas"]) == 0
+    out = capsys.readouterr().out
+    for name in ("side", "cardinal", "corners", "random", "side_6x6", "side_8x8"):
+        assert name in out
+
+
+def test_help_explains_every_run_flag(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    for flag in ("--arena", "--robots", "--cluster-size", "--boxes", "--ticks", "--seed",
+                 "--join", "--out", "--agent-every"):
+        assert flag in out

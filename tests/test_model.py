@@ -1,0 +1,145 @@
+"""The model as users drive it: reproducibility, Mesa integration, data collection."""
+
+import json
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swarm_abm.agents import Landmark, Robot
+from swarm_abm.errors import SwarmConfigError
+from swarm_abm.model import SwarmModel
+
+SNIPPET = """
+import json, sys
+from swarm_abm.model import SwarmModel
+m = SwarmModel(n_robots=30, cluster_size=1, n_boxes=10, horizon=600, join="always", rng=1234)
+m.run()
+print(json.dumps({"t": m.exploration_times.tolist(), "xy": m.positions.round(12).tolist(),
+                  "h": m.heading.round(12).tolist()}))
+"""
+
+
+def fingerprint(m):
+    return {"t": m.exploration_times.tolist(), "xy": m.positions.round(12).tolist(),
+            "h": m.heading.round(12).tolist()}
+
+
+def run(seed, **kw):
+    m = SwarmModel(n_robots=30, cluster_size=1, n_boxes=10, horizon=600, join="always",
+                   rng=seed, **kw)
+    m.run()
+    return m
+
+
+def test_same_seed_gives_identical_runs_in_this_process():
+    a, b = run(1234), run(1234)
+    assert fingerprint(a) == fingerprint(b)
+    assert a.datacollector.get_model_vars_dataframe().equals(
+        b.datacollector.get_model_vars_dataframe())
+
+
+def test_same_seed_gives_identical_runs_in_another_process():
+    out = subprocess.run([sys.executable, "-c", SNIPPET], capture_output=True, text=True,
+                         check=True)
+    assert json.loads(out.stdout) == fingerprint(run(1234))
+
+
+def test_another_seed_gives_another_run():
+    assert fingerprint(run(1)) != fingerprint(run(2))
+
+
+def test_unseeded_model_records_the_seed_it_drew():
+    m = SwarmModel(n_robots=10, horizon=50)
+    again = SwarmModel(n_robots=10, horizon=50, rng=m.seed)
+    m.run()
+    again.run()
+    assert fingerprint(m) == fingerprint(again)
+
+
+def test_each_landmark_is_explored_at_most_once_and_its_time_never_changes():
+    m = SwarmModel(n_robots=40, cluster_size=1, n_boxes=0, join="always", horizon=1500, rng=5)
+    first = np.full(m.n_landmarks, -1)
+    while m.running:
+        m.step()
+        newly = (first < 0) & m.landmark_explored
+        first[newly] = m.steps
+        assert np.array_equal(m.landmark_time[first >= 0], first[first >= 0])
+        assert m.n_explored == int((first >= 0).sum())
+    assert m.n_explored > 0
+    e = m.datacollector.get_model_vars_dataframe()["landmarks_explored"].to_numpy()
+    assert np.all(np.diff(e) >= 0)
+
+
+def test_exploration_times_are_the_horizon_for_unexplored_landmarks():
+    m = SwarmModel(n_robots=5, cluster_size=5, n_boxes=0, horizon=30, rng=0)
+    m.run()
+    assert m.exploration_times.tolist() == [30, 30, 30, 30]
+    assert m.goodness == 0.0
+    assert m.steps == 30 and not m.running
+
+
+def test_robots_and_landmarks_are_mesa_agents_on_the_continuous_space():
+    m = SwarmModel(n_robots=12, n_boxes=0, horizon=20, rng=3)
+    m.run()
+    robots = m.agents_by_type[Robot]
+    assert len(robots) == 12 and len(m.agents_by_type[Landmark]) == 4
+    for r in robots:
+        assert np.array_equal(r.position, m.positions[r.index])
+        assert r.state in m.machine.names
+    near, _ = m.space.get_agents_in_radius(m.positions[0], radius=0.5)
+    assert robots[0] in near
+
+
+def test_model_level_data_every_tick_with_state_counts():
+    m = SwarmModel(n_robots=20, n_boxes=0, horizon=50, rng=3)
+    m.run()
+    df = m.datacollector.get_model_vars_dataframe()
+    assert len(df) == 51  # tick 0 and every tick after
+    states = list(m.machine.names)
+    assert set(["landmarks_explored", "coverage", *states]) <= set(df.columns)
+    assert (df[states].sum(axis=1) == 20).all()
+
+
+def test_agent_level_data_only_every_k_ticks_and_off_by_default():
+    m = SwarmModel(n_robots=8, n_boxes=0, horizon=30, rng=3)
+    m.run()
+    assert m.datacollector.agent_reporters == {}
+    m = SwarmModel(n_robots=8, n_boxes=0, horizon=30, agent_every=10, rng=3)
+    m.run()
+    agents = m.datacollector.get_agent_vars_dataframe()
+    steps = sorted(set(agents.index.get_level_values(0)))
+    assert steps == [0, 10, 20, 30]
+    robots = agents[agents["kind"] == "robot"]
+    assert {"state", "x", "y", "heading"} <= set(agents.columns)
+    assert len(robots) == 8 * 4
+
+
+def test_reporters_are_picklable():
+    m = SwarmModel(n_robots=8, n_boxes=0, horizon=5, agent_every=1, rng=3)
+    pickle.dumps(m.datacollector.model_reporters)
+    pickle.dumps(m.datacollector.agent_reporters)
+
+
+@pytest.mark.parametrize(("kw", "key"), [({"n_robots": 0}, "robots"), ({"n_robots": -3}, "robots"),
+                                          ({"horizon": 0}, "ticks"), ({"n_boxes": -1}, "boxes"),
+                                          ({"cluster_size": 0}, "cluster_size"),
+                                          ({"join": "maybe"}, "join")])
+def test_bad_model_parameters_raise_a_clear_error(kw, key):
+    with pytest.raises(SwarmConfigError) as err:
+        SwarmModel(**kw)
+    assert key in str(err.value)
+
+
+def test_only_the_space_module_imports_mesa_spaces():
+    root = Path(__file__).resolve().parents[1]
+    offenders = []
+    sources = [*(root / "swarm_abm").rglob("*.py"), *(root / "behaviours").rglob("*.py")]
+    for path in sources:
+        text = path.read_text()
+        if ("mesa.space" in text or "continuous_space" in text) and path.name != "space.py":
+            offenders.append(path.name)
+    assert offenders == []

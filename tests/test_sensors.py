@@ -1,0 +1,172 @@
+"""Sensor readings against hand-computed geometry (SPEC §4)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swarm_abm.controller import ControllerParams
+from swarm_abm.sensors import NEIGHBOUR_SIGNAL
+
+R = 0.085
+K, OFF = 0.0100527, 0.000163
+RAY0 = math.radians(7.5)
+
+
+def reading(d):
+    return 1.0 if d < 0.0099 else K / (d + OFF)
+
+
+def read_proximity(m, i=0):
+    m.sensors.begin_tick()
+    return m.sensors.proximity(np.array([i]))[0]
+
+
+def test_proximity_ray_facing_a_wall_reads_the_spec_formula(scene):
+    # ray 0 points along +x; the wall's inner face is at x = 1.85
+    x = 1.85 - R - 0.05
+    m = scene([(x, 0.0, -RAY0, "resting")])
+    r = read_proximity(m)
+    assert r[0] == pytest.approx(reading(0.05), rel=1e-9)
+    d15 = (1.85 - x) / math.cos(math.radians(15)) - R
+    assert r[1] == pytest.approx(reading(d15), rel=1e-9)
+    assert r[23] == pytest.approx(reading(d15), rel=1e-9)
+    assert np.all(r[6:18] == 0.0)  # rays pointing away see nothing
+
+
+def test_proximity_of_another_robot_and_nothing_beyond_ten_centimetres(scene):
+    m = scene([(0.0, 0.0, -RAY0, "resting"), (0.25, 0.0, 0.0, "resting")])
+    assert read_proximity(m)[0] == pytest.approx(reading(0.25 - 2 * R), rel=1e-9)
+    m = scene([(0.0, 0.0, -RAY0, "resting"), (0.28, 0.0, 0.0, "resting")])
+    assert read_proximity(m)[0] == 0.0
+
+
+def test_proximity_saturates_at_one_in_contact(scene):
+    m = scene([(1.85 - R - 0.005, 0.0, -RAY0, "resting")])
+    assert read_proximity(m)[0] == 1.0
+
+
+def test_proximity_sees_landmarks_and_boxes(scene):
+    m = scene([(0.0, 0.0, -RAY0, "resting")], landmarks=[(0.25, 0.0)])
+    assert read_proximity(m)[0] == pytest.approx(reading(0.25 - 2 * R), rel=1e-9)
+    box = {"centre": [0.25, 0.0], "size": [0.2, 0.2]}
+    m = scene([(0.0, 0.0, -RAY0, "resting")], obstacles=[box])
+    assert read_proximity(m)[0] == pytest.approx(reading(0.15 - R), rel=1e-9)
+
+
+def light_value(horizontal, height=0.5, ring=0.06, intensity=1.0):
+    d = math.hypot(horizontal, height - ring) / intensity
+    return math.exp(-2 * d) if d <= 2.5 else 0.0
+
+
+def read_light(m, i=0):
+    m.sensors.begin_tick()
+    return m.sensors.light(np.array([i]))[0]
+
+
+def test_light_sensor_facing_the_light_reads_exp_minus_two_d(scene):
+    # robot 1 m east of the light, sensor 0 pointing west at it
+    m = scene([(1.0, 0.0, math.pi - RAY0, "resting")])
+    r = read_light(m)
+    v = light_value(1.0)
+    assert r[0] == pytest.approx(v, rel=1e-9)
+    assert r[1] == pytest.approx(v * (1 - 2 * math.radians(15) / math.pi), rel=1e-9)
+    assert r[12] == 0.0  # facing away
+
+
+def test_light_reading_never_exceeds_about_0_42_under_the_light(scene):
+    m = scene([(0.0, 0.0, 0.0, "resting")])
+    assert read_light(m).max() <= math.exp(-2 * 0.44) + 1e-12
+
+
+def test_light_out_of_range_reads_zero(scene):
+    m = scene([(1.0, 0.0, math.pi - RAY0, "resting")],
+              lights=[{"position": [0.0, 0.0], "height": 0.5, "intensity": 0.3}])
+    assert np.all(read_light(m) == 0.0)
+
+
+def test_a_box_between_robot_and_light_hides_it(scene):
+    box = {"centre": [0.6, 0.0], "size": [0.2, 0.2]}
+    m = scene([(1.0, 0.0, math.pi - RAY0, "resting")], obstacles=[box])
+    assert np.all(read_light(m) == 0.0)
+
+
+def test_a_robot_hides_the_light_only_when_close_enough_to_cut_the_ray(scene):
+    # the 3-D ray climbs from 0.06 m to 0.5 m; a 0.146 m robot cuts it in the first 19.5 %
+    near = scene([(1.0, 0.0, math.pi - RAY0, "resting"), (0.82, 0.0, 0.0, "resting")])
+    assert np.all(read_light(near) == 0.0)
+    far = scene([(1.0, 0.0, math.pi - RAY0, "resting"), (0.5, 0.0, 0.0, "resting")])
+    assert read_light(far)[0] == pytest.approx(light_value(1.0), rel=1e-9)
+
+
+def test_two_lights_add_up(scene):
+    lights = [{"position": [-1.0, 0.0]}, {"position": [1.0, 0.0]}]
+    m = scene([(0.0, 0.0, -RAY0, "resting")], lights=lights)
+    r = read_light(m)
+    assert r[0] == pytest.approx(light_value(1.0), rel=1e-9)  # only the east light in front
+    assert r[12] == pytest.approx(light_value(1.0), rel=1e-9)  # only the west one behind
+
+
+def in_base(m, i=0):
+    m.sensors.begin_tick()
+    return bool(m.sensors.in_base(np.array([i]))[0])
+
+
+def test_ground_in_base_needs_all_four_points_on_black(scene):
+    reach = math.hypot(0.063, 0.0116)
+    inside = 0.65 - reach - 1e-4
+    assert in_base(scene([(inside, 0.0, 0.3, "resting")]))
+    # half on the edge: heading radial, front points at 0.65 - 0.06 + 0.063 > 0.65
+    assert not in_base(scene([(0.59, 0.0, 0.0, "resting")]))
+    assert not in_base(scene([(0.65, 0.0, 0.0, "resting")]))
+    m = scene([(0.59, 0.0, math.pi / 2, "resting")])  # tangential: all points within 0.65
+    m.sensors.begin_tick()
+    g = m.sensors.ground(np.array([0]))[0]
+    assert g.tolist() == [0.0, 0.0, 0.0, 0.0]
+
+
+def test_rab_is_received_one_tick_after_it_is_sent(scene):
+    # A explores next to a landmark (joins at tick 1); B waits for one neighbour (N = 2)
+    ctl = ControllerParams(cluster_size=2, join="always", p_return=0.0, kappa=1e9)
+    m = scene([(0.0, 1.25, 0.0, "exploring"), (0.3, 1.1, 0.0, "waiting")],
+              landmarks=[(0.0, 1.5)], controller=ctl)
+    m.step()
+    names = [m.machine.names[s] for s in m.state]
+    assert names == ["waiting", "waiting"]  # B did not hear A's signal sent this tick
+    m.step()
+    names = [m.machine.names[s] for s in m.state]
+    assert names == ["reconnaissance", "reconnaissance"]
+
+
+def neighbour_count(m, i=0):
+    m.sensors.begin_tick()
+    return int(m.sensors.rab(np.array([i]), NEIGHBOUR_SIGNAL).count()[0])
+
+
+def test_rab_is_blocked_by_a_box_between_the_centres(scene):
+    open_ = scene([(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting")])
+    assert neighbour_count(open_) == 1
+    box = {"centre": [0.0, 0.0], "size": [0.2, 0.2]}
+    blocked = scene([(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting")], obstacles=[box])
+    assert neighbour_count(blocked) == 0
+
+
+def test_rab_is_blocked_by_a_robot_or_a_landmark_in_between(scene):
+    m = scene([(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting"),
+               (0.0, 0.0, 0.0, "resting")])
+    assert neighbour_count(m) == 0
+    m = scene([(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting")], landmarks=[(0.0, 0.0)])
+    assert neighbour_count(m) == 0
+
+
+def test_rab_range_and_bearing_in_the_receivers_frame(scene):
+    m = scene([(0.0, 0.0, math.pi / 2, "exploring"), (1.0, 0.0, 0.0, "waiting")])
+    m.sensors.begin_tick()
+    links = m.sensors.rab(np.array([0]), NEIGHBOUR_SIGNAL)
+    assert links.range.tolist() == pytest.approx([1.0])
+    assert links.bearing.tolist() == pytest.approx([-math.pi / 2])  # to the right
+
+
+def test_rab_does_not_reach_beyond_three_metres(scene):
+    m = scene([(-1.6, 0.0, 0.0, "exploring"), (1.6, 0.0, 0.0, "waiting")])
+    assert neighbour_count(m) == 0
