@@ -5,7 +5,8 @@ An arena is a TOML file. :func:`load_arena` reads one (a built-in name such as
 :func:`build_layout` draws one concrete :class:`Layout` from it for one run
 (random landmarks, random boxes, robot start poses), using only the generator it
 is given. Built-in arenas live in the package ``swarm_abm.arenas``; list them with
-:func:`list_builtin_arenas`.
+:func:`list_builtin_arenas`. :func:`arena_from_dict` validates the same structure
+given as a mapping (for arenas built in code).
 
 Coordinates are metres. The space is centred at the origin: x in [-w/2, w/2],
 y in [-h/2, h/2]; +y is north.
@@ -76,7 +77,10 @@ allowed.
 Random placement (:func:`build_layout`) draws, in this order, landmarks (random
 layout only), boxes, then robots; an impossible request (too many boxes or
 robots for the room) raises :class:`~swarm_abm.errors.SwarmConfigError` after a
-bounded number of attempts.
+bounded number of attempts. Boxes (uniform position and orientation) stay inside
+the interior and clear of obstacles, landmarks, the start area and each other;
+robot centres are uniform in the start area, discs inside the interior, at least
+1 mm clear of obstacles, landmarks and each other.
 """
 
 from __future__ import annotations
@@ -1189,9 +1193,9 @@ def _place_boxes(
     if np.any(hi < lo):
         hi = lo  # the box cannot fit; every candidate fails the interior test
     inner, outer = 2 * inset, 2 * math.hypot(a, b)  # centre distances: surely / possibly overlap
-    start_c = np.array([spec.start_centre])
-    start_u = np.array([[1.0, 0.0]])
-    start_h = np.array([spec.start_half_size])
+    start_c = np.repeat([spec.start_centre], _BATCH, 0)
+    start_u = np.repeat([[1.0, 0.0]], _BATCH, 0)
+    start_h = np.repeat([spec.start_half_size], _BATCH, 0)
     fixed = STRtree(spec.obstacles) if spec.obstacles else None
     lm_r = spec.landmark_radius
     local = np.array([[-a, -b], [a, -b], [a, b], [-a, b]])
@@ -1213,14 +1217,7 @@ def _place_boxes(
             & (corners[..., 1] <= y1),
             axis=1,
         )
-        ok &= ~_rects_overlap(
-            c,
-            u,
-            half,
-            np.repeat(start_c, _BATCH, 0),
-            np.repeat(start_u, _BATCH, 0),
-            np.repeat(start_h, _BATCH, 0),
-        )
+        ok &= ~_rects_overlap(c, u, half, start_c, start_u, start_h)
         if len(landmarks):
             # landmark centres in each box's frame, then distance to the rectangle
             rel = landmarks[None, :, :] - c[:, None, :]

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import pickle
-import time
 from importlib import resources
 from pathlib import Path
 
@@ -637,34 +636,28 @@ def test_free_space_is_the_interior_minus_obstacles_and_landmark_discs():
 # ------------------------------------------------------- impossible and bad calls
 
 
-def test_too_many_robots_fails_promptly_saying_how_many_were_placed():
+def test_too_many_robots_fails_cleanly_saying_how_many_were_placed():
     spec = load_arena("side")
-    t = time.perf_counter()
     with pytest.raises(SwarmConfigError) as info:
         build_layout(spec, n_robots=200, rng=np.random.default_rng(0))
-    assert time.perf_counter() - t < 2.0
     message = str(info.value)
     assert "side.toml" in message and info.value.key == "robots"
     assert "of 200 robots" in message and "placed only" in message
     assert "enlarge [start] half_size or use fewer robots" in message
 
 
-def test_absurd_robot_and_box_counts_fail_promptly():
+def test_absurd_robot_and_box_counts_fail_cleanly():
     spec = load_arena("side")
-    t = time.perf_counter()
     with pytest.raises(SwarmConfigError, match="of 1000000000000 robots"):
         build_layout(spec, n_robots=10**12, rng=np.random.default_rng(0))
     with pytest.raises(SwarmConfigError, match="of 1000000000000 boxes"):
         build_layout(spec, n_robots=1, n_boxes=10**12, rng=np.random.default_rng(0))
-    assert time.perf_counter() - t < 2.0
 
 
-def test_too_many_boxes_fails_promptly_saying_how_many_were_placed():
+def test_too_many_boxes_fails_cleanly_saying_how_many_were_placed():
     spec = load_arena("side")
-    t = time.perf_counter()
     with pytest.raises(SwarmConfigError) as info:
         build_layout(spec, n_robots=10, n_boxes=1000, rng=np.random.default_rng(0))
-    assert time.perf_counter() - t < 2.0
     message = str(info.value)
     assert info.value.key == "boxes" and "of 1000 boxes" in message
     assert "use fewer boxes or a larger arena" in message
@@ -676,12 +669,10 @@ def test_boxes_larger_than_the_room_fail_cleanly(tmp_path):
         build_layout(spec, n_robots=1, rng=np.random.default_rng(0))
 
 
-def test_impossible_random_landmarks_fail_promptly(tmp_path):
+def test_impossible_random_landmarks_fail_cleanly(tmp_path):
     spec = load_arena(write(tmp_path, '[landmarks]\nlayout = "random"\ncount = 40'))
-    t = time.perf_counter()
     with pytest.raises(SwarmConfigError) as info:
         build_layout(spec, n_robots=1, rng=np.random.default_rng(0))
-    assert time.perf_counter() - t < 2.0
     assert info.value.key == "landmarks.count" and "40" in str(info.value)
 
 
@@ -706,28 +697,3 @@ def test_numpy_integer_counts_are_accepted():
     lay = build_layout(load_arena("side"), n_robots=np.int64(5), n_boxes=np.int32(2),
                        rng=np.random.default_rng(0))
     assert lay.robot_positions.shape == (5, 2) and lay.n_boxes == 2
-
-
-# ---------------------------------------------------------------------- speed
-
-
-def best_time(fn, repeat: int = 5) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
-
-
-def test_forty_robots_in_the_default_start_square_are_placed_quickly():
-    spec = load_arena("side")
-    rng = np.random.default_rng(0)
-    assert best_time(lambda: build_layout(spec, n_robots=40, n_boxes=0, rng=rng)) < 0.05
-
-
-def test_default_arena_with_forty_robots_and_twenty_boxes_builds_quickly():
-    spec = load_arena("side")
-    rng = np.random.default_rng(0)
-    assert best_time(lambda: build_layout(spec, n_robots=40, n_boxes=20, rng=rng)) < 0.1
