@@ -15,6 +15,7 @@ class TangentialAvoidance(Behaviour):
     multiplied by ``gain`` is the force.
     """
 
+    kind = "avoidance"
     name = "tangential_avoidance"
     params = {"gain": Param(5.0, 0.0, None, "multiplier of the averaged field")}
 
@@ -35,6 +36,7 @@ class WallField(Behaviour):
     walls (the study's suggested extension).
     """
 
+    kind = "avoidance"
     name = "wall_field"
     params = {"gain": Param(5.0, 0.0, None, "multiplier of the averaged field")}
 

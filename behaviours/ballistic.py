@@ -16,6 +16,7 @@ class Ballistic(Behaviour):
     mapping mostly spins the robot in place until the way is clear.
     """
 
+    kind = "walk"
     name = "ballistic"
     params = {
         "speed": Param(0.10, 0.0, 0.15, "force length, m/s (the cruise speed)", low_open=True),

@@ -15,6 +15,7 @@ class Phototaxis(Behaviour):
     instead of stopping for good.
     """
 
+    kind = "taxis"
     name = "phototaxis"
     params = {}
 

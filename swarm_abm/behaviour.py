@@ -35,6 +35,7 @@ class RobotView:
         idx: robot row indices.
         rng: the model's ``numpy.random.Generator``.
         spec: the robot constants.
+        dt: the length of a tick (s).
 
     """
 
@@ -43,6 +44,7 @@ class RobotView:
         self.idx = idx
         self.rng: np.random.Generator = model.rng
         self.spec: RobotSpec = model.robot
+        self.dt: float = model.dt
 
     @property
     def size(self) -> int:
@@ -94,6 +96,10 @@ class RobotView:
         return self.model.sensors.rab(self.idx, channel, max_range)
 
 
+#: Allowed values of :attr:`Behaviour.kind`.
+KINDS = ("walk", "avoidance", "taxis", "other")
+
+
 @dataclass(frozen=True)
 class Param:
     """A behaviour parameter: its default, allowed range and meaning."""
@@ -125,12 +131,20 @@ class Param:
 class Behaviour:
     """Base class of behaviours (motor-schema plugins).
 
-    Subclasses set ``name`` and ``params`` and implement :meth:`forces`. A
-    behaviour with per-robot memory allocates it in :meth:`bind` and clears it
-    in :meth:`reset`, which the model calls for robots entering the state.
+    Subclasses set ``name``, ``kind`` and ``params`` and implement
+    :meth:`forces`. A behaviour with per-robot memory allocates it in
+    :meth:`bind` and clears it in :meth:`reset`, which the model calls for
+    robots entering the state.
+
+    Attributes:
+        name: the registry name.
+        kind: what the behaviour is for: one of :data:`KINDS`. ``--walk``
+            replaces the behaviours of kind "walk" in the exploring states.
+        params: declared parameters with defaults and allowed ranges.
     """
 
     name: ClassVar[str] = ""
+    kind: ClassVar[str] = "other"
     params: ClassVar[dict[str, Param]] = {}
 
     def __init__(self, **values: Any) -> None:

@@ -63,7 +63,11 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
                    help="horizon in ticks of 0.1 s (default: 3000)")
     p.add_argument("--join", choices=JOIN_RULES, default="formula",
                    help="join rule: 'formula' (P2 of the SPEC, default) or 'always' "
-                        "(the study's own code: join at once, fixed 0.30 m)")  # fmt: skip
+                        "(the study's own code: join at once, fixed 0.30 m)")
+    p.add_argument("--controller", default=None, metavar="FILE",
+                   help="controller file (TOML): behaviours, weights and parameters of each "
+                        "state's motor schema (default: the study's, see 'swarm-abm plugins')")
+
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -81,6 +85,9 @@ def _build_parser() -> argparse.ArgumentParser:
                          epilog=EPILOG_RUN,
                          formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     _add_run_arguments(run)
+    run.add_argument("--walk", default=None, metavar="NAME[:k=v,...]",
+                     help="exploration walk of the exploring and biased-exploration states, "
+                          "e.g. levy or levy:alpha=1.2,step_scale=0.3 (default: ballistic)")
     run.add_argument("--seed", type=_non_negative, default=None,
                      help="seed of the run (default: a fresh one, printed)")
     run.add_argument("--agent-every", type=_non_negative, default=0, metavar="K",
@@ -106,6 +113,52 @@ def _build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("arenas", help="list the built-in arenas",
                    description="List the built-in arena files.")
+
+    compare = sub.add_parser(
+        "compare", help="compare exploration walks on paired seeds",
+        description="Run every walk on the same seeds (hence the same arenas, boxes and "
+                    "start poses) over a grid of configurations, on all cores. Prints per "
+                    "walk the mean and median goodness with 95%% bootstrap intervals, the "
+                    "mean exploration time of each landmark, the landmarks never explored "
+                    "and the coverage, and a paired Wilcoxon signed-rank test for each pair "
+                    "of walks; writes the per-run results and a figure of mean E(t).",
+        epilog="example:\n  swarm-abm compare --walk levy ballistic\n"
+               "  swarm-abm compare --walk ballistic levy:alpha=1.2 brownian --robots 20 40 "
+               "--seeds 10",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    compare.add_argument("--walk", nargs="+", required=True, metavar="NAME[:k=v,...]",
+                         help="two or more walks (see 'swarm-abm plugins')")
+    compare.add_argument("--arena", nargs="+", default=["side"], metavar="NAME|FILE",
+                         help="arenas / landmark layouts (default: side)")
+    compare.add_argument("--robots", nargs="+", type=_positive, default=[30], metavar="N",
+                         help="swarm sizes (default: 30)")
+    compare.add_argument("--cluster-size", nargs="+", type=_positive, default=[3], metavar="N",
+                         help="cluster sizes (default: 3)")
+    compare.add_argument("--boxes", nargs="+", type=_non_negative, default=[10], metavar="N",
+                         help="box counts (default: 10)")
+    compare.add_argument("--seeds", type=_positive, default=20, metavar="N",
+                         help="paired seeds per grid cell (default: 20)")
+    compare.add_argument("--root-seed", type=_non_negative, default=None, metavar="S",
+                         help="root of all seeds (default: a fresh one, printed and saved)")
+    compare.add_argument("--ticks", type=_positive, default=3000, metavar="T",
+                         help="horizon in ticks (default: 3000)")
+    compare.add_argument("--join", choices=("formula", "always"), default="formula",
+                         help="join rule (default: formula)")
+    compare.add_argument("--controller", default=None, metavar="FILE",
+                         help="controller file whose walk is replaced (default: the study's)")
+    compare.add_argument("--jobs", type=_positive, default=None, metavar="N",
+                         help="worker processes (default: all cores)")
+    compare.add_argument("--out-dir", type=Path, default=Path("compare-results"), metavar="DIR",
+                         help="where results.csv, summary.csv, tests.csv, et.png and "
+                              "compare.json go (default: ./compare-results)")
+    compare.add_argument("--format", choices=("csv", "parquet"), default="csv",
+                         help="per-run results file format (default: csv)")
+
+    sub.add_parser("plugins", help="list every behaviour and where it comes from",
+                   description="List the registered behaviours: name, kind, parameters with "
+                               "defaults and allowed ranges, and the package or module that "
+                               "provides each; plugins that failed to load are reported.")
     return parser
 
 
@@ -144,8 +197,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_out(args.out)
     seed = args.seed if args.seed is not None else int(np.random.SeedSequence().entropy % 2**32)
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
-                       boxes=args.boxes, ticks=args.ticks, join=args.join,
-                       agent_every=args.agent_every)  # fmt: skip
+                       boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
+                       controller=args.controller, agent_every=args.agent_every)  # fmt: skip
     model = config.build(seed)
     bar, progress = _progress(config.ticks, args.quiet)
     import time
@@ -161,6 +214,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"swarm-abm {__version__}  arena={model.layout.spec.name}  robots={config.robots}  "
           f"cluster size={config.cluster_size}  boxes={model.layout.n_boxes}  "
           f"ticks={config.ticks}  join={config.join}  seed={seed}")  # fmt: skip
+    if config.walk:
+        print(f"walk       {config.walk}")
     print("landmark   position          explored at")
     for i, (t, done) in enumerate(zip(rec.exploration_times, rec.explored, strict=True)):
         x, y = names[i]
@@ -220,7 +275,91 @@ def _cmd_arenas(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"run": _cmd_run, "bench": _cmd_bench, "arenas": _cmd_arenas}
+def _cmd_plugins(args: argparse.Namespace) -> int:
+    import warnings
+
+    from swarm_abm import registry
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", registry.PluginWarning)
+        specs = registry.available()
+        failures = registry.REGISTRY.failures
+    for spec in specs:
+        print(f"{spec.name}  [{spec.kind}]  from {spec.origin} ({spec.via})")
+        if spec.summary:
+            print(f"    {spec.summary}")
+        for key, p in spec.params.items():
+            doc = f"  {p.doc}" if p.doc else ""
+            print(f"    {key} = {p.default:g}  in {p.allowed()}{doc}")
+    for message in failures:
+        print(f"swarm-abm: warning: {message}", file=sys.stderr)
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from swarm_abm import compare as cmp
+    from swarm_abm.arena import load_arena
+    from swarm_abm.composition import load_composition, parse_walk
+    from swarm_abm.runner import RunConfig
+    from swarm_abm.sweep import run_jobs
+
+    walks = [parse_walk(w).label() for w in args.walk]
+    if len(walks) < 2:
+        raise SwarmConfigError("compare needs at least two walks", key="--walk", value=args.walk,
+                               allowed="two or more walk names, e.g. --walk levy ballistic")
+    if len(set(walks)) < len(walks):
+        raise SwarmConfigError("the same walk is given twice", key="--walk", value=args.walk,
+                               allowed="distinct walks")  # fmt: skip
+    composition = load_composition(args.controller)
+    for w in args.walk:
+        composition.with_walk(parse_walk(w))
+    cells = [cmp.Cell(str(a), r, n, b) for a in args.arena for r in args.robots
+             for n in args.cluster_size for b in args.boxes]  # fmt: skip
+    base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller)
+    for cell in cells:  # every layout must be placeable before anything runs
+        load_arena(cell.arena)
+        RunConfig(**{**base.__dict__, "arena": cell.arena, "robots": cell.robots,
+                     "cluster_size": cell.cluster_size, "boxes": cell.boxes}).build(0)
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    root = args.root_seed if args.root_seed is not None else int(
+        np.random.SeedSequence().entropy % 2**32)
+    jobs = cmp.make_jobs(walks, cells, args.seeds, root, base)
+    print(f"swarm-abm compare: {len(walks)} walks x {len(cells)} cell(s) x {args.seeds} seeds "
+          f"= {len(jobs)} runs, root seed {root}", file=sys.stderr, flush=True)
+    result = run_jobs(jobs, args.jobs)
+    frame = cmp.results_frame(result, root)
+    results_path = args.out_dir / f"results.{args.format}"
+    if not frame.empty:
+        frame.to_csv(results_path, index=False) if args.format == "csv" else frame.to_parquet(
+            results_path, index=False)
+    if not result.complete:
+        print(f"swarm-abm: error: stopped after {len(result.records)} of {len(jobs)} runs "
+              f"({result.error}); the finished runs are in {results_path}", file=sys.stderr)
+        return 130 if result.error == "interrupted" else 1
+    rng = np.random.default_rng(root)
+    summary = cmp.summary_table(frame, rng)
+    tests = cmp.paired_tests(frame)
+    summary.to_csv(args.out_dir / "summary.csv", index=False)
+    tests.to_csv(args.out_dir / "tests.csv", index=False)
+    cmp.plot_curves(frame, cells, args.out_dir / "et.png")
+    (args.out_dir / "compare.json").write_text(json.dumps({
+        "version": __version__, "root_seed": root, "walks": walks, "seeds": args.seeds,
+        "ticks": args.ticks, "join": args.join, "controller": args.controller,
+        "cells": [c.__dict__ for c in cells],
+        "summary": summary.to_dict(orient="records"), "tests": tests.to_dict(orient="records"),
+    }, indent=2, default=float))  # fmt: skip
+    print(f"swarm-abm {__version__} compare  root seed {root}  ticks {args.ticks}  "
+          f"join {args.join}")
+    print(cmp.format_summary(summary, tests, cells))
+    print(f"\nwrote {results_path}, summary.csv, tests.csv, et.png, compare.json in "
+          f"{args.out_dir}")
+    return 0
+
+
+COMMANDS = {"run": _cmd_run, "bench": _cmd_bench, "arenas": _cmd_arenas,
+            "compare": _cmd_compare, "plugins": _cmd_plugins}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

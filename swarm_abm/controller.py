@@ -205,20 +205,3 @@ def study_controller(
         g.add_edge(u, v, rule=rule, order=order)
     return g
 
-
-def default_schemas() -> dict[str, MotorSchema]:
-    """The study's motor schemas (SPEC §6).
-
-    Exploring and biased exploration: the ballistic walk. Returning:
-    (phototaxis + tangential avoidance) / 2 × 10 cm/s. Each state gets its own
-    behaviour instances, so per-robot memory is never shared between states.
-    """
-    from swarm_abm.behaviours.avoidance import TangentialAvoidance
-    from swarm_abm.behaviours.ballistic import Ballistic
-    from swarm_abm.behaviours.phototaxis import Phototaxis
-
-    return {
-        EXPLORING: MotorSchema([(Ballistic(), 1.0)]),
-        BIASED: MotorSchema([(Ballistic(), 1.0)]),
-        RETURNING: MotorSchema([(Phototaxis(), 0.5), (TangentialAvoidance(), 0.5)], gain=0.10),
-    }

@@ -22,8 +22,9 @@ import numpy as np
 from swarm_abm import kernels
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
-from swarm_abm.behaviour import MotorSchema, RobotView
-from swarm_abm.controller import ControllerParams, default_schemas, study_controller
+from swarm_abm.behaviour import RobotView
+from swarm_abm.composition import Composition, load_composition, parse_walk
+from swarm_abm.controller import ControllerParams, study_controller
 from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.geometry import compile_world
@@ -55,8 +56,13 @@ class SwarmModel(mesa.Model):
         n_boxes: random boxes; None takes the arena file's default.
         horizon: T, the number of ticks of a run.
         join: "formula" or "always" (overrides ``controller``).
-        controller: all state-machine numbers; SPEC defaults when None.
-        schemas: motor schema per moving state; the study's when None.
+        controller: all state-machine numbers; when None, the composition's
+            ``[parameters]`` over the SPEC defaults.
+        composition: motor schemas per state: a
+            :class:`~swarm_abm.composition.Composition` or a controller file;
+            the study's (SPEC §6) when None.
+        walk: exploration walk replacing the composition's,
+            ``NAME[:param=value,...]`` (as ``--walk``).
         robot: robot constants; SPEC defaults when None.
         agent_every: collect agent-level data every k ticks (0: never).
         rng: seed (int) of the model's generator; a fresh one (recorded in
@@ -83,7 +89,8 @@ class SwarmModel(mesa.Model):
         horizon: int = DEFAULT_HORIZON,
         join: str | None = None,
         controller: ControllerParams | None = None,
-        schemas: dict[str, MotorSchema | None] | None = None,
+        composition: Composition | str | os.PathLike | None = None,
+        walk: str | None = None,
         robot: RobotSpec | None = None,
         agent_every: int = 0,
         rng: int | None = None,
@@ -92,12 +99,19 @@ class SwarmModel(mesa.Model):
             rng = int(np.random.SeedSequence().entropy % (2**63))
         self.seed = _whole(rng, "seed", 0)
         super().__init__(rng=self.seed)
+        self.dt = TICK_SECONDS
         self.horizon = _whole(horizon, "ticks", 1)
         self.agent_every = _whole(agent_every, "agent_every", 0)
         n_robots = _whole(n_robots, "robots", 1)
+        if not isinstance(composition, Composition):
+            composition = load_composition(composition)
+        if walk is not None:
+            composition = composition.with_walk(parse_walk(walk))
+        self.composition = composition
         overrides = {k: v for k, v in (("cluster_size", cluster_size), ("join", join))
                      if v is not None}  # fmt: skip
-        self.params = dataclasses.replace(controller or ControllerParams(), **overrides)
+        base = controller if controller is not None else composition.controller_params()
+        self.params = dataclasses.replace(base, **overrides)
         self.robot = robot or RobotSpec()
         spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
         self.layout = build_layout(spec, n_robots=n_robots, n_boxes=n_boxes, rng=self.rng,
@@ -133,7 +147,7 @@ class SwarmModel(mesa.Model):
                                self.robot.height, lights, self.layout.base, base_disc,
                                n_robots)  # fmt: skip
 
-        graph = study_controller(self.params, default_schemas() if schemas is None else schemas)
+        graph = study_controller(self.params, composition.build())
         self.machine = StateMachine(graph, initial="resting")
         for schema in self.machine.schemas:
             if schema is not None:
@@ -155,6 +169,7 @@ class SwarmModel(mesa.Model):
         self._v = np.zeros(n_robots)
         self._omega = np.zeros(n_robots)
         self._broadcast()
+        self.sensors.begin_tick()  # readings are valid before the first step too
         self.counts = self.state_counts().tolist()
         self.datacollector = make_datacollector(self)
         self.datacollector.collect(self)
@@ -214,7 +229,7 @@ class SwarmModel(mesa.Model):
         before = self.positions.copy()
         w = self.world
         contact = kernels.move_and_collide(
-            self.bodies, self.heading, v, omega, TICK_SECONDS, moving, self.radius, 4, 5e-4,
+            self.bodies, self.heading, v, omega, self.dt, moving, self.radius, 4, 5e-4,
             *w.disc_grid.args, *w.seg_args,
         )  # fmt: skip
         self.collisions += contact
@@ -262,6 +277,7 @@ class SwarmModel(mesa.Model):
             self.t_in_state[:] = 0
             self.counts = self.state_counts().tolist()
         self._broadcast()
+        self.sensors.begin_tick()
 
     # -- results ------------------------------------------------------------------
 

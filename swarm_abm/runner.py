@@ -32,6 +32,8 @@ class RunConfig:
         boxes: random boxes (None: the arena file's default).
         ticks: horizon T.
         join: join rule, "formula" or "always".
+        walk: exploration walk ``NAME[:param=value,...]`` (None: the controller's).
+        controller: controller file (None: the built-in study composition).
         agent_every: agent-level data every k ticks (0: off).
 
     """
@@ -42,14 +44,16 @@ class RunConfig:
     boxes: int | None = 10
     ticks: int = DEFAULT_HORIZON
     join: str = "formula"
+    walk: str | None = None
+    controller: str | None = None
     agent_every: int = 0
 
     def build(self, seed: int) -> SwarmModel:
         """The model of this configuration for one seed."""
         return SwarmModel(
             arena=self.arena, n_robots=self.robots, cluster_size=self.cluster_size,
-            n_boxes=self.boxes, horizon=self.ticks, join=self.join,
-            agent_every=self.agent_every, rng=seed,
+            n_boxes=self.boxes, horizon=self.ticks, join=self.join, walk=self.walk,
+            composition=self.controller, agent_every=self.agent_every, rng=seed,
         )  # fmt: skip
 
 

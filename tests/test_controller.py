@@ -164,9 +164,10 @@ def test_returning_robot_in_the_base_rests(scene):
 
 
 def test_every_state_machine_edge_is_covered_by_a_test():
-    from swarm_abm.controller import default_schemas, study_controller
+    from swarm_abm.composition import load_composition
+    from swarm_abm.controller import study_controller
 
-    g = study_controller(ControllerParams(), default_schemas())
+    g = study_controller(ControllerParams(), load_composition().build())
     edges = {(u, v) for u, v in g.edges}
     assert edges == {
         ("resting", "exploring"), ("exploring", "waiting"), ("exploring", "returning"),

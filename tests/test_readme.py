@@ -21,3 +21,19 @@ def test_ci_runs_the_readme_test_command_verbatim():
     ci = (ROOT / ".ci" / "run").read_text()
     command = re.search(r"^TEST_COMMAND='(.*)'$", ci, flags=re.M).group(1)
     assert command == first_blocks(2)[1]
+
+
+def test_python_examples_in_the_readme_run():
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)\n```", text, flags=re.S)
+    assert blocks
+    from swarm_abm import registry
+
+    shorter = {"n_robots=40": "n_robots=10", "rng=42,": "rng=42, horizon=100,"}
+    try:
+        for block in blocks:
+            for long, short in shorter.items():  # same code, a shorter run
+                block = block.replace(long, short)
+            exec(compile(block, "README.md", "exec"), {})
+    finally:
+        registry.REGISTRY.unregister("outward_spiral")

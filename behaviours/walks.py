@@ -1,0 +1,224 @@
+"""The random-walk family: Brownian, Lévy, correlated and Lévy-correlated walks (SPEC §6).
+
+A walk is a sequence of straight steps. Each robot remembers, in arrays of
+size ``n_robots`` allocated by :meth:`StableWalk.bind`:
+
+* ``remaining`` — how much of its current step is left (m);
+* ``target`` — the heading of its current step (world frame, rad).
+
+Every tick, for the robots in the view:
+
+1. **New steps.** A robot whose step is used up (``remaining <= 0``, which
+   includes a robot that has just entered the state: :meth:`StableWalk.reset`
+   zeroes its memory) draws a turning angle from the wrapped Cauchy
+   distribution with concentration ρ (:func:`~swarm_abm.sampling.wrapped_cauchy`)
+   relative to its current heading — that is its new target — and a step length
+   ``|S_α| · step_scale`` (:func:`~swarm_abm.sampling.stable_step_lengths`),
+   clipped to :data:`MAX_STEP` so heavy tails never give inf or nan.
+2. **Obstacles.** A robot near an obstacle (``view.near_obstacle``) whose
+   target points into the obstacle's half-plane (within π/2 of the direction of
+   its strongest proximity reading), or that needs a new step anyway, aborts its
+   step: its new target is its heading + the angle of that reading + π +
+   ``U(−π/2, π/2)`` — away from the obstacle with a random spread — and it draws
+   a fresh step length. A robot near an obstacle whose target already points
+   away keeps its step, so it is not re-aimed every tick while it turns or
+   pulls away (aborting on every near tick would leave it spinning in place).
+3. **Motion.** While ``|wrap(target − heading)| > 0.05`` rad the robot turns in
+   place: the force has the (vanishing) length :data:`TURN_LENGTH` and the
+   angle ``clip(wrap(target − heading) / dt, −π, π)``, which the wheel
+   mapping ``v_l = ℓ − (L/2)θ, v_r = ℓ + (L/2)θ`` makes a pure rotation that
+   closes the gap in one tick unless the wheel limit clamps it. (A force of
+   length exactly 0 would lose its angle, since forces are Cartesian vectors.)
+   Otherwise the robot goes straight — force ``(speed, angle 0)`` — and
+   ``remaining`` shrinks by ``speed · dt`` (dt: the tick, 0.1 s).
+
+Random draws come only from ``view.rng``, vectorised over the robots that need
+them, always in the same order (obstacle spreads, wrapped-Cauchy turns, step
+lengths), so a generator state gives the same forces.
+
+The classes differ only in which of α (step-length exponent) and ρ (turn
+concentration) they fix and which they expose as parameters:
+
+========================  =====================  ==========  ==========
+class                     name                   α           ρ
+========================  =====================  ==========  ==========
+:class:`BrownianWalk`     ``"brownian"``         2 (fixed)   0 (fixed)
+:class:`LevyWalk`         ``"levy"``             1.5, (0, 2] 0 (fixed)
+:class:`CorrelatedWalk`   ``"correlated"``       2 (fixed)   0.5, [0, 1)
+:class:`StableWalk`       ``"levy_correlated"``  1.5, (0, 2] 0.5, [0, 1)
+========================  =====================  ==========  ==========
+
+A fixed value is not a parameter: passing it (``LevyWalk(rho=0.3)``) is the
+unknown-parameter error, which lists the parameters the walk has.
+:data:`LevyCorrelatedWalk` is another name for :class:`StableWalk`.
+All walks take ``step_scale`` (m, default 0.25, > 0) and ``speed``
+(m/s, default 0.10, (0, 0.15]).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.sampling import stable_step_lengths, wrapped_cauchy
+
+__all__ = [
+    "MAX_STEP",
+    "TURN_LENGTH",
+    "BrownianWalk",
+    "CorrelatedWalk",
+    "LevyCorrelatedWalk",
+    "LevyWalk",
+    "StableWalk",
+]
+
+#: Longest step a robot draws (m); heavy tails beyond it are clipped.
+MAX_STEP = 1e3
+#: A robot within this angle of its target goes straight (rad).
+ALIGNED = 0.05
+#: Force length of a turn in place (m/s): negligible, but keeps the angle.
+TURN_LENGTH = 1e-9
+
+_SPEED = Param(0.10, 0.0, 0.15, "straight-line speed, m/s", low_open=True)
+_STEP_SCALE = Param(0.25, 0.0, None, "scale of the step lengths, m", low_open=True)
+_ALPHA = Param(1.5, 0.0, 2.0, "stability index of the step lengths (2: Brownian)", low_open=True)
+_RHO = Param(0.5, 0.0, 1.0, "concentration of the turning angles (0: uniform)", high_open=True)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles normalised to [-π, π)."""
+    return np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi
+
+
+class StableWalk(Behaviour):
+    """Lévy-modulated correlated random walk: α-stable steps, wrapped-Cauchy turns.
+
+    The general member of the family (see the module docstring for the
+    mechanics); the other walks fix α and/or ρ.
+
+    Attributes:
+        alpha: the step-length stability index in use.
+        rho: the turning-angle concentration in use.
+        remaining: ``(n_robots,)`` step length left per robot (m), after :meth:`bind`.
+        target: ``(n_robots,)`` target heading per robot (rad), after :meth:`bind`.
+
+    """
+
+    kind = "walk"
+    name = "levy_correlated"
+    params: ClassVar[dict[str, Param]] = {
+        "alpha": _ALPHA,
+        "rho": _RHO,
+        "step_scale": _STEP_SCALE,
+        "speed": _SPEED,
+    }
+    #: Values of α and ρ that are not parameters of the class.
+    fixed: ClassVar[dict[str, float]] = {}
+
+    def __init__(self, **values: Any) -> None:
+        super().__init__(**values)
+        self.alpha = self.values.get("alpha", self.fixed.get("alpha"))
+        self.rho = self.values.get("rho", self.fixed.get("rho"))
+        self.remaining: np.ndarray | None = None
+        self.target: np.ndarray | None = None
+
+    def bind(self, n_robots: int) -> None:
+        """Allocate step memory for ``n_robots`` robots (every step used up)."""
+        self.remaining = np.zeros(n_robots)
+        self.target = np.zeros(n_robots)
+
+    def reset(self, idx: np.ndarray) -> None:
+        """Robots ``idx`` start a fresh step on their next tick."""
+        self.remaining[idx] = 0.0
+
+    def _steps(self, view: RobotView, count: int) -> np.ndarray:
+        steps = stable_step_lengths(view.rng, self.alpha, count, self.values["step_scale"])
+        return np.minimum(np.nan_to_num(steps, nan=MAX_STEP, posinf=MAX_STEP), MAX_STEP)
+
+    def forces(self, view: RobotView) -> np.ndarray:
+        """Turn in place towards the step's heading, then go straight (module docstring)."""
+        if self.remaining is None:
+            raise RuntimeError(f"behaviour {self.name!r} is not bound: call bind(n_robots) first")
+        idx = view.idx
+        heading = view.heading
+        remaining = self.remaining[idx]
+        target = self.target[idx]
+        new_step = remaining <= 0.0
+
+        near = view.near_obstacle
+        if near.any():
+            proximity = view.proximity[near]
+            obstacle = view.spec.proximity_angles[np.argmax(proximity, axis=1)]
+            into = np.abs(_wrap(target[near] - heading[near] - obstacle)) < 0.5 * np.pi
+            away = near.copy()
+            away[near] = into | new_step[near]
+            obstacle = obstacle[away[near]]
+        else:
+            away = near
+            obstacle = np.empty(0)
+        turn = new_step & ~away
+        n_away = int(np.count_nonzero(away))
+        n_turn = int(np.count_nonzero(turn))
+
+        rng = view.rng
+        if n_away:
+            spread = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, n_away)
+            target[away] = heading[away] + obstacle + np.pi + spread
+        if n_turn:
+            target[turn] = heading[turn] + wrapped_cauchy(rng, self.rho, n_turn)
+        fresh = away | turn
+        if n_away or n_turn:
+            remaining[fresh] = self._steps(view, n_away + n_turn)
+            target[fresh] = _wrap(target[fresh])
+
+        dt = view.dt
+        speed = self.values["speed"]
+        error = _wrap(target - heading)
+        straight = np.abs(error) <= ALIGNED
+        remaining[straight] -= speed * dt
+        self.remaining[idx] = remaining
+        self.target[idx] = target
+
+        angle = np.clip(error / dt, -np.pi, np.pi)
+        out = np.empty((view.size, 2))
+        out[:, 0] = np.where(straight, speed, TURN_LENGTH * np.cos(angle))
+        out[:, 1] = np.where(straight, 0.0, TURN_LENGTH * np.sin(angle))
+        return out
+
+
+#: The Lévy-modulated correlated walk under its registry name's spelling.
+LevyCorrelatedWalk = StableWalk
+
+
+class BrownianWalk(StableWalk):
+    """Brownian walk: α = 2 (half-normal steps) and ρ = 0 (uniform turns), both fixed."""
+
+    name = "brownian"
+    params: ClassVar[dict[str, Param]] = {"step_scale": _STEP_SCALE, "speed": _SPEED}
+    fixed: ClassVar[dict[str, float]] = {"alpha": 2.0, "rho": 0.0}
+
+
+class LevyWalk(StableWalk):
+    """Lévy walk: heavy-tailed steps (α default 1.5 in (0, 2]) and uniform turns (ρ = 0, fixed)."""
+
+    name = "levy"
+    params: ClassVar[dict[str, Param]] = {
+        "alpha": _ALPHA,
+        "step_scale": _STEP_SCALE,
+        "speed": _SPEED,
+    }
+    fixed: ClassVar[dict[str, float]] = {"rho": 0.0}
+
+
+class CorrelatedWalk(StableWalk):
+    """Correlated random walk: α = 2 (fixed) and persistent turns (ρ default 0.5 in [0, 1))."""
+
+    name = "correlated"
+    params: ClassVar[dict[str, Param]] = {
+        "rho": _RHO,
+        "step_scale": _STEP_SCALE,
+        "speed": _SPEED,
+    }
+    fixed: ClassVar[dict[str, float]] = {"alpha": 2.0}

@@ -1,0 +1,72 @@
+"""swarm-abm compare: paired seeds, tables, tests, files."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarm_abm.compare import Cell, make_jobs, paired_tests
+from swarm_abm.runner import RunConfig
+from swarm_abm.sweep import paired_seeds
+
+
+def test_paired_seeds_come_from_one_root_and_do_not_depend_on_the_grid_size():
+    a = paired_seeds(7, 2, 5)
+    b = paired_seeds(7, 3, 8)
+    assert np.array_equal(a, b[:2, :5])
+    assert len(set(a.ravel())) == a.size
+    assert not np.array_equal(a, paired_seeds(8, 2, 5))
+
+
+def test_every_walk_gets_the_same_seeds_in_a_cell():
+    jobs = make_jobs(["levy", "ballistic"], [Cell("side", 10, 3, 0)], 4, 1, RunConfig())
+    by_walk = {w: [j.seed for j in jobs if j.variant == w] for w in ("levy", "ballistic")}
+    assert by_walk["levy"] == by_walk["ballistic"] and len(by_walk["levy"]) == 4
+
+
+def test_paired_test_of_identical_walks_is_not_significant_and_holm_adjusts():
+    frame = pd.DataFrame({"cell": 0, "replicate": list(range(6)) * 3,
+                          "variant": ["a"] * 6 + ["b"] * 6 + ["c"] * 6,
+                          "goodness": [.1, .2, .3, .4, .5, .6] * 2 + [.9, .8, .95, .85, .99, .7]})
+    tests = paired_tests(frame)
+    ab = tests[(tests.walk_a == "a") & (tests.walk_b == "b")].iloc[0]
+    assert ab.p_value == 1.0
+    assert (tests.p_holm >= tests.p_value).all()
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True,
+                          text=True)
+
+
+def test_compare_runs_paired_walks_and_writes_results_tables_and_figure(tmp_path):
+    out = tmp_path / "cmp"
+    res = run_cli("compare", "--walk", "levy", "ballistic", "--seeds", "3", "--ticks", "200",
+                  "--robots", "12", "--boxes", "2", "--root-seed", "5", "--jobs", "2",
+                  "--out-dir", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "mean goodness [95% CI]" in res.stdout and "levy vs ballistic" in res.stdout
+    frame = pd.read_csv(out / "results.csv")
+    assert len(frame) == 6 and set(frame["variant"]) == {"levy", "ballistic"}
+    seeds = frame.pivot(index="replicate", columns="variant", values="seed")
+    assert (seeds["levy"] == seeds["ballistic"]).all()
+    assert (frame["root_seed"] == 5).all()
+    meta = json.loads((out / "compare.json").read_text())
+    assert meta["root_seed"] == 5 and meta["walks"] == ["levy", "ballistic"]
+    assert (out / "et.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(("args", "text"), [
+    (["--walk", "levvy", "ballistic"], "did you mean 'levy'"),
+    (["--walk", "levy"], "at least two walks"),
+    (["--walk", "levy", "levy"], "twice"),
+    (["--walk", "levy", "ballistic", "--robots", "500"], "robots"),
+    (["--walk", "levy", "phototaxis"], "not a walk"),
+])
+def test_compare_bad_input_is_a_clear_error_before_anything_runs(tmp_path, args, text):
+    res = run_cli("compare", *args, "--out-dir", str(tmp_path / "x"))
+    assert res.returncode == 2 and text in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "x" / "results.csv").exists()
