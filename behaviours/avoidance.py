@@ -2,9 +2,24 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.robot import RobotSpec
+
+
+@lru_cache(maxsize=16)
+def _basis(spec: RobotSpec, offset: float) -> np.ndarray:
+    """``(24, 2)``: unit vectors at each proximity sensor's angle + offset, / sensor count."""
+    a = spec.proximity_angles + offset
+    return np.column_stack([np.cos(a), np.sin(a)]) / spec.proximity_rays
+
+
+def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
+    """Sum of the readings as vectors at (sensor angle + offset), / sensors, × gain."""
+    return gain * (view.proximity @ _basis(view.spec, offset))
 
 
 class TangentialAvoidance(Behaviour):
@@ -21,10 +36,7 @@ class TangentialAvoidance(Behaviour):
 
     def forces(self, view: RobotView) -> np.ndarray:
         """The tangential field of each robot."""
-        a = view.spec.proximity_angles - 0.5 * np.pi
-        r = view.proximity
-        scale = self.values["gain"] / r.shape[1]
-        return scale * np.column_stack([r @ np.cos(a), r @ np.sin(a)])
+        return field(view, self.values["gain"], -0.5 * np.pi)
 
 
 class WallField(Behaviour):
@@ -42,7 +54,4 @@ class WallField(Behaviour):
 
     def forces(self, view: RobotView) -> np.ndarray:
         """The repulsive field of each robot."""
-        a = view.spec.proximity_angles + np.pi
-        r = view.proximity
-        scale = self.values["gain"] / r.shape[1]
-        return scale * np.column_stack([r @ np.cos(a), r @ np.sin(a)])
+        return field(view, self.values["gain"], np.pi)

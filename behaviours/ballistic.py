@@ -26,7 +26,7 @@ class Ballistic(Behaviour):
         """Straight ahead, or a uniformly random direction where an obstacle is near."""
         angle = np.zeros(view.size)
         near = view.near_obstacle
-        n_near = int(np.count_nonzero(near))
+        n_near = int(np.add.reduce(near))
         if n_near:
             angle[near] = view.rng.uniform(-np.pi, np.pi, n_near)
         return polar(self.values["speed"], angle)

@@ -25,7 +25,8 @@ Every tick, for the robots in the view:
    pulls away (aborting on every near tick would leave it spinning in place).
 3. **Motion.** While ``|wrap(target − heading)| > 0.05`` rad the robot turns in
    place: the force has the (vanishing) length :data:`TURN_LENGTH` and the
-   angle ``clip(wrap(target − heading) / dt, −π, π)``, which the wheel
+   angle ``clip(wrap(target − heading) / dt, −3, 3)`` rad (3 < π keeps the turn's
+   sense unambiguous; the wheel limit saturates well before), which the wheel
    mapping ``v_l = ℓ − (L/2)θ, v_r = ℓ + (L/2)θ`` makes a pure rotation that
    closes the gap in one tick unless the wheel limit clamps it. (A force of
    length exactly 0 would lose its angle, since forces are Cartesian vectors.)
@@ -76,6 +77,8 @@ __all__ = [
 
 #: Longest step a robot draws (m); heavy tails beyond it are clipped.
 MAX_STEP = 1e3
+#: Largest force angle of a turn in place (rad): below π, so left and right never swap.
+MAX_TURN_ANGLE = 3.0
 #: A robot within this angle of its target goes straight (rad).
 ALIGNED = 0.05
 #: Force length of a turn in place (m/s): negligible, but keeps the angle.
@@ -181,7 +184,7 @@ class StableWalk(Behaviour):
         self.remaining[idx] = remaining
         self.target[idx] = target
 
-        angle = np.clip(error / dt, -np.pi, np.pi)
+        angle = np.clip(error / dt, -MAX_TURN_ANGLE, MAX_TURN_ANGLE)
         out = np.empty((view.size, 2))
         out[:, 0] = np.where(straight, speed, TURN_LENGTH * np.cos(angle))
         out[:, 1] = np.where(straight, 0.0, TURN_LENGTH * np.sin(angle))

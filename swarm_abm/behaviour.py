@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from swarm_abm import kernels
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.sensors import Links
 
@@ -35,6 +36,7 @@ class RobotView:
         idx: robot row indices.
         rng: the model's ``numpy.random.Generator``.
         spec: the robot constants.
+        size: number of robots in the view.
         dt: the length of a tick (s).
 
     """
@@ -42,14 +44,10 @@ class RobotView:
     def __init__(self, model: SwarmModel, idx: np.ndarray) -> None:
         self.model = model
         self.idx = idx
+        self.size = int(idx.size)
         self.rng: np.random.Generator = model.rng
         self.spec: RobotSpec = model.robot
         self.dt: float = model.dt
-
-    @property
-    def size(self) -> int:
-        """Number of robots in the view."""
-        return int(self.idx.size)
 
     @cached_property
     def proximity(self) -> np.ndarray:
@@ -74,7 +72,7 @@ class RobotView:
     @cached_property
     def near_obstacle(self) -> np.ndarray:
         """Whether some proximity reading exceeds the robot's near-obstacle threshold."""
-        return np.any(self.proximity > self.spec.near_obstacle, axis=1)
+        return (self.proximity > self.spec.near_obstacle).any(axis=1)
 
     @property
     def t(self) -> np.ndarray:
@@ -94,6 +92,14 @@ class RobotView:
     def rab(self, channel: int, max_range: float | None = None) -> Links:
         """RAB messages received on ``channel`` (see :meth:`swarm_abm.sensors.Sensors.rab`)."""
         return self.model.sensors.rab(self.idx, channel, max_range)
+
+    def rab_count(self, channel: int, max_range: float | None = None) -> np.ndarray:
+        """Number of RAB messages each robot received on ``channel``."""
+        return self.model.sensors.rab_count(self.idx, channel, max_range)
+
+    def rab_nearest(self, channel: int, max_range: float | None = None) -> np.ndarray:
+        """Range of the nearest emitter each robot heard on ``channel`` (inf: none)."""
+        return self.model.sensors.rab_nearest(self.idx, channel, max_range)
 
 
 #: Allowed values of :attr:`Behaviour.kind`.
@@ -189,10 +195,8 @@ class Behaviour:
 
 def polar(length: np.ndarray | float, angle: np.ndarray) -> np.ndarray:
     """``(k, 2)`` vectors of the given lengths and angles."""
-    out = np.empty((angle.shape[0], 2))
-    np.multiply(length, np.cos(angle), out=out[:, 0])
-    np.multiply(length, np.sin(angle), out=out[:, 1])
-    return out
+    return kernels.polar(np.array(length, dtype=np.float64, ndmin=1),
+                         np.asarray(angle, dtype=np.float64))
 
 
 @dataclass

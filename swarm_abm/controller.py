@@ -117,7 +117,7 @@ class ControllerParams:
 
 def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> np.ndarray:
     """Time response of the state machine: tanh((t − shift)/patience) + 1 (SPEC §5)."""
-    return np.tanh((np.asarray(t, dtype=float) - shift) / patience) + 1.0
+    return np.tanh((t - shift) * (1.0 / patience)) + 1.0
 
 
 def p_join(t, n, params: ControllerParams) -> np.ndarray:
@@ -148,17 +148,17 @@ def study_controller(
     p = params
 
     def neighbours(view: RobotView) -> np.ndarray:
-        return view.rab(NEIGHBOUR_SIGNAL, p.neighbour_range).count()
+        return view.rab_count(NEIGHBOUR_SIGNAL, p.neighbour_range)
 
     def rest_over(view: RobotView) -> np.ndarray:
         return f(view.t, p.shift, p.patience)
 
     def join(view: RobotView) -> np.ndarray:
-        links = view.rab(LANDMARK_SIGNAL, p.landmark_range)
-        near = links.any_within(view.model.join_distance[view.idx])
+        nearest = view.rab_nearest(LANDMARK_SIGNAL, p.landmark_range)
+        near = nearest <= view.model.join_distance[view.idx]
+        if not np.logical_or.reduce(near):
+            return 0.0
         prob = np.zeros(view.size)
-        if not near.any():
-            return prob
         if p.join == "always":
             prob[near] = 1.0
             return prob
@@ -166,10 +166,10 @@ def study_controller(
         prob[near] = p_join(sub.t, neighbours(sub) + 1, p)
         return prob
 
-    def give_up_exploring(view: RobotView) -> np.ndarray:
+    def give_up_exploring(view: RobotView) -> np.ndarray | float:
         if p.p_return_rule == "time":
             return p.p_return * f(view.t, p.shift, p.patience)
-        return np.full(view.size, p.p_return)
+        return p.p_return
 
     def cluster_complete(view: RobotView) -> np.ndarray:
         return neighbours(view) >= p.cluster_size - 1

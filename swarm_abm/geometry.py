@@ -12,6 +12,7 @@ with an empty list means "nothing static nearby" at no cost.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -37,7 +38,7 @@ class Grid:
         ny = max(1, int(np.ceil((ymax - ymin) / cell)))
         return cls(float(xmin), float(ymin), float(cell), nx, ny)
 
-    @property
+    @cached_property
     def args(self) -> tuple[float, float, float, int, int]:
         """The grid as the kernels take it."""
         return self.x0, self.y0, self.cell, self.nx, self.ny
@@ -73,7 +74,7 @@ class StaticWorld:
     disc_grid: Grid
     reach: float
 
-    @property
+    @cached_property
     def seg_args(self) -> tuple:
         """Segments and their grid as the kernels take them."""
         return (self.segments, self.seg_start, self.seg_items, *self.seg_grid.args)

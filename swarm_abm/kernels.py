@@ -39,6 +39,15 @@ def build_grid(points, x0, y0, cell, nx, ny):
         to the border cells.
 
     """
+    start = np.empty(nx * ny + 1, np.int64)
+    items = np.empty(points.shape[0], np.int64)
+    fill_grid(points, x0, y0, cell, nx, ny, start, items)
+    return start, items
+
+
+@njit(cache=True)
+def fill_grid(points, x0, y0, cell, nx, ny, start, items):
+    """:func:`build_grid` into given ``start`` (cells + 1) and ``items`` (points) arrays."""
     n = points.shape[0]
     cells = np.empty(n, np.int64)
     counts = np.zeros(nx * ny + 1, np.int64)
@@ -50,14 +59,15 @@ def build_grid(points, x0, y0, cell, nx, ny):
         c = cy * nx + cx
         cells[i] = c
         counts[c + 1] += 1
-    start = np.cumsum(counts)
+    total = 0
+    for c in range(nx * ny + 1):
+        total += counts[c]
+        start[c] = total
     fill = start[:-1].copy()
-    items = np.empty(n, np.int64)
     for i in range(n):
         c = cells[i]
         items[fill[c]] = i
         fill[c] += 1
-    return start, items
 
 
 @njit(cache=True, inline="always")
@@ -124,9 +134,9 @@ def proximity(
     robots, pos, heading, radius, angles, ray_len,
     d_start, d_items, gx0, gy0, gcell, gnx, gny,
     segs, s_start, s_items, sx0, sy0, scell, snx, sny,
-    near_value, k_num, k_off,
+    near_value, k_num, k_off, out,
 ):  # fmt: skip
-    """Proximity readings of the given robots (SPEC §4).
+    """Proximity readings of the given robots (SPEC §4), written to rows ``out[robots]``.
 
     Each ray starts on the body surface; with d the distance from the surface
     to the nearest hit within ``ray_len`` the reading is 1 if d < near_value
@@ -134,24 +144,23 @@ def proximity(
     """
     k = robots.shape[0]
     na = angles.shape[0]
-    out = np.zeros((k, na))
     rmax = 0.0
     for b in range(radius.shape[0]):
         rmax = max(rmax, radius[b])
+    ca = np.cos(angles)
+    sa = np.sin(angles)
     ux = np.empty(na)
     uy = np.empty(na)
     best = np.empty(na)
+    step = 2.0 * math.pi / na  # the rays are evenly spaced from angles[0]
     for q in range(k):
         i = robots[q]
+        out[i, :] = 0.0
         px = pos[i, 0]
         py = pos[i, 1]
         ri = radius[i]
         reach = ri + ray_len + rmax
-        for a in range(na):
-            th = heading[i] + angles[a]
-            ux[a] = math.cos(th)
-            uy[a] = math.sin(th)
-            best[a] = np.inf
+        ready = False  # ray directions are computed once something is in reach
         # discs: other robots and landmarks
         cx0, cx1, cy0, cy1 = _cell_range(px, py, reach, gx0, gy0, gcell, gnx, gny)
         for cy in range(cy0, cy1 + 1):
@@ -164,32 +173,62 @@ def proximity(
                     dx = pos[j, 0] - px
                     dy = pos[j, 1] - py
                     lim = ri + ray_len + radius[j]
-                    if dx * dx + dy * dy > lim * lim:
+                    d2 = dx * dx + dy * dy
+                    if d2 > lim * lim:
                         continue
-                    for a in range(na):
-                        # a disc wholly behind the ray's origin cannot be hit
-                        if dx * ux[a] + dy * uy[a] + radius[j] <= ri:
-                            continue
+                    if not ready:
+                        ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
+                    # only rays within the disc's angular span seen from the centre can
+                    # hit it (a ray from the body surface is part of the ray from the centre)
+                    dist = math.sqrt(d2)
+                    if dist <= radius[j] + ri + 1e-3:  # touching: test every ray
+                        lo, hi = 0, na - 1
+                    else:
+                        span = math.asin(radius[j] / dist) + 1e-9
+                        rel = _wrap(math.atan2(dy, dx) - heading[i] - angles[0])
+                        lo = int(math.floor((rel - span) / step))
+                        hi = int(math.ceil((rel + span) / step))
+                    for aa in range(lo, hi + 1):
+                        a = aa % na
                         s = _ray_circle(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a],
                                         pos[j, 0], pos[j, 1], radius[j])
                         if s < best[a]:
                             best[a] = s
-        # static segments near the robot's cell
+        # static segments listed for the robot's cell, if within reach of the robot
         cx = min(max(int((px - sx0) / scell), 0), snx - 1)
         cy = min(max(int((py - sy0) / scell), 0), sny - 1)
         c = cy * snx + cx
+        lim = ri + ray_len
         for t in range(s_start[c], s_start[c + 1]):
             g = s_items[t]
+            qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+            if (qx - px) ** 2 + (qy - py) ** 2 > lim * lim:
+                continue
+            if not ready:
+                ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
             for a in range(na):
                 s = _ray_segment(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a],
                                  segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
                 if s < best[a]:
                     best[a] = s
+        if not ready:
+            continue  # nothing within reach: every reading is 0
         for a in range(na):
             d = best[a]
             if d <= ray_len:
-                out[q, a] = 1.0 if d < near_value else k_num / (d + k_off)
-    return out
+                out[i, a] = 1.0 if d < near_value else k_num / (d + k_off)
+
+
+@njit(cache=True, inline="always")
+def _ray_directions(heading, ca, sa, ux, uy, best):
+    """World-frame unit vectors of the rays (rotating the ring by the heading); reset best."""
+    ch = math.cos(heading)
+    sh = math.sin(heading)
+    for a in range(ca.shape[0]):
+        ux[a] = ch * ca[a] - sh * sa[a]
+        uy[a] = sh * ca[a] + ch * sa[a]
+        best[a] = np.inf
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -252,6 +291,46 @@ def _segment_blocked_by_segments(ax, ay, bx, by, segs, seg_smax, s_start, s_item
 
 
 @njit(cache=True)
+def line_of_sight_summary(
+    receivers, emitters, max_range, pos, radius,
+    d_start, d_items, gx0, gy0, gcell, gnx, gny,
+    segs, s_start, s_items, sx0, sy0, scell, snx, sny, out,
+):  # fmt: skip
+    """Per receiver: links and nearest link range, into ``out[receivers] = (count, range)``.
+
+    The same links as :func:`line_of_sight_pairs`, summarised instead of listed
+    (the range is inf when there is no link).
+    """
+    ones = np.ones(segs.shape[0])
+    r2 = max_range * max_range
+    for q in range(receivers.shape[0]):
+        i = receivers[q]
+        ax = pos[i, 0]
+        ay = pos[i, 1]
+        count = 0
+        nearest = np.inf
+        for w in range(emitters.shape[0]):
+            j = emitters[w]
+            if j == i:
+                continue
+            bx = pos[j, 0]
+            by = pos[j, 1]
+            d2 = (bx - ax) ** 2 + (by - ay) ** 2
+            if d2 > r2:
+                continue
+            if _segment_blocked_by_discs(ax, ay, bx, by, 1.0, i, j, pos, radius,
+                                         d_start, d_items, gx0, gy0, gcell, gnx, gny):
+                continue
+            if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
+                                            sx0, sy0, scell, snx, sny):
+                continue
+            count += 1
+            nearest = min(nearest, math.sqrt(d2))
+        out[i, 0] = count
+        out[i, 1] = nearest
+
+
+@njit(cache=True)
 def line_of_sight_pairs(
     receivers, emitters, max_range, pos, radius,
     d_start, d_items, gx0, gy0, gcell, gnx, gny,
@@ -263,18 +342,16 @@ def line_of_sight_pairs(
     (disc or static segment) crosses the segment between them.
 
     Returns:
-        ``(rec, emi, rng, ang)``: for each link the position of the receiver
-        in ``receivers``, the emitter body index, the centre distance and the
-        world-frame angle from receiver to emitter.
+        ``(ids, geo)``: per link, ``ids[m] = (position of the receiver in
+        receivers, emitter body index)`` and ``geo[m] = (centre distance,
+        world-frame angle from receiver to emitter)``.
 
     """
     k = receivers.shape[0]
     e = emitters.shape[0]
     cap = k * e
-    rec = np.empty(cap, np.int64)
-    emi = np.empty(cap, np.int64)
-    rng = np.empty(cap)
-    ang = np.empty(cap)
+    ids = np.empty((cap, 2), np.int64)
+    geo = np.empty((cap, 2))
     ones = np.ones(segs.shape[0])
     m = 0
     r2 = max_range * max_range
@@ -297,12 +374,12 @@ def line_of_sight_pairs(
             if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
                                             sx0, sy0, scell, snx, sny):
                 continue
-            rec[m] = q
-            emi[m] = j
-            rng[m] = math.sqrt(d2)
-            ang[m] = math.atan2(by - ay, bx - ax)
+            ids[m, 0] = q
+            ids[m, 1] = j
+            geo[m, 0] = math.sqrt(d2)
+            geo[m, 1] = math.atan2(by - ay, bx - ax)
             m += 1
-    return rec[:m], emi[:m], rng[:m], ang[:m]
+    return ids[:m], geo[:m]
 
 
 @njit(cache=True)
@@ -310,9 +387,9 @@ def light(
     robots, pos, heading, radius, body_height, ring_height, angles,
     lights, max_distance, decay,
     d_start, d_items, gx0, gy0, gcell, gnx, gny,
-    segs, seg_height, s_start, s_items, sx0, sy0, scell, snx, sny,
+    segs, seg_height, s_start, s_items, sx0, sy0, scell, snx, sny, out,
 ):  # fmt: skip
-    """Light readings of the given robots (SPEC §4), with occlusion.
+    """Light readings of the given robots (SPEC §4), with occlusion, into ``out[robots]``.
 
     ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
     the sensor ring to a light, divided by its intensity, the on-axis value is
@@ -325,7 +402,8 @@ def light(
     """
     k = robots.shape[0]
     na = angles.shape[0]
-    out = np.zeros((k, na))
+    for q in range(k):
+        out[robots[q], :] = 0.0
     for li in range(lights.shape[0]):
         lx = lights[li, 0]
         ly = lights[li, 1]
@@ -356,12 +434,12 @@ def light(
             for a in range(na):
                 alpha = abs(_wrap(angles[a] - bearing))
                 if alpha < 0.5 * math.pi:
-                    out[q, a] += value * (1.0 - 2.0 * alpha / math.pi)
+                    out[i, a] += value * (1.0 - 2.0 * alpha / math.pi)
     for q in range(k):
+        i = robots[q]
         for a in range(na):
-            if out[q, a] > 1.0:
-                out[q, a] = 1.0
-    return out
+            if out[i, a] > 1.0:
+                out[i, a] = 1.0
 
 
 @njit(cache=True, inline="always")
@@ -399,7 +477,7 @@ def _overlaps(i, pos, radius, movable_end, tol,
 
 @njit(cache=True)
 def move_and_collide(
-    pos, heading, v, omega, dt, moving, radius, iterations, tol,
+    pos, heading, v, omega, dt, moving, radius, iterations, tol, distance, contacts,
     gx0, gy0, gcell, gnx, gny,
     segs, s_start, s_items, sx0, sy0, scell, snx, sny,
 ):  # fmt: skip
@@ -414,9 +492,8 @@ def move_and_collide(
     started the tick (its heading change is kept), repeated until no overlap
     is left, so bodies never interpenetrate by more than ``tol``.
 
-    Returns:
-        Per robot: 1 if it touched another body this tick, else 0.
-
+    ``distance`` (per robot, m) grows by how far each robot moved, and
+    ``contacts`` (per robot) by one for each robot that touched another body.
     """
     n = v.shape[0]
     old = pos[:n].copy()
@@ -429,7 +506,9 @@ def move_and_collide(
     d_start, d_items = build_grid(pos, gx0, gy0, gcell, gnx, gny)
     contact = np.zeros(n, np.int8)
     pad = 0.05
+    clean = False
     for _ in range(iterations):
+        pushed = False
         for i in range(n):
             if not moving[i]:
                 continue
@@ -459,6 +538,7 @@ def move_and_collide(
                             depth = lim - d
                         depth += 1e-6
                         contact[i] = 1
+                        pushed = True
                         if j < n:
                             contact[j] = 1
                         share = 0.5 if (j < n and moving[j]) else 1.0
@@ -486,10 +566,14 @@ def move_and_collide(
                 px += push * dx / d
                 py += push * dy / d
                 contact[i] = 1
+                pushed = True
             pos[i, 0] = px
             pos[i, 1] = py
+        if not pushed:  # a sweep found no overlap at all: nothing left to resolve
+            clean = True
+            break
     # guarantee: any robot still overlapping goes back to its start-of-tick position
-    changed = True
+    changed = not clean
     while changed:
         changed = False
         for i in range(n):
@@ -500,22 +584,68 @@ def move_and_collide(
                 pos[i, 0] = old[i, 0]
                 pos[i, 1] = old[i, 1]
                 changed = True
-    return contact
+    for i in range(n):
+        distance[i] += math.sqrt((pos[i, 0] - old[i, 0]) ** 2 + (pos[i, 1] - old[i, 1]) ** 2)
+        contacts[i] += contact[i]
 
 
 @njit(cache=True)
-def ground_disc(robots, pos, heading, offsets, cx, cy, r):
-    """Ground readings over a disc-shaped black base on a white floor (0 inside, 1 outside)."""
+def ground_disc(robots, pos, heading, offsets, cx, cy, r, out):
+    """Ground readings over a black disc base on a white floor, into ``out[robots]``."""
     k = robots.shape[0]
     m = offsets.shape[0]
-    out = np.ones((k, m))
     for q in range(k):
         i = robots[q]
+        out[i, :] = 1.0
         c = math.cos(heading[i])
         s = math.sin(heading[i])
         for p in range(m):
             x = pos[i, 0] + c * offsets[p, 0] - s * offsets[p, 1] - cx
             y = pos[i, 1] + s * offsets[p, 0] + c * offsets[p, 1] - cy
             if x * x + y * y <= r * r:
-                out[q, p] = 0.0
+                out[i, p] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _wheels(length, theta, half_separation, max_wheel_speed):
+    """SPEC §6: ``v_l = ℓ − (L/2)·θ``, ``v_r = ℓ + (L/2)·θ``, θ in (-π, π], clamped."""
+    if theta <= -math.pi or theta > math.pi:
+        theta = -_wrap(-theta)
+    turn = half_separation * theta
+    v_left = min(max(length - turn, -max_wheel_speed), max_wheel_speed)
+    v_right = min(max(length + turn, -max_wheel_speed), max_wheel_speed)
+    return v_left, v_right
+
+
+@njit(cache=True)
+def wheel_speeds(length, angle, half_separation, max_wheel_speed):
+    """Wheel speeds ``(v_left, v_right)`` of force vectors given as length and angle."""
+    k = angle.shape[0]
+    v_left = np.empty(k)
+    v_right = np.empty(k)
+    for q in range(k):
+        v_left[q], v_right[q] = _wheels(length[q], angle[q], half_separation, max_wheel_speed)
+    return v_left, v_right
+
+
+@njit(cache=True)
+def drive(force, idx, v, omega, half_separation, max_wheel_speed):
+    """Robot-frame forces of robots ``idx`` to unicycle speeds, written into ``v``, ``omega``."""
+    for q in range(idx.shape[0]):
+        length = math.sqrt(force[q, 0] ** 2 + force[q, 1] ** 2)
+        theta = math.atan2(force[q, 1], force[q, 0])
+        vl, vr = _wheels(length, theta, half_separation, max_wheel_speed)
+        v[idx[q]] = 0.5 * (vr + vl)
+        omega[idx[q]] = (vr - vl) / (2.0 * half_separation)
+
+
+@njit(cache=True)
+def polar(length, angle):
+    """``(k, 2)`` vectors of the given lengths (one or per vector) and angles."""
+    k = angle.shape[0]
+    out = np.empty((k, 2))
+    for q in range(k):
+        ell = length[q] if length.shape[0] == k else length[0]
+        out[q, 0] = ell * math.cos(angle[q])
+        out[q, 1] = ell * math.sin(angle[q])
     return out

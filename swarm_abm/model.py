@@ -29,7 +29,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import CoverageGrid, goodness
-from swarm_abm.robot import RobotSpec, forces_to_motion
+from swarm_abm.robot import RobotSpec
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
 from swarm_abm.statemachine import StateMachine, group_by_state
@@ -168,6 +168,9 @@ class SwarmModel(mesa.Model):
         self.coverage.update(self.positions)
         self._v = np.zeros(n_robots)
         self._omega = np.zeros(n_robots)
+        self._moving = np.zeros(n_robots, dtype=bool)
+        self._rows = np.arange(n_robots)
+        self._physics_grid = (*self.world.disc_grid.args, *self.world.seg_args)
         self._broadcast()
         self.sensors.begin_tick()  # readings are valid before the first step too
         self.counts = self.state_counts().tolist()
@@ -187,8 +190,9 @@ class SwarmModel(mesa.Model):
         changed = new != old
         self.state = new
         self._move(changed)
-        self.t_in_state = np.where(changed, 0, self.t_in_state) + 1
-        self.state_ticks[np.arange(self.n_robots), new] += 1
+        self.t_in_state += 1
+        self.t_in_state[changed] = 1
+        self.state_ticks[self._rows, new] += 1
         self._broadcast()
         self.coverage.update(self.positions)
         self.counts = self.state_counts().tolist()
@@ -198,12 +202,13 @@ class SwarmModel(mesa.Model):
 
     def _hear_explored(self, tick: int) -> None:
         """Unexplored landmarks that hear an explored notification become explored."""
+        if not self.sensors.broadcast[: self.n_robots, EXPLORED_NOTIFICATION].any():
+            return
         pending = np.flatnonzero(~self.landmark_explored)
         if pending.size == 0:
             return
-        links = self.sensors.rab(pending + self.n_robots, EXPLORED_NOTIFICATION,
-                                 self.params.explored_range)  # fmt: skip
-        heard = pending[links.count() > 0]
+        heard = pending[self.sensors.rab_count(pending + self.n_robots, EXPLORED_NOTIFICATION,
+                                               self.params.explored_range) > 0]  # fmt: skip
         self.landmark_explored[heard] = True
         self.landmark_time[heard] = tick
 
@@ -220,20 +225,18 @@ class SwarmModel(mesa.Model):
             schema.reset(idx[changed[idx]])
             movers.append(idx)
             forces.append(schema.forces(RobotView(self, idx)))
-        moving = np.zeros(self.n_robots, dtype=bool)
+        moving = self._moving
+        moving[:] = False
         if movers:
             idx = np.concatenate(movers) if len(movers) > 1 else movers[0]
             force = np.concatenate(forces) if len(forces) > 1 else forces[0]
-            v[idx], omega[idx] = forces_to_motion(force, self.robot)
+            kernels.drive(np.ascontiguousarray(force, dtype=np.float64), idx, v, omega,
+                          0.5 * self.robot.wheel_separation, self.robot.max_wheel_speed)
             moving[idx] = True
-        before = self.positions.copy()
-        w = self.world
-        contact = kernels.move_and_collide(
+        kernels.move_and_collide(
             self.bodies, self.heading, v, omega, self.dt, moving, self.radius, 4, 5e-4,
-            *w.disc_grid.args, *w.seg_args,
+            self.distance, self.collisions, *self._physics_grid,
         )  # fmt: skip
-        self.collisions += contact
-        self.distance += np.hypot(*(self.positions - before).T)
 
     def _broadcast(self) -> None:
         """What every body sends this tick, heard by the others next tick."""

@@ -12,6 +12,8 @@ from functools import cached_property
 
 import numpy as np
 
+from swarm_abm import kernels
+
 
 @dataclass(frozen=True)
 class RobotSpec:
@@ -83,7 +85,7 @@ def ring_angles(count: int, first: float) -> np.ndarray:
 
 
 def wheel_speeds(
-    length: np.ndarray, angle: np.ndarray, spec: RobotSpec, *, wrapped: bool = False
+    length: np.ndarray, angle: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
     """Map force vectors to wheel speeds (SPEC §6), clamped to the wheel limit.
 
@@ -94,19 +96,14 @@ def wheel_speeds(
         length: vector lengths (m/s).
         angle: vector angles (rad).
         spec: the robot (wheel separation and limit).
-        wrapped: the angles are already in [-π, π] (skip the normalisation).
 
     Returns:
         ``(v_left, v_right)`` in m/s.
-
     """
-    half = 0.5 * spec.wheel_separation
-    theta = angle if wrapped else np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi
-    lim = spec.max_wheel_speed
-    turn = half * theta
-    v_left = np.maximum(np.minimum(length - turn, lim), -lim)
-    v_right = np.maximum(np.minimum(length + turn, lim), -lim)
-    return v_left, v_right
+    length = np.ascontiguousarray(length, dtype=np.float64)
+    angle = np.ascontiguousarray(angle, dtype=np.float64)
+    return kernels.wheel_speeds(np.broadcast_to(length, angle.shape).copy(), angle,
+                                0.5 * spec.wheel_separation, spec.max_wheel_speed)
 
 
 def unicycle(
@@ -118,6 +115,8 @@ def unicycle(
 
 def forces_to_motion(force: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
     """Robot-frame force vectors ``(k, 2)`` (m/s) to linear and angular speed."""
-    length = np.hypot(force[:, 0], force[:, 1])
-    angle = np.arctan2(force[:, 1], force[:, 0])  # already in [-π, π]
-    return unicycle(*wheel_speeds(length, angle, spec, wrapped=True), spec)
+    k = force.shape[0]
+    v, omega = np.empty(k), np.empty(k)
+    kernels.drive(np.ascontiguousarray(force, dtype=np.float64), np.arange(k), v, omega,
+                  0.5 * spec.wheel_separation, spec.max_wheel_speed)
+    return v, omega

@@ -57,12 +57,6 @@ class Links:
         heading = self.body_heading[self.receiver_bodies[self.receiver]]
         return np.remainder(self.world_angle - heading + np.pi, 2 * np.pi) - np.pi
 
-    def any_within(self, limit: np.ndarray) -> np.ndarray:
-        """Per receiver: whether some message came from within ``limit[receiver]``."""
-        out = np.zeros(self.n_receivers, dtype=bool)
-        out[self.receiver[self.range <= limit[self.receiver]]] = True
-        return out
-
     def count(self) -> np.ndarray:
         """Number of messages each receiver got."""
         return np.bincount(self.receiver, minlength=self.n_receivers)
@@ -85,9 +79,10 @@ class _Cache:
         self.valid[:] = False
 
     def get(self, idx: np.ndarray, compute) -> np.ndarray:
+        """Rows ``idx``; ``compute(missing, values)`` fills the rows not yet valid."""
         missing = idx[~self.valid[idx]]
         if missing.size:
-            self.values[missing] = compute(missing)
+            compute(missing, self.values)
             self.valid[missing] = True
         return self.values[idx]
 
@@ -139,17 +134,23 @@ class Sensors:
         self._prox = _Cache(self.n, spec.proximity_rays)
         self._light = _Cache(self.n, spec.light_sensors)
         self._ground = _Cache(self.n, len(spec.ground_points))
-        self._grid: tuple = ()
+        self._summaries: dict[tuple[int, float | None], _Cache] = {}
+        self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
+        g = world.disc_grid
+        self._grid_arrays = (np.zeros(g.nx * g.ny + 1, np.int64),
+                             np.zeros(positions.shape[0], np.int64))  # fmt: skip
+        self._grid = (*self._grid_arrays, *g.args)
         shapely.prepare(base)
 
     def begin_tick(self) -> None:
         """Index the bodies at their current positions and forget cached readings."""
-        g = self.world.disc_grid
-        start, items = kernels.build_grid(self.positions, *g.args)
-        self._grid = (start, items, *g.args)
+        kernels.fill_grid(self.positions, *self.world.disc_grid.args, *self._grid_arrays)
         self._prox.reset()
         self._light.reset()
         self._ground.reset()
+        for cache in self._summaries.values():
+            cache.reset()
+        self._emitters = [None] * N_CHANNELS
 
     def proximity(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
@@ -179,44 +180,83 @@ class Sensors:
                 only saves work, it changes no reading.
 
         """
-        rng = self.spec.rab_range if max_range is None else min(max_range, self.spec.rab_range)
-        emitters = np.flatnonzero(self.broadcast[:, channel])
+        rng = self._range(max_range)
+        emitters = self._sent(channel)
         if receivers.size == 0 or emitters.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
-        rec, emi, ranges, ang = kernels.line_of_sight_pairs(
+        ids, geo = kernels.line_of_sight_pairs(
             receivers, emitters, rng, self.positions, self.radius, *self._grid,
             *self.world.seg_args,
         )  # fmt: skip
-        return Links(rec, emi, ranges, ang, receivers, self.heading)
+        return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
+
+    def rab_count(
+        self, receivers: np.ndarray, channel: int, max_range: float | None = None
+    ) -> np.ndarray:
+        """Number of messages each receiver got on ``channel`` (cached for the tick)."""
+        return self._rab_summary(receivers, channel, max_range)[:, 0]
+
+    def rab_nearest(
+        self, receivers: np.ndarray, channel: int, max_range: float | None = None
+    ) -> np.ndarray:
+        """Range of the nearest emitter each receiver heard on ``channel`` (inf: none)."""
+        return self._rab_summary(receivers, channel, max_range)[:, 1]
+
+    def _rab_summary(
+        self, receivers: np.ndarray, channel: int, max_range: float | None
+    ) -> np.ndarray:
+        cache = self._summaries.get((channel, max_range))
+        if cache is None:
+            cache = self._summaries[(channel, max_range)] = _Cache(self.positions.shape[0], 2)
+
+        def summarise(missing: np.ndarray, values: np.ndarray) -> None:
+            kernels.line_of_sight_summary(
+                missing, self._sent(channel), self._range(max_range), self.positions,
+                self.radius, *self._grid, *self.world.seg_args, values,
+            )  # fmt: skip
+
+        return cache.get(receivers, summarise)
+
+    def _range(self, max_range: float | None) -> float:
+        """A reader's range, at most the RAB range."""
+        return self.spec.rab_range if max_range is None else min(max_range, self.spec.rab_range)
+
+    def _sent(self, channel: int) -> np.ndarray:
+        """Bodies that sent on ``channel`` last tick (fixed during this tick)."""
+        emitters = self._emitters[channel]
+        if emitters is None:
+            emitters = self._emitters[channel] = self.broadcast[:, channel].nonzero()[0]
+        return emitters
 
     # -- kernels -----------------------------------------------------------------
 
-    def _compute_proximity(self, idx: np.ndarray) -> np.ndarray:
+    def _compute_proximity(self, idx: np.ndarray, out: np.ndarray) -> None:
         s = self.spec
-        return kernels.proximity(
+        kernels.proximity(
             idx, self.positions, self.heading, self.radius, self._prox_angles,
             s.proximity_range, *self._grid, *self.world.seg_args,
-            s.proximity_saturation, s.proximity_numerator, s.proximity_offset,
+            s.proximity_saturation, s.proximity_numerator, s.proximity_offset, out,
         )  # fmt: skip
 
-    def _compute_light(self, idx: np.ndarray) -> np.ndarray:
+    def _compute_light(self, idx: np.ndarray, out: np.ndarray) -> None:
         s = self.spec
         w = self.world
-        return kernels.light(
+        kernels.light(
             idx, self.positions, self.heading, self.radius, self.body_height,
             s.light_ring_height, self._light_angles, self.lights, s.light_max_distance,
             s.light_decay, *self._grid, w.segments, w.segment_height, w.seg_start,
-            w.seg_items, *w.seg_grid.args,
+            w.seg_items, *w.seg_grid.args, out,
         )  # fmt: skip
 
-    def _compute_ground(self, idx: np.ndarray) -> np.ndarray:
+    def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
         if self.base_disc is not None:
-            return kernels.ground_disc(idx, self.positions, self.heading, self._ground_offsets,
-                                       *self.base_disc)  # fmt: skip
+            kernels.ground_disc(idx, self.positions, self.heading, self._ground_offsets,
+                                *self.base_disc, out)  # fmt: skip
+            return
         h = self.heading[idx]
         c, s = np.cos(h)[:, None], np.sin(h)[:, None]
         ox, oy = self._ground_offsets[:, 0], self._ground_offsets[:, 1]
         px = self.positions[idx, 0][:, None] + c * ox - s * oy
         py = self.positions[idx, 1][:, None] + s * ox + c * oy
-        return np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
+        out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)

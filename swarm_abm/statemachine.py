@@ -31,7 +31,7 @@ RuleFn = Callable[[RobotView], np.ndarray]
 
 def group_by_state(state: np.ndarray, n_states: int) -> list[np.ndarray]:
     """Robot indices per state, in increasing index order (one sort for all states)."""
-    order = np.argsort(state, kind="stable")
+    order = state.argsort(kind="stable")
     groups, start = [], 0
     for end in np.bincount(state, minlength=n_states).cumsum().tolist():
         groups.append(order[start:end])
@@ -44,8 +44,8 @@ class Rule:
     """A transition condition evaluated on a :class:`RobotView`.
 
     Attributes:
-        fn: for a stochastic rule, the per-robot probability (clipped to [0, 1]);
-            otherwise a boolean mask.
+        fn: for a stochastic rule, the per-robot probability (clipped to [0, 1];
+            one number applies to every robot); otherwise a boolean mask.
         stochastic: whether the rule draws one uniform number per robot.
         label: the rule as a formula, for display.
 
@@ -128,8 +128,9 @@ class StateMachine:
                 if remaining.size == 0:
                     break
                 fired = rule.fires(RobotView(model, remaining))
-                new[remaining[fired]] = dest
-                remaining = remaining[~fired]
+                if np.logical_or.reduce(fired):  # (ndarray.any() costs a Python call more)
+                    new[remaining[fired]] = dest
+                    remaining = remaining[~fired]
         return new
 
     def describe(self) -> str:

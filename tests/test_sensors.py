@@ -170,3 +170,17 @@ def test_rab_range_and_bearing_in_the_receivers_frame(scene):
 def test_rab_does_not_reach_beyond_three_metres(scene):
     m = scene([(-1.6, 0.0, 0.0, "exploring"), (1.6, 0.0, 0.0, "waiting")])
     assert neighbour_count(m) == 0
+
+
+def test_rab_summaries_agree_with_the_full_link_list(scene):
+    robots = [(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting"),
+              (0.0, 0.45, 0.0, "waiting"), (0.0, -0.2, 0.0, "reconnaissance"),
+              (0.6, 0.5, 0.0, "exploring")]
+    m = scene(robots)
+    m.sensors.begin_tick()
+    idx = np.arange(5)
+    for rng in (0.3, 0.65, None):
+        links = m.sensors.rab(idx, NEIGHBOUR_SIGNAL, rng)
+        assert m.sensors.rab_count(idx, NEIGHBOUR_SIGNAL, rng).tolist() == links.count().tolist()
+        np.testing.assert_allclose(m.sensors.rab_nearest(idx, NEIGHBOUR_SIGNAL, rng),
+                                   links.nearest_range())
