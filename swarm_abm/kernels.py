@@ -290,6 +290,32 @@ def _segment_blocked_by_segments(ax, ay, bx, by, segs, seg_smax, s_start, s_item
     return False
 
 
+@njit(cache=True, inline="always")
+def _link(i, j, r2, pos, radius, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+          segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
+    """Centre distance of a RAB link from body j to body i, or -1 if there is none.
+
+    A link exists when j is not i, the squared distance is at most ``r2`` and no
+    other disc and no static segment crosses the segment between the centres.
+    """
+    if j == i:
+        return -1.0
+    ax = pos[i, 0]
+    ay = pos[i, 1]
+    bx = pos[j, 0]
+    by = pos[j, 1]
+    d2 = (bx - ax) ** 2 + (by - ay) ** 2
+    if d2 > r2:
+        return -1.0
+    if _segment_blocked_by_discs(ax, ay, bx, by, 1.0, i, j, pos, radius,
+                                 d_start, d_items, gx0, gy0, gcell, gnx, gny):
+        return -1.0
+    if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
+                                    sx0, sy0, scell, snx, sny):
+        return -1.0
+    return math.sqrt(d2)
+
+
 @njit(cache=True)
 def line_of_sight_summary(
     receivers, emitters, max_range, pos, radius,
@@ -305,27 +331,14 @@ def line_of_sight_summary(
     r2 = max_range * max_range
     for q in range(receivers.shape[0]):
         i = receivers[q]
-        ax = pos[i, 0]
-        ay = pos[i, 1]
         count = 0
         nearest = np.inf
         for w in range(emitters.shape[0]):
-            j = emitters[w]
-            if j == i:
-                continue
-            bx = pos[j, 0]
-            by = pos[j, 1]
-            d2 = (bx - ax) ** 2 + (by - ay) ** 2
-            if d2 > r2:
-                continue
-            if _segment_blocked_by_discs(ax, ay, bx, by, 1.0, i, j, pos, radius,
-                                         d_start, d_items, gx0, gy0, gcell, gnx, gny):
-                continue
-            if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
-                                            sx0, sy0, scell, snx, sny):
-                continue
-            count += 1
-            nearest = min(nearest, math.sqrt(d2))
+            d = _link(i, emitters[w], r2, pos, radius, d_start, d_items, gx0, gy0, gcell,
+                      gnx, gny, segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny)
+            if d >= 0.0:
+                count += 1
+                nearest = min(nearest, d)
         out[i, 0] = count
         out[i, 1] = nearest
 
@@ -357,27 +370,16 @@ def line_of_sight_pairs(
     r2 = max_range * max_range
     for q in range(k):
         i = receivers[q]
-        ax = pos[i, 0]
-        ay = pos[i, 1]
         for w in range(e):
             j = emitters[w]
-            if j == i:
-                continue
-            bx = pos[j, 0]
-            by = pos[j, 1]
-            d2 = (bx - ax) ** 2 + (by - ay) ** 2
-            if d2 > r2:
-                continue
-            if _segment_blocked_by_discs(ax, ay, bx, by, 1.0, i, j, pos, radius,
-                                         d_start, d_items, gx0, gy0, gcell, gnx, gny):
-                continue
-            if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
-                                            sx0, sy0, scell, snx, sny):
+            d = _link(i, j, r2, pos, radius, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+                      segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny)
+            if d < 0.0:
                 continue
             ids[m, 0] = q
             ids[m, 1] = j
-            geo[m, 0] = math.sqrt(d2)
-            geo[m, 1] = math.atan2(by - ay, bx - ax)
+            geo[m, 0] = d
+            geo[m, 1] = math.atan2(pos[j, 1] - pos[i, 1], pos[j, 0] - pos[i, 0])
             m += 1
     return ids[:m], geo[:m]
 
