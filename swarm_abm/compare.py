@@ -155,15 +155,13 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 
 def plot_curves(frame: pd.DataFrame, cells: Sequence[Cell], path) -> None:
     """Mean E(t) per walk with a 95 % band (normal approximation), one panel per cell."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: leaves the user's backend alone
 
     used = [c for c in range(len(cells)) if (frame["cell"] == c).any()]
     cols = min(3, len(used))
     rows_n = math.ceil(len(used) / cols)
-    fig, axes = plt.subplots(rows_n, cols, figsize=(5.0 * cols, 3.6 * rows_n), squeeze=False)
+    fig = Figure(figsize=(5.0 * cols, 3.6 * rows_n))
+    axes = fig.subplots(rows_n, cols, squeeze=False)
     for ax, c in zip(axes.flat, used, strict=False):
         group = frame[frame["cell"] == c]
         horizon = int(group["ticks"].iloc[0])
@@ -187,4 +185,3 @@ def plot_curves(frame: pd.DataFrame, cells: Sequence[Cell], path) -> None:
         ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)

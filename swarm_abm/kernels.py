@@ -144,9 +144,7 @@ def proximity(
     """
     k = robots.shape[0]
     na = angles.shape[0]
-    rmax = 0.0
-    for b in range(radius.shape[0]):
-        rmax = max(rmax, radius[b])
+    rmax = radius.max()
     ca = np.cos(angles)
     sa = np.sin(angles)
     ux = np.empty(na)
@@ -232,7 +230,7 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
 
 
 @njit(cache=True, inline="always")
-def _segment_blocked_by_discs(ax, ay, bx, by, s_max_disc, skip1, skip2, pos, radius,
+def _segment_blocked_by_discs(ax, ay, bx, by, s_max_disc, skip1, skip2, pos, radius, rmax,
                               d_start, d_items, gx0, gy0, gcell, gnx, gny):
     """True if a disc (other than skip1, skip2) crosses segment a-b before s_max_disc."""
     mx = 0.5 * (ax + bx)
@@ -243,9 +241,6 @@ def _segment_blocked_by_discs(ax, ay, bx, by, s_max_disc, skip1, skip2, pos, rad
         return False
     ux = (bx - ax) / length
     uy = (by - ay) / length
-    rmax = 0.0
-    for b in range(radius.shape[0]):
-        rmax = max(rmax, radius[b])
     cx0, cx1, cy0, cy1 = _cell_range(mx, my, half + rmax, gx0, gy0, gcell, gnx, gny)
     for cy in range(cy0, cy1 + 1):
         for cx in range(cx0, cx1 + 1):
@@ -291,29 +286,23 @@ def _segment_blocked_by_segments(ax, ay, bx, by, segs, seg_smax, s_start, s_item
 
 
 @njit(cache=True, inline="always")
-def _link(i, j, r2, pos, radius, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-          segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
-    """Centre distance of a RAB link from body j to body i, or -1 if there is none.
-
-    A link exists when j is not i, the squared distance is at most ``r2`` and no
-    other disc and no static segment crosses the segment between the centres.
-    """
-    if j == i:
-        return -1.0
+def _hidden(i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+            segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
+    """Whether another disc or a static segment crosses the segment between bodies i and j."""
     ax = pos[i, 0]
     ay = pos[i, 1]
     bx = pos[j, 0]
     by = pos[j, 1]
-    d2 = (bx - ax) ** 2 + (by - ay) ** 2
-    if d2 > r2:
-        return -1.0
-    if _segment_blocked_by_discs(ax, ay, bx, by, 1.0, i, j, pos, radius,
-                                 d_start, d_items, gx0, gy0, gcell, gnx, gny):
-        return -1.0
-    if _segment_blocked_by_segments(ax, ay, bx, by, segs, ones, s_start, s_items,
-                                    sx0, sy0, scell, snx, sny):
-        return -1.0
-    return math.sqrt(d2)
+    return _segment_blocked_by_discs(
+        ax, ay, bx, by, 1.0, i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+    ) or _segment_blocked_by_segments(
+        ax, ay, bx, by, segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _squared_distance(pos, i, j):
+    return (pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
 
 
 @njit(cache=True)
@@ -328,17 +317,22 @@ def line_of_sight_summary(
     (the range is inf when there is no link).
     """
     ones = np.ones(segs.shape[0])
+    rmax = radius.max()
     r2 = max_range * max_range
     for q in range(receivers.shape[0]):
         i = receivers[q]
         count = 0
         nearest = np.inf
         for w in range(emitters.shape[0]):
-            d = _link(i, emitters[w], r2, pos, radius, d_start, d_items, gx0, gy0, gcell,
-                      gnx, gny, segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny)
-            if d >= 0.0:
-                count += 1
-                nearest = min(nearest, d)
+            j = emitters[w]
+            d2 = _squared_distance(pos, i, j)
+            if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
+                continue
+            if _hidden(i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+                       segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
+                continue
+            count += 1
+            nearest = min(nearest, math.sqrt(d2))
         out[i, 0] = count
         out[i, 1] = nearest
 
@@ -366,19 +360,22 @@ def line_of_sight_pairs(
     ids = np.empty((cap, 2), np.int64)
     geo = np.empty((cap, 2))
     ones = np.ones(segs.shape[0])
+    rmax = radius.max()
     m = 0
     r2 = max_range * max_range
     for q in range(k):
         i = receivers[q]
         for w in range(e):
             j = emitters[w]
-            d = _link(i, j, r2, pos, radius, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-                      segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny)
-            if d < 0.0:
+            d2 = _squared_distance(pos, i, j)
+            if j == i or d2 > r2:
+                continue
+            if _hidden(i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
+                       segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
                 continue
             ids[m, 0] = q
             ids[m, 1] = j
-            geo[m, 0] = d
+            geo[m, 0] = math.sqrt(d2)
             geo[m, 1] = math.atan2(pos[j, 1] - pos[i, 1], pos[j, 0] - pos[i, 0])
             m += 1
     return ids[:m], geo[:m]
@@ -404,6 +401,7 @@ def light(
     """
     k = robots.shape[0]
     na = angles.shape[0]
+    rmax = radius.max()
     for q in range(k):
         out[robots[q], :] = 0.0
     for li in range(lights.shape[0]):
@@ -425,8 +423,13 @@ def light(
             d = math.sqrt(dx * dx + dy * dy + rise * rise) / inten
             if d > max_distance:
                 continue
-            if _segment_blocked_by_discs(px, py, lx, ly, disc_smax, i, -1, pos, radius,
-                                         d_start, d_items, gx0, gy0, gcell, gnx, gny):
+            # a disc can only cut the ray within its first disc_smax: check that part only
+            cut = min(disc_smax, 1.0)
+            ex = px + cut * (lx - px)
+            ey = py + cut * (ly - py)
+            if cut > 0.0 and _segment_blocked_by_discs(px, py, ex, ey, 1.0, i, -1, pos, radius,
+                                                       rmax, d_start, d_items, gx0, gy0, gcell,
+                                                       gnx, gny):
                 continue
             if _segment_blocked_by_segments(px, py, lx, ly, segs, seg_smax, s_start, s_items,
                                             sx0, sy0, scell, snx, sny):

@@ -216,3 +216,23 @@ def test_join_distance_is_drawn_per_robot_from_the_interval(scene):
     assert len(set(m.join_distance)) == 5
     always = scene([(0.0, 0.0, 0.0, "resting")], controller=ControllerParams(join="always"))
     assert always.join_distance.tolist() == [0.30]
+
+
+def test_the_study_machine_describes_its_transitions_in_spec_order():
+    from swarm_abm.composition import load_composition
+    from swarm_abm.controller import study_controller
+    from swarm_abm.statemachine import StateMachine
+
+    machine = StateMachine(study_controller(ControllerParams(), load_composition().build()),
+                           initial="resting")
+    assert machine.describe().splitlines() == [
+        "resting -> exploring: P1 = f(t)",
+        "exploring -> waiting: near landmark, P2 = f(t) tanh(n/λ)/(λκ)",
+        "exploring -> returning: P3 = 0.001",
+        "biased_exploration -> exploring: t >= 100",
+        "waiting -> reconnaissance: neighbours >= 2",
+        "waiting -> biased_exploration: P4 = f(t)/tanh(n/λ)/(λκ)",
+        "reconnaissance -> returning: t >= 20",
+        "returning -> resting: in base",
+    ]
+    assert machine.leds == ("red", "green", "black", "yellow", "white", "blue")
