@@ -15,6 +15,7 @@ import statistics
 import time
 from dataclasses import dataclass
 
+from swarm_abm.model import warm_up
 from swarm_abm.runner import RunConfig
 
 
@@ -54,8 +55,7 @@ SCENARIOS = (
 
 def _measure(config: RunConfig, seeds: list[int]) -> dict:
     """Worker: warm up, then time one run per seed."""
-    warm = RunConfig(arena=config.arena, robots=min(config.robots, 20), boxes=0, ticks=20)
-    warm.build(0).run()
+    warm_up()
     build, wall = [], []
     for seed in seeds:
         t0 = time.perf_counter()

@@ -198,10 +198,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
                        controller=args.controller, agent_every=args.agent_every)  # fmt: skip
-    model = config.build(seed)
-    bar, progress = _progress(config.ticks, args.quiet)
     import time
 
+    from swarm_abm.model import warm_up
+
+    model = config.build(seed)
+    compile_seconds = warm_up()  # so that the wall time below is the simulation's own
+    bar, progress = _progress(config.ticks, args.quiet)
     start = time.perf_counter()
     try:
         model.run(progress)
@@ -223,6 +226,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"goodness   {rec.goodness:.3f}")
     print(f"coverage   {rec.coverage:.3f} of the free floor")
     print(f"wall time  {rec.wall_seconds:.2f} s ({config.ticks / rec.wall_seconds:.0f} ticks/s)")
+    if compile_seconds > 2.0:
+        print(f"           (plus {compile_seconds:.0f} s compiling the kernels once after this "
+              "install; they are cached on disk now)")
     if args.out is not None:
         frame = model.datacollector.get_model_vars_dataframe()
         frame.index.name = "tick"

@@ -310,3 +310,20 @@ class SwarmModel(mesa.Model):
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""
         return np.bincount(self.state, minlength=len(self.machine.names))
+
+
+def warm_up() -> float:
+    """Load (or, after an install, compile) every kernel; return the seconds it took.
+
+    Numba compiles a kernel on its first call and caches the machine code on
+    disk; this runs a two-robot model through every sensor and the physics so
+    that a timed run afterwards measures simulation only.
+    """
+    import time
+
+    start = time.perf_counter()
+    model = SwarmModel(n_robots=2, n_boxes=1, horizon=2, rng=0)
+    model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
+    model.run()
+    model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)
+    return time.perf_counter() - start
