@@ -189,8 +189,11 @@ def _write_frame(frame, path: Path) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    import time
+
     import numpy as np
 
+    from swarm_abm.model import warm_up
     from swarm_abm.runner import RunConfig, record
 
     _check_out(args.out)
@@ -198,20 +201,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
                        controller=args.controller, agent_every=args.agent_every)  # fmt: skip
-    import time
-
-    from swarm_abm.model import warm_up
-
     model = config.build(seed)
     compile_seconds = warm_up()  # so that the wall time below is the simulation's own
     bar, progress = _progress(config.ticks, args.quiet)
     start = time.perf_counter()
+    interrupted = False
     try:
         model.run(progress)
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
         if bar is not None:
             bar.close()
     rec = record(model, config, time.perf_counter() - start)
+    if interrupted:
+        print(f"swarm-abm: interrupted at tick {model.steps} of {config.ticks} (seed {seed})",
+              file=sys.stderr)  # fmt: skip
+        if args.out is not None:
+            _save_run(model, rec, args.out)
+        return 130
     names = model.layout.landmarks
     print(f"swarm-abm {__version__}  arena={model.layout.spec.name}  robots={config.robots}  "
           f"cluster size={config.cluster_size}  boxes={model.layout.n_boxes}  "
@@ -230,22 +238,42 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"           (plus {compile_seconds:.0f} s compiling the kernels once after this "
               "install; they are cached on disk now)")
     if args.out is not None:
-        frame = model.datacollector.get_model_vars_dataframe()
-        frame.index.name = "tick"
-        frame["seed"] = seed
-        _write_frame(frame, args.out)
-        written = [args.out]
-        if config.agent_every:
-            agents = model.datacollector.get_agent_vars_dataframe()
-            agents["seed"] = seed
-            path = args.out.with_name(args.out.stem + ".agents" + args.out.suffix)
-            _write_frame(agents, path)
-            written.append(path)
-        meta = args.out.with_name(args.out.name + ".json")
-        meta.write_text(json.dumps(rec.to_json(), indent=2))
-        written.append(meta)
-        print("wrote      " + ", ".join(str(p) for p in written))
+        return _save_run(model, rec, args.out)
     return 0
+
+
+def _save_run(model, rec, out: Path) -> int:
+    """Write the run's data and record; if ``out`` fails, save them in the temp folder."""
+    import tempfile
+
+    frame = model.datacollector.get_model_vars_dataframe()
+    frame.index.name = "tick"
+    frame["seed"] = rec.seed
+    frames = [(out, frame)]
+    if rec.config.agent_every:
+        agents = model.datacollector.get_agent_vars_dataframe()
+        agents["seed"] = rec.seed
+        frames.append((out.with_name(out.stem + ".agents" + out.suffix), agents))
+    record_text = json.dumps({**rec.to_json(), "ticks_run": int(model.steps)}, indent=2)
+    try:
+        written = _write_all(frames, out, record_text)
+    except OSError as err:
+        rescue = Path(tempfile.gettempdir()) / f"swarm-abm-run-{rec.seed}{out.suffix}"
+        written = _write_all([(rescue.with_name(p.name.replace(out.stem, rescue.stem, 1)), f)
+                              for p, f in frames], rescue, record_text)  # fmt: skip
+        print(f"swarm-abm: error: could not write {out}: {err.strerror or err}; saved the run "
+              f"to {', '.join(str(p) for p in written)} instead", file=sys.stderr)
+        return 1
+    print("wrote      " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _write_all(frames, out: Path, record_text: str) -> list[Path]:
+    for path, frame in frames:
+        _write_frame(frame, path)
+    meta = out.with_name(out.name + ".json")
+    meta.write_text(record_text)
+    return [p for p, _ in frames] + [meta]
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

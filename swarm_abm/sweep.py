@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -54,6 +55,11 @@ class SweepResult:
     error: str | None = None
 
 
+def _ignore_interrupts() -> None:
+    """Worker initialiser: Ctrl-C is the parent's to handle (it keeps the finished runs)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run(item: tuple[int, Job]) -> tuple[int, RunRecord]:
     position, job = item
     record, _ = run_one(job.config, job.seed)
@@ -91,7 +97,7 @@ def run_jobs(
                     bar.update(1)
         else:
             ctx = mp.get_context("spawn")
-            with ctx.Pool(min(processes, len(jobs))) as pool:
+            with ctx.Pool(min(processes, len(jobs)), initializer=_ignore_interrupts) as pool:
                 for position, record in pool.imap_unordered(_run, items):
                     done[position] = record
                     if bar is not None:

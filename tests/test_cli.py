@@ -91,3 +91,21 @@ def test_help_explains_every_run_flag(capsys):
     for flag in ("--arena", "--robots", "--cluster-size", "--boxes", "--ticks", "--seed",
                  "--join", "--out", "--agent-every"):
         assert flag in out
+
+
+def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(tmp_path,
+                                                                            monkeypatch, capsys):
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "rescue"))
+    (tmp_path / "rescue").mkdir()
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    blocked = tmp_path / "out.csv"
+    blocked.mkdir()  # a folder where the file should go: writing fails
+    assert main(["run", "--ticks", "30", "--seed", "9", "--robots", "4", "--quiet",
+                 "--out", str(blocked)]) == 1
+    err = capsys.readouterr().err
+    assert "could not write" in err and "saved the run" in err
+    saved = tmp_path / "rescue" / "swarm-abm-run-9.csv"
+    assert len(pd.read_csv(saved)) == 31
+    assert json.loads((tmp_path / "rescue" / "swarm-abm-run-9.csv.json").read_text())["seed"] == 9
