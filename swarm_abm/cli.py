@@ -20,10 +20,13 @@ examples:
   swarm-abm run --robots 40 --cluster-size 5 --boxes 20 --seed 7
   swarm-abm run --arena random --join always --out runs/random.parquet
   swarm-abm run --arena my_arena.toml --agent-every 10 --out runs/tracks.csv
+  swarm-abm run --walk levy:alpha=1.2 --seed 3
 
 Defaults are the centre of the study's grid: side layout (4 x 4 m), 30 robots,
 cluster size 3, 10 boxes, 3000 ticks (300 s). The seed is printed and saved
-with every output, so any run can be repeated exactly.
+with every output, so any run can be repeated exactly. With the SPEC's join
+formula (the default) clusters of 3 rarely complete within 3000 ticks; the
+study's own controller joined at once: --join always reproduces its results.
 """
 
 
@@ -115,12 +118,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     compare = sub.add_parser(
         "compare", help="compare exploration walks on paired seeds",
-        description="Run every walk on the same seeds (hence the same arenas, boxes and "
-                    "start poses) over a grid of configurations, on all cores. Prints per "
-                    "walk the mean and median goodness with 95%% bootstrap intervals, the "
-                    "mean exploration time of each landmark, the landmarks never explored "
-                    "and the coverage, and a paired Wilcoxon signed-rank test for each pair "
-                    "of walks; writes the per-run results and a figure of mean E(t).",
+        description=(
+            "Run every walk on the same seeds (hence the same arenas, boxes and start\n"
+            "poses) over a grid of configurations, on all cores. Prints per walk the mean\n"
+            "and median goodness with 95% bootstrap intervals, the mean exploration time\n"
+            "of each landmark, the landmarks never explored and the coverage, and a paired\n"
+            "Wilcoxon signed-rank test for each pair of walks (Holm-adjusted); writes the\n"
+            "per-run results and a figure of mean E(t) per walk."
+        ),
         epilog="example:\n  swarm-abm compare --walk levy ballistic\n"
                "  swarm-abm compare --walk ballistic levy:alpha=1.2 brownian --robots 20 40 "
                "--seeds 10",
