@@ -72,7 +72,7 @@ class RobotView:
     @cached_property
     def near_obstacle(self) -> np.ndarray:
         """Whether some proximity reading exceeds the robot's near-obstacle threshold."""
-        return (self.proximity > self.spec.near_obstacle).any(axis=1)
+        return np.logical_or.reduce(self.proximity > self.spec.near_obstacle, axis=1)
 
     @property
     def t(self) -> np.ndarray:

@@ -33,9 +33,9 @@ def coverage(model: SwarmModel) -> float:
     return model.coverage.fraction
 
 
-def robots_in_state(model: SwarmModel, state: str) -> int:
-    """Number of robots in ``state``."""
-    return model.counts[model.machine.code[state]]
+def robots_in_state(model: SwarmModel, code: int) -> int:
+    """Number of robots in the state with index ``code`` (see ``model.machine.names``)."""
+    return model.counts[code]
 
 
 class SwarmDataCollector(DataCollector):
@@ -66,7 +66,7 @@ class SwarmDataCollector(DataCollector):
 def make_datacollector(model: SwarmModel) -> SwarmDataCollector:
     """The model's collector: every tick for the model, every k ticks for agents."""
     reporters = {"landmarks_explored": landmarks_explored, "coverage": coverage}
-    for name in model.machine.names:
-        reporters[name] = partial(robots_in_state, state=name)
+    for code, name in enumerate(model.machine.names):
+        reporters[name] = partial(robots_in_state, code=code)
     agents = AGENT_REPORTERS if model.agent_every else None
     return SwarmDataCollector(reporters, agents, model.agent_every)

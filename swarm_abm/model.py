@@ -202,7 +202,8 @@ class SwarmModel(mesa.Model):
 
     def _hear_explored(self, tick: int) -> None:
         """Unexplored landmarks that hear an explored notification become explored."""
-        if not self.sensors.broadcast[: self.n_robots, EXPLORED_NOTIFICATION].any():
+        if not np.logical_or.reduce(self.sensors.broadcast[: self.n_robots,
+                                                            EXPLORED_NOTIFICATION]):
             return
         pending = np.flatnonzero(~self.landmark_explored)
         if pending.size == 0:
