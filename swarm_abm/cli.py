@@ -343,7 +343,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from swarm_abm.runner import RunConfig
     from swarm_abm.sweep import run_jobs
 
-    walks = [parse_walk(w).label() for w in args.walk]
+    uses = [parse_walk(w) for w in args.walk]
+    walks = [use.label() for use in uses]
     if len(walks) < 2:
         raise SwarmConfigError("compare needs at least two walks", key="--walk", value=args.walk,
                                allowed="two or more walk names, e.g. --walk levy ballistic")
@@ -351,15 +352,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         raise SwarmConfigError("the same walk is given twice", key="--walk", value=args.walk,
                                allowed="distinct walks")  # fmt: skip
     composition = load_composition(args.controller)
-    for w in args.walk:
-        composition.with_walk(parse_walk(w))
+    for use in uses:  # each walk must fit the controller file before anything runs
+        composition.with_walk(use)
     cells = [cmp.Cell(str(a), r, n, b) for a in args.arena for r in args.robots
              for n in args.cluster_size for b in args.boxes]  # fmt: skip
     base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller)
     for cell in cells:  # every layout must be placeable before anything runs
         load_arena(cell.arena)
-        RunConfig(**{**base.__dict__, "arena": cell.arena, "robots": cell.robots,
-                     "cluster_size": cell.cluster_size, "boxes": cell.boxes}).build(0)
+        cell.config(base).build(0)
     args.out_dir.mkdir(parents=True, exist_ok=True)
     root = args.root_seed if args.root_seed is not None else int(
         np.random.SeedSequence().entropy % 2**32)

@@ -35,6 +35,12 @@ class Cell:
         """Short text label."""
         return f"{self.arena}, {self.robots} robots, N={self.cluster_size}, {self.boxes} boxes"
 
+    def config(self, base: RunConfig, walk: str | None = None) -> RunConfig:
+        """``base`` with this cell's arena, robots, cluster size and boxes (and ``walk``)."""
+        return replace(base, arena=self.arena, robots=self.robots,
+                       cluster_size=self.cluster_size, boxes=self.boxes,
+                       walk=walk if walk is not None else base.walk)  # fmt: skip
+
 
 def make_jobs(walks: Sequence[str], cells: Sequence[Cell], replicates: int, root: int,
               base: RunConfig) -> list[Job]:  # fmt: skip
@@ -44,9 +50,7 @@ def make_jobs(walks: Sequence[str], cells: Sequence[Cell], replicates: int, root
     for c, cell in enumerate(cells):
         for r in range(replicates):
             for walk in walks:
-                config = replace(base, arena=cell.arena, robots=cell.robots,
-                                 cluster_size=cell.cluster_size, boxes=cell.boxes, walk=walk)
-                jobs.append(Job(config, int(seeds[c, r]), c, r, walk))
+                jobs.append(Job(cell.config(base, walk), int(seeds[c, r]), c, r, walk))
     return jobs
 
 

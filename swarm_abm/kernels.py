@@ -634,14 +634,30 @@ def wheel_speeds(length, angle, half_separation, max_wheel_speed):
 
 
 @njit(cache=True)
-def drive(force, idx, v, omega, half_separation, max_wheel_speed):
+def drive(force, idx, v, omega, separation, max_wheel_speed):
     """Robot-frame forces of robots ``idx`` to unicycle speeds, written into ``v``, ``omega``."""
     for q in range(idx.shape[0]):
         length = math.sqrt(force[q, 0] ** 2 + force[q, 1] ** 2)
         theta = math.atan2(force[q, 1], force[q, 0])
-        vl, vr = _wheels(length, theta, half_separation, max_wheel_speed)
-        v[idx[q]] = 0.5 * (vr + vl)
-        omega[idx[q]] = (vr - vl) / (2.0 * half_separation)
+        vl, vr = _wheels(length, theta, 0.5 * separation, max_wheel_speed)
+        v[idx[q]], omega[idx[q]] = _unicycle(vl, vr, separation)
+
+
+@njit(cache=True, inline="always")
+def _unicycle(v_left, v_right, separation):
+    """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
+    return 0.5 * (v_right + v_left), (v_right - v_left) / separation
+
+
+@njit(cache=True)
+def unicycle(v_left, v_right, separation):
+    """:func:`_unicycle` for arrays of wheel speeds."""
+    k = v_left.shape[0]
+    v = np.empty(k)
+    omega = np.empty(k)
+    for q in range(k):
+        v[q], omega[q] = _unicycle(v_left[q], v_right[q], separation)
+    return v, omega
 
 
 @njit(cache=True)

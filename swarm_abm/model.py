@@ -29,7 +29,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import CoverageGrid, goodness
-from swarm_abm.robot import RobotSpec
+from swarm_abm.robot import RobotSpec, drive
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
 from swarm_abm.statemachine import StateMachine, group_by_state
@@ -231,8 +231,7 @@ class SwarmModel(mesa.Model):
         if movers:
             idx = np.concatenate(movers) if len(movers) > 1 else movers[0]
             force = np.concatenate(forces) if len(forces) > 1 else forces[0]
-            kernels.drive(np.ascontiguousarray(force, dtype=np.float64), idx, v, omega,
-                          0.5 * self.robot.wheel_separation, self.robot.max_wheel_speed)
+            drive(force, idx, v, omega, self.robot)
             moving[idx] = True
         kernels.move_and_collide(
             self.bodies, self.heading, v, omega, self.dt, moving, self.radius, 4, 5e-4,

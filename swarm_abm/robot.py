@@ -110,13 +110,22 @@ def unicycle(
     v_left: np.ndarray, v_right: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
-    return 0.5 * (v_right + v_left), (v_right - v_left) / spec.wheel_separation
+    return kernels.unicycle(np.ascontiguousarray(v_left, dtype=np.float64),
+                            np.ascontiguousarray(v_right, dtype=np.float64),
+                            spec.wheel_separation)
 
 
 def forces_to_motion(force: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
     """Robot-frame force vectors ``(k, 2)`` (m/s) to linear and angular speed."""
     k = force.shape[0]
     v, omega = np.empty(k), np.empty(k)
-    kernels.drive(np.ascontiguousarray(force, dtype=np.float64), np.arange(k), v, omega,
-                  0.5 * spec.wheel_separation, spec.max_wheel_speed)
+    drive(force, np.arange(k), v, omega, spec)
     return v, omega
+
+
+def drive(
+    force: np.ndarray, idx: np.ndarray, v: np.ndarray, omega: np.ndarray, spec: RobotSpec
+) -> None:
+    """Forces ``(k, 2)`` of robots ``idx`` to speeds, written into ``v[idx]``, ``omega[idx]``."""
+    kernels.drive(np.ascontiguousarray(force, dtype=np.float64), idx, v, omega,
+                  spec.wheel_separation, spec.max_wheel_speed)

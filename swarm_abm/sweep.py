@@ -49,7 +49,6 @@ class Job:
 class SweepResult:
     """What a sweep produced; ``complete`` is False when it stopped early."""
 
-    jobs: list[Job]
     records: list[tuple[Job, RunRecord]]
     complete: bool
     error: str | None = None
@@ -110,4 +109,4 @@ def run_jobs(
         if bar is not None:
             bar.close()
     records = [(jobs[i], done[i]) for i in sorted(done)]
-    return SweepResult(list(jobs), records, len(records) == len(jobs), error)
+    return SweepResult(records, len(records) == len(jobs), error)
