@@ -6,7 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.behaviour import Behaviour, Param, RobotView, polar
 from swarm_abm.robot import RobotSpec
 
 
@@ -19,11 +19,12 @@ def _basis(spec: RobotSpec, offset: float) -> np.ndarray:
 
 def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
     """Sum of the readings as vectors at (sensor angle + offset), / sensors, × gain."""
-    return gain * (view.proximity @ _basis(view.spec, offset))
+    x, y = (gain * (view.proximity @ _basis(view.spec, offset))).T
+    return polar(np.hypot(x, y), np.arctan2(y, x))
 
 
 class TangentialAvoidance(Behaviour):
-    """Tangential field (SPEC §6): steer around obstacles, not away from them.
+    """Tangential field (docs/model.md §6): steer around obstacles, not away from them.
 
     Each proximity reading r_i gives a vector of length r_i at angle
     (sensor angle − π/2); their sum divided by the number of sensors and

@@ -8,7 +8,7 @@ from swarm_abm.behaviour import Behaviour, RobotView, polar
 
 
 class Phototaxis(Behaviour):
-    """A vector at the angle of the brightest light sensor, length 1 − its reading (SPEC §6).
+    """Towards the brightest light sensor, length 1 − its reading (docs/model.md §6).
 
     A robot that sees no light at all (out of range or hidden) gets a unit
     vector straight ahead, so it keeps moving until the light comes into view

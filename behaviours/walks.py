@@ -1,4 +1,4 @@
-"""The random-walk family: Brownian, Lévy, correlated and Lévy-correlated walks (SPEC §6).
+"""The random-walk family: Brownian, Lévy, correlated and Lévy-correlated walks (docs/model.md §6).
 
 A walk is a sequence of straight steps. Each robot remembers, in arrays of
 size ``n_robots`` allocated by :meth:`StableWalk.bind`:
@@ -24,13 +24,12 @@ Every tick, for the robots in the view:
    away keeps its step, so it is not re-aimed every tick while it turns or
    pulls away (aborting on every near tick would leave it spinning in place).
 3. **Motion.** While ``|wrap(target − heading)| > 0.05`` rad the robot turns in
-   place: the force has the (vanishing) length :data:`TURN_LENGTH` and the
-   angle ``clip(wrap(target − heading) / dt, −3, 3)`` rad (3 < π keeps the turn's
-   sense unambiguous; the wheel limit saturates well before), which the wheel
-   mapping ``v_l = ℓ − (L/2)θ, v_r = ℓ + (L/2)θ`` makes a pure rotation that
-   closes the gap in one tick unless the wheel limit clamps it. (A force of
-   length exactly 0 would lose its angle, since forces are Cartesian vectors.)
-   Otherwise the robot goes straight — force ``(speed, angle 0)`` — and
+   place: the force has length 0 and the angle
+   ``clip(wrap(target − heading) / dt, −3, 3)`` rad (the wheel limit saturates
+   well before the clip), which the wheel mapping
+   ``v_l = ℓ − (L/2)θ, v_r = ℓ + (L/2)θ`` makes a pure rotation that closes the
+   gap in one tick unless the wheel limit clamps it. Otherwise the robot goes
+   straight — force ``(speed, angle 0)`` — and
    ``remaining`` shrinks by ``speed · dt`` (dt: the tick, 0.1 s).
 
 Random draws come only from ``view.rng``, vectorised over the robots that need
@@ -62,12 +61,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.behaviour import Behaviour, Param, RobotView, polar
 from swarm_abm.sampling import stable_step_lengths, wrapped_cauchy
 
 __all__ = [
     "MAX_STEP",
-    "TURN_LENGTH",
     "BrownianWalk",
     "CorrelatedWalk",
     "LevyCorrelatedWalk",
@@ -77,12 +75,10 @@ __all__ = [
 
 #: Longest step a robot draws (m); heavy tails beyond it are clipped.
 MAX_STEP = 1e3
-#: Largest force angle of a turn in place (rad): below π, so left and right never swap.
+#: Largest force angle of a turn in place (rad); the wheel limit saturates before it.
 MAX_TURN_ANGLE = 3.0
 #: A robot within this angle of its target goes straight (rad).
 ALIGNED = 0.05
-#: Force length of a turn in place (m/s): negligible, but keeps the angle.
-TURN_LENGTH = 1e-9
 
 _SPEED = Param(0.10, 0.0, 0.15, "straight-line speed, m/s", low_open=True)
 _STEP_SCALE = Param(0.25, 0.0, None, "scale of the step lengths, m", low_open=True)
@@ -184,11 +180,8 @@ class StableWalk(Behaviour):
         self.remaining[idx] = remaining
         self.target[idx] = target
 
-        angle = np.clip(error / dt, -MAX_TURN_ANGLE, MAX_TURN_ANGLE)
-        out = np.empty((view.size, 2))
-        out[:, 0] = np.where(straight, speed, TURN_LENGTH * np.cos(angle))
-        out[:, 1] = np.where(straight, 0.0, TURN_LENGTH * np.sin(angle))
-        return out
+        angle = np.where(straight, 0.0, np.clip(error / dt, -MAX_TURN_ANGLE, MAX_TURN_ANGLE))
+        return polar(np.where(straight, speed, 0.0), angle)
 
 
 #: The Lévy-modulated correlated walk under its registry name's spelling.

@@ -13,8 +13,9 @@ y in [-h/2, h/2]; +y is north.
 
 File format
 -----------
-Every key is optional and has the default of the study's basic arena (SPEC
-section 3), so an empty file is the basic arena. Unknown keys, at any level, are
+Every key is optional and has the default of the study's basic arena
+(docs/model.md §3), except the base (a centred disc where the study's floor image
+had a slight ellipse, see ``side.toml``) and the box count (0). Unknown keys, at any level, are
 errors. Numbers may be written as integers or floats; pairs are ``[x, y]``::
 
     name = "side"            # default: the file name without .toml
@@ -26,10 +27,12 @@ errors. Numbers may be written as integers or floats; pairs are ``[x, y]``::
     wall_centre = [1.9, 1.9] # half-extents of the wall centre-lines;
                              # default: size / 2 - wall_thickness
                              # free interior = wall_centre - wall_thickness / 2
+    wall_height = 0.5        # for light occlusion
 
     [base]                   # black floor region
     centre = [0.0, 0.0]      # a disc ...
     radius = 0.65
+    # semi_axes = [a, b]         ... or an axis-aligned ellipse (instead of radius)
     # vertices = [[x, y], ...]   ... or a polygon (then no centre / radius;
     #                            base_centre is the polygon's centroid)
 
@@ -56,7 +59,9 @@ errors. Numbers may be written as integers or floats; pairs are ``[x, y]``::
     [boxes]                  # random boxes drawn per run
     count = 0                # build_layout(n_boxes=...) overrides it
     size = [0.2, 0.2]
-    height = 0.5             # height of every obstacle, boxes and fixed ones
+    height = 0.2             # height of every obstacle, boxes and fixed ones
+    clear_of_start = false   # true: no box overlaps the start area (the study's
+                             # boxes could stand anywhere, start area included)
 
     [[obstacles]]            # fixed obstacles, any number
     vertices = [[x, y], ...] # a simple polygon, at least 3 vertices
@@ -75,10 +80,13 @@ clear of obstacles and of each other, layout names. Every problem raises
 allowed.
 
 Random placement (:func:`build_layout`) draws, in this order, landmarks (random
-layout only), boxes, then robots; an impossible request (too many boxes or
+layout only), boxes, then robots; when the robots cannot be placed among the
+boxes, the boxes are drawn again (up to :data:`LAYOUT_REDRAWS` times); an
+impossible request (too many boxes or
 robots for the room) raises :class:`~swarm_abm.errors.SwarmConfigError` after a
 bounded number of attempts. Boxes (uniform position and orientation) stay inside
-the interior and clear of obstacles, landmarks, the start area and each other;
+the interior and clear of obstacles, landmarks and each other (and of the start
+area with ``clear_of_start``);
 robot centres are uniform in the start area, discs inside the interior, at least
 1 mm clear of obstacles, landmarks and each other.
 """
@@ -98,6 +106,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 import shapely
+import shapely.affinity
 from shapely import STRtree
 from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
@@ -125,6 +134,10 @@ LANDMARK_LAYOUTS = ("side", "cardinal", "corners", "random", "explicit")
 WALL_GAP = 0.35
 """Default distance (m) from the inner wall face to the landmarks of a named layout."""
 
+LAYOUT_REDRAWS = 20
+"""Box layouts drawn, one after another, until the robots fit among the boxes (the
+study's simulator skipped such seeds; a redraw keeps the run's seed usable)."""
+
 ROBOT_CLEARANCE = 0.001
 """Gap (m) kept between a starting robot and walls, obstacles, landmarks and other robots."""
 
@@ -139,8 +152,8 @@ _TOP_KEYS = (
     "obstacles",
     "start",
 )
-_ARENA_KEYS = ("size", "wall_thickness", "wall_centre")
-_BASE_KEYS = ("centre", "radius", "vertices")
+_ARENA_KEYS = ("size", "wall_thickness", "wall_centre", "wall_height")
+_BASE_KEYS = ("centre", "radius", "semi_axes", "vertices")
 _LIGHT_KEYS = ("position", "height", "intensity")
 _LANDMARK_KEYS = ("layout", "positions", "count", "distance", "radius", "min_separation")
 _LAYOUT_KEYS = {
@@ -150,7 +163,7 @@ _LAYOUT_KEYS = {
     "random": ("layout", "radius", "count", "min_separation"),
     "explicit": ("layout", "radius", "count", "positions"),
 }
-_BOX_KEYS = ("count", "size", "height")
+_BOX_KEYS = ("count", "size", "height", "clear_of_start")
 _OBSTACLE_KEYS = ("vertices", "centre", "size")
 _START_KEYS = ("centre", "half_size")
 
@@ -165,7 +178,8 @@ _DEFAULTS = {
     "landmark_min_separation": 0.65,
     "boxes": 0,
     "box_size": (0.2, 0.2),
-    "obstacle_height": 0.5,
+    "obstacle_height": 0.2,
+    "wall_height": 0.5,
     "start_half_size": (0.7, 0.7),
 }
 
@@ -216,6 +230,10 @@ class ArenaSpec:
         landmark_min_separation: Minimum centre distance of random landmarks.
         obstacles: Fixed obstacle polygons from the file.
         obstacle_height: Height of every obstacle (fixed ones and boxes).
+        wall_height: Height of the walls.
+        base_axes: Semi-axes ``(a, b)`` of a disc (``a == b``) or ellipse base,
+            ``None`` for a polygon base.
+        boxes_clear_of_start: Whether boxes are kept out of the start area.
         boxes: Default number of random boxes per run.
         box_size: (w, h) of a box.
         start_centre: Centre of the robots' start rectangle.
@@ -242,6 +260,9 @@ class ArenaSpec:
     landmark_min_separation: float
     obstacles: tuple[Polygon, ...]
     obstacle_height: float
+    wall_height: float
+    base_axes: Pair | None
+    boxes_clear_of_start: bool
     boxes: int
     box_size: Pair
     start_centre: Pair
@@ -555,6 +576,8 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
     thickness = r.positive(
         arena.get("wall_thickness", _DEFAULTS["wall_thickness"]), "arena.wall_thickness"
     )
+    wall_height = r.positive(arena.get("wall_height", _DEFAULTS["wall_height"]),
+                             "arena.wall_height")
     if "wall_centre" in arena:
         wall_centre = r.positive_pair(arena["wall_centre"], "arena.wall_centre")
         wall_key, wall_value = "arena.wall_centre", arena["wall_centre"]
@@ -585,24 +608,36 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
     # [base]
     base_t = r.table(top.get("base", {}), "base", _BASE_KEYS)
     base_radius: float | None
+    base_axes: Pair | None
     if "vertices" in base_t:
-        for k in ("centre", "radius"):
+        for k in ("centre", "radius", "semi_axes"):
             if k in base_t:
                 r.fail(
                     "give either vertices or centre/radius, not both",
                     f"base.{k}",
                     base_t[k],
-                    allowed="vertices, or centre and radius",
+                    allowed="vertices, or centre and radius (or semi_axes)",
                 )
         base = r.polygon(base_t["vertices"], "base.vertices")
         c = base.centroid
         base_centre = (float(c.x), float(c.y))
-        base_radius = None
+        base_radius = base_axes = None
         base_key, base_value = "base.vertices", base_t["vertices"]
+    elif "semi_axes" in base_t:
+        if "radius" in base_t:
+            r.fail("give either radius or semi_axes, not both", "base.radius", base_t["radius"],
+                   allowed="radius (a disc) or semi_axes (an ellipse)")
+        base_centre = r.pair(base_t.get("centre", [0.0, 0.0]), "base.centre")
+        base_axes = r.positive_pair(base_t["semi_axes"], "base.semi_axes")
+        base_radius = None
+        base = shapely.affinity.scale(Point(base_centre).buffer(1.0, quad_segs=64),
+                                      base_axes[0], base_axes[1])
+        base_key, base_value = "base.semi_axes", base_t["semi_axes"]
     else:
         base_centre = r.pair(base_t.get("centre", [0.0, 0.0]), "base.centre")
         base_radius = r.positive(base_t.get("radius", _DEFAULTS["base_radius"]), "base.radius")
         base = Point(base_centre).buffer(base_radius, quad_segs=64)
+        base_axes = (base_radius, base_radius)
         base_key = "base.radius" if "radius" in base_t else "base.centre"
         base_value = base_t.get("radius", base_t.get("centre", base_radius))
     if not interior_cover.covers(base):
@@ -720,6 +755,10 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
     n_boxes = r.integer(bx.get("count", _DEFAULTS["boxes"]), "boxes.count", 0)
     box_size = r.positive_pair(bx.get("size", list(_DEFAULTS["box_size"])), "boxes.size")
     height = r.positive(bx.get("height", _DEFAULTS["obstacle_height"]), "boxes.height")
+    clear_of_start = bx.get("clear_of_start", False)
+    if not isinstance(clear_of_start, bool):
+        r.fail("expected true or false", "boxes.clear_of_start", clear_of_start,
+               allowed="true, false")
 
     # [start]
     st = r.table(top.get("start", {}), "start", _START_KEYS)
@@ -757,6 +796,9 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
         landmark_min_separation=min_sep,
         obstacles=tuple(obstacles),
         obstacle_height=height,
+        wall_height=wall_height,
+        base_axes=base_axes,
+        boxes_clear_of_start=clear_of_start,
         boxes=n_boxes,
         box_size=box_size,
         start_centre=start_centre,
@@ -945,9 +987,22 @@ def build_layout(
     robot_radius = float(robot_radius)
 
     landmarks = _place_landmarks(spec, rng, max_tries)
-    boxes = _place_boxes(spec, n_boxes, landmarks, rng, max_tries)
-    obstacles = spec.obstacles + boxes
-    positions = _place_robots(spec, n_robots, obstacles, landmarks, robot_radius, rng, max_tries)
+    for attempt in range(LAYOUT_REDRAWS):
+        boxes = _place_boxes(spec, n_boxes, landmarks, rng, max_tries)
+        obstacles = spec.obstacles + boxes
+        try:
+            positions = _place_robots(spec, n_robots, obstacles, landmarks, robot_radius, rng,
+                                      max_tries)  # fmt: skip
+            break
+        except SwarmConfigError as err:
+            if n_boxes == 0:
+                raise
+            if attempt == LAYOUT_REDRAWS - 1:
+                raise SwarmConfigError(
+                    f"{err.problem}, among {n_boxes} boxes drawn {LAYOUT_REDRAWS} times",
+                    source=err.source, key=err.key, value=err.value,
+                    allowed="enlarge [start] half_size or use fewer robots or boxes",
+                ) from None
     headings = rng.uniform(-math.pi, math.pi, n_robots)
     headings[headings >= math.pi] = -math.pi
 
@@ -1217,7 +1272,8 @@ def _place_boxes(
             & (corners[..., 1] <= y1),
             axis=1,
         )
-        ok &= ~_rects_overlap(c, u, half, start_c, start_u, start_h)
+        if spec.boxes_clear_of_start:
+            ok &= ~_rects_overlap(c, u, half, start_c, start_u, start_h)
         if len(landmarks):
             # landmark centres in each box's frame, then distance to the rectangle
             rel = landmarks[None, :, :] - c[:, None, :]

@@ -1,11 +1,18 @@
 """The behaviour contract: what a motor-schema plugin receives and returns.
 
 A behaviour turns the sensor readings of all robots currently in one state into
-one force vector per robot. Forces are ``(k, 2)`` arrays in the robot frame
-(x forward, y to the left), with lengths in m/s; a state's
-:class:`MotorSchema` adds its behaviours' forces with weights, scales the sum
-by a gain, and the robot maps the result to wheel speeds
-(:func:`swarm_abm.robot.wheel_speeds`).
+one force per robot. Forces are ``(k, 2)`` arrays of ``(length, angle)`` rows
+in the robot frame: the length in m/s, the angle in radians counter-clockwise
+from the heading (make them with :func:`polar`). A state's
+:class:`MotorSchema` combines its behaviours' forces with weights and a gain,
+and the robot maps the resultant ``(ℓ, θ)`` to wheel speeds
+``v_l = ℓ − (L/2)·θ, v_r = ℓ + (L/2)·θ`` (:func:`swarm_abm.robot.wheel_speeds`).
+
+The angle is used as given: a state moved by one behaviour turns by exactly the
+angle it returns, so ``3π/2`` is a hard left turn (the wheel limit clamps it),
+not a right turn. This is how the study's controller steered: its walk fed
+angles in [0, 2π) straight into the wheel mapping. Forces of several behaviours
+are added as vectors, and their resultant's angle lies in (−π, π].
 
 Behaviours see robots through a :class:`RobotView`: readings are computed on
 first access, only for the robots in the view, and each behaviour draws its
@@ -20,7 +27,6 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from swarm_abm import kernels
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.sensors import Links
 
@@ -185,7 +191,7 @@ class Behaviour:
         """Forget the memory of robots ``idx`` (they have just entered the state)."""
 
     def forces(self, view: RobotView) -> np.ndarray:
-        """Force vectors ``(view.size, 2)`` in the robot frame (m/s)."""
+        """Forces ``(view.size, 2)``: rows ``(length in m/s, angle in rad)``, robot frame."""
         raise NotImplementedError
 
     def __repr__(self) -> str:
@@ -194,14 +200,42 @@ class Behaviour:
 
 
 def polar(length: np.ndarray | float, angle: np.ndarray) -> np.ndarray:
-    """``(k, 2)`` vectors of the given lengths and angles."""
-    return kernels.polar(np.array(length, dtype=np.float64, ndmin=1),
-                         np.asarray(angle, dtype=np.float64))
+    """``(k, 2)`` forces ``(length, angle)``: one length for all, or one per force."""
+    angle = np.asarray(angle, dtype=np.float64)
+    out = np.empty((angle.shape[0], 2))
+    out[:, 0] = length
+    out[:, 1] = angle
+    return out
+
+
+def resultant(terms: list[tuple[np.ndarray, float]], k: int) -> np.ndarray:
+    """The resultant ``(k, 2)`` force of weighted forces ``[(force, scale), ...]``.
+
+    One term with a scale >= 0 is that force with its length scaled and its angle
+    kept as given (see the module docstring); otherwise the forces are added as
+    vectors and the sum's angle lies in (−π, π]. No term: zero force.
+    """
+    if not terms:
+        return np.zeros((k, 2))
+    if len(terms) == 1 and terms[0][1] >= 0.0:
+        force, scale = terms[0]
+        if scale == 1.0:
+            return force
+        out = np.array(force, dtype=np.float64)
+        out[:, 0] *= scale
+        return out
+    x = np.zeros(k)
+    y = np.zeros(k)
+    for force, scale in terms:
+        length = scale * force[:, 0]
+        x += length * np.cos(force[:, 1])
+        y += length * np.sin(force[:, 1])
+    return np.column_stack([np.hypot(x, y), np.arctan2(y, x)])
 
 
 @dataclass
 class MotorSchema:
-    """A state's motor schema: ``gain × Σ weight_i · force_i``.
+    """A state's motor schema: ``gain × Σ weight_i · force_i`` (see :func:`resultant`).
 
     Attributes:
         behaviours: ``(behaviour, weight)`` pairs.
@@ -224,16 +258,10 @@ class MotorSchema:
                 behaviour.reset(idx)
 
     def forces(self, view: RobotView) -> np.ndarray:
-        """The resultant force of each robot in the view (m/s)."""
-        total = None
-        for behaviour, weight in self.behaviours:
-            force = behaviour.forces(view)
-            scale = weight * self.gain
-            if total is None:
-                total = force * scale if scale != 1.0 else force
-            else:
-                total += force * scale
-        return np.zeros((view.size, 2)) if total is None else total
+        """The resultant ``(length, angle)`` of each robot in the view."""
+        terms = [(behaviour.forces(view), weight * self.gain)
+                 for behaviour, weight in self.behaviours]  # fmt: skip
+        return resultant(terms, view.size)
 
     def __repr__(self) -> str:
         terms = " + ".join(f"{w:g}*{b!r}" for b, w in self.behaviours)

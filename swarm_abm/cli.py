@@ -11,22 +11,23 @@ import json
 import sys
 from pathlib import Path
 
-from swarm_abm import __version__
+from swarm_abm import __version__, defaults
 from swarm_abm.errors import SwarmConfigError
 
 EPILOG_RUN = """\
 examples:
   swarm-abm run                                  the basic study configuration
   swarm-abm run --robots 40 --cluster-size 5 --boxes 20 --seed 7
-  swarm-abm run --arena random --join always --out runs/random.parquet
+  swarm-abm run --arena random --out runs/random.parquet
   swarm-abm run --arena my_arena.toml --agent-every 10 --out runs/tracks.csv
   swarm-abm run --walk levy:alpha=1.2 --seed 3
+  swarm-abm run --join formula                   the paper's join probability P2
 
-Defaults are the centre of the study's grid: side layout (4 x 4 m), 30 robots,
-cluster size 3, 10 boxes, 3000 ticks (300 s). The seed is printed and saved
-with every output, so any run can be repeated exactly. With the SPEC's join
-formula (the default) clusters of 3 rarely complete within 3000 ticks; the
-study's own controller joined at once: --join always reproduces its results.
+Defaults are the study's basic configuration: side layout (4 x 4 m) with the
+arena file's 10 boxes, 30 robots, cluster size 3, the study's controller (join
+rule 'always'), 3000 ticks (300 s). A flag given overrides the arena or
+controller file; a flag not given leaves the file's value. The seed is printed
+and saved with every output, so any run can be repeated exactly.
 """
 
 
@@ -50,22 +51,25 @@ _positive = _whole_at_least(1)
 
 
 def _add_run_arguments(p: argparse.ArgumentParser) -> None:
-    from swarm_abm.controller import JOIN_RULES
 
-    p.add_argument("--arena", default="side", metavar="NAME|FILE",
+    p.add_argument("--arena", default=defaults.ARENA, metavar="NAME|FILE",
                    help="built-in arena name (see 'swarm-abm arenas') or path to an arena "
                         "TOML file (default: side, the study's basic arena)")
-    p.add_argument("--robots", type=_positive, default=30, metavar="N",
-                   help="swarm size (default: 30)")
-    p.add_argument("--cluster-size", type=_positive, default=3, metavar="N",
-                   help="robots needed to explore a landmark (default: 3)")
-    p.add_argument("--boxes", type=_non_negative, default=10, metavar="N",
-                   help="random 0.2 x 0.2 m boxes (default: 10)")
-    p.add_argument("--ticks", type=_positive, default=3000, metavar="T",
-                   help="horizon in ticks of 0.1 s (default: 3000)")
-    p.add_argument("--join", choices=JOIN_RULES, default="formula",
-                   help="join rule: 'formula' (P2 of the SPEC, default) or 'always' "
-                        "(the study's own code: join at once, fixed 0.30 m)")
+    p.add_argument("--robots", type=_positive, default=defaults.ROBOTS, metavar="N",
+                   help=f"swarm size (default: {defaults.ROBOTS})")
+    p.add_argument("--cluster-size", type=_positive, default=None, metavar="N",
+                   help="robots needed to explore a landmark (default: the controller "
+                        f"file's, else {defaults.CLUSTER_SIZE})")
+    p.add_argument("--boxes", type=_non_negative, default=None, metavar="N",
+                   help="random 0.2 x 0.2 m boxes (default: the arena file's count, 10 in "
+                        "the study's arenas)")
+    p.add_argument("--ticks", type=_positive, default=defaults.TICKS, metavar="T",
+                   help=f"horizon in ticks of 0.1 s (default: {defaults.TICKS})")
+    p.add_argument("--join", choices=defaults.JOIN_RULES, default=None,
+                   help="join rule: 'always' (the study's controller code: join at once "
+                        "within 0.30 m of a landmark; the default) or 'formula' (the paper's "
+                        "equation P2 = f(t) tanh(n/lambda)/(lambda kappa), which the study's "
+                        "code did not use)")
     p.add_argument("--controller", default=None, metavar="FILE",
                    help="controller file (TOML): behaviours, weights and parameters of each "
                         "state's motor schema (default: the study's, see 'swarm-abm plugins')")
@@ -133,22 +137,24 @@ def _build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     compare.add_argument("--walk", nargs="+", required=True, metavar="NAME[:k=v,...]",
                          help="two or more walks (see 'swarm-abm plugins')")
-    compare.add_argument("--arena", nargs="+", default=["side"], metavar="NAME|FILE",
+    compare.add_argument("--arena", nargs="+", default=[defaults.ARENA], metavar="NAME|FILE",
                          help="arenas / landmark layouts (default: side)")
-    compare.add_argument("--robots", nargs="+", type=_positive, default=[30], metavar="N",
-                         help="swarm sizes (default: 30)")
-    compare.add_argument("--cluster-size", nargs="+", type=_positive, default=[3], metavar="N",
-                         help="cluster sizes (default: 3)")
-    compare.add_argument("--boxes", nargs="+", type=_non_negative, default=[10], metavar="N",
-                         help="box counts (default: 10)")
+    compare.add_argument("--robots", nargs="+", type=_positive, default=[defaults.ROBOTS],
+                         metavar="N", help=f"swarm sizes (default: {defaults.ROBOTS})")
+    compare.add_argument("--cluster-size", nargs="+", type=_positive,
+                         default=[defaults.CLUSTER_SIZE], metavar="N",
+                         help=f"cluster sizes (default: {defaults.CLUSTER_SIZE})")
+    compare.add_argument("--boxes", nargs="+", type=_non_negative, default=[None], metavar="N",
+                         help="box counts (default: the arena file's, 10 in the study's "
+                              "arenas)")
     compare.add_argument("--seeds", type=_positive, default=20, metavar="N",
                          help="paired seeds per grid cell (default: 20)")
     compare.add_argument("--root-seed", type=_non_negative, default=None, metavar="S",
                          help="root of all seeds (default: a fresh one, printed and saved)")
-    compare.add_argument("--ticks", type=_positive, default=3000, metavar="T",
-                         help="horizon in ticks (default: 3000)")
-    compare.add_argument("--join", choices=("formula", "always"), default="formula",
-                         help="join rule (default: formula)")
+    compare.add_argument("--ticks", type=_positive, default=defaults.TICKS, metavar="T",
+                         help=f"horizon in ticks (default: {defaults.TICKS})")
+    compare.add_argument("--join", choices=defaults.JOIN_RULES, default=None,
+                         help="join rule (default: the controller's, 'always')")
     compare.add_argument("--controller", default=None, metavar="FILE",
                          help="controller file whose walk is replaced (default: the study's)")
     compare.add_argument("--jobs", type=_positive, default=None, metavar="N",
@@ -158,6 +164,56 @@ def _build_parser() -> argparse.ArgumentParser:
                               "compare.json go (default: ./compare-results)")
     compare.add_argument("--format", choices=("csv", "parquet"), default="csv",
                          help="per-run results file format (default: csv)")
+
+    validate = sub.add_parser(
+        "validate", help="compare the model with runs of a reference simulator",
+        description=(
+            "Run every configuration found in a reference CSV (columns robots,\n"
+            "cluster_size, obstacles, layout, seed, t1..tM: one row per run of the\n"
+            "reference simulator, exploration times in ticks) with the model, on all\n"
+            "cores, and print per configuration the mean goodness and mean sorted\n"
+            "exploration times of both, the difference of the mean goodness with a 95%\n"
+            "bootstrap interval and a two-sided Mann-Whitney U test; configurations whose\n"
+            "test rejects at --alpha are flagged. Writes validation.csv, model_runs.csv\n"
+            "and validation.png (and states.csv with --states) to --out-dir."
+        ),
+        epilog="examples:\n"
+               "  swarm-abm validate --reference argos_runs.csv\n"
+               "  swarm-abm validate --reference argos_runs.csv --seeds 30 "
+               "--states argos_states.csv\n\n"
+               "The package ships the study's calibration runs (30 robots, side layout, ARGoS):\n"
+               "  swarm-abm validate --reference study",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    validate.add_argument("--reference", required=True, metavar="FILE|study",
+                          help="reference CSV, or 'study' for the shipped ARGoS runs")
+    validate.add_argument("--states", default=None, metavar="FILE|study",
+                          help="optional per-run state shares and transition counts of the "
+                               "reference ('study': the shipped file)")
+    validate.add_argument("--seeds", type=_positive, default=None, metavar="K",
+                          help="model runs per configuration (default: as many as the "
+                               "reference has)")
+    validate.add_argument("--root-seed", type=_non_negative, default=1, metavar="S",
+                          help="root of the model's seeds (default: 1, so the table is "
+                               "reproducible)")
+    validate.add_argument("--alpha", type=float, default=0.01,
+                          help="level of the Mann-Whitney test (default: 0.01)")
+    validate.add_argument("--ticks", type=_positive, default=defaults.TICKS, metavar="T",
+                          help="horizon of the reference runs in ticks (default: "
+                               f"{defaults.TICKS})")
+    validate.add_argument("--join", choices=defaults.JOIN_RULES, default=None,
+                          help="join rule of the model (default: the controller's)")
+    validate.add_argument("--controller", default=None, metavar="FILE",
+                          help="controller file of the model (default: the study's)")
+    validate.add_argument("--walk", default=None, metavar="NAME[:k=v,...]",
+                          help="exploration walk of the model (default: the controller's)")
+    validate.add_argument("--arena", default=None, metavar="NAME|FILE",
+                          help="arena for every configuration instead of the file's layout "
+                               "column (e.g. a variant of the basic arena)")
+    validate.add_argument("--jobs", type=_positive, default=None, metavar="N",
+                          help="worker processes (default: all cores)")
+    validate.add_argument("--out-dir", type=Path, default=Path("validation"), metavar="DIR",
+                          help="where the tables and the figure go (default: ./validation)")
 
     sub.add_parser("plugins", help="list every behaviour and where it comes from",
                    description="List the registered behaviours: name, kind, parameters with "
@@ -227,8 +283,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return 130
     names = model.layout.landmarks
     print(f"swarm-abm {__version__}  arena={model.layout.spec.name}  robots={config.robots}  "
-          f"cluster size={config.cluster_size}  boxes={model.layout.n_boxes}  "
-          f"ticks={config.ticks}  join={config.join}  seed={seed}")  # fmt: skip
+          f"cluster size={model.params.cluster_size}  boxes={model.layout.n_boxes}  "
+          f"ticks={config.ticks}  join={model.params.join}  seed={seed}")  # fmt: skip
     if config.walk:
         print(f"walk       {config.walk}")
     print("landmark   position          explored at")
@@ -360,7 +416,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for cell in cells:  # every layout must be placeable before anything runs
         load_arena(cell.arena)
         cell.config(base).build(0)
-    args.out_dir.mkdir(parents=True, exist_ok=True)
+    _check_out_dir(args.out_dir)
     root = args.root_seed if args.root_seed is not None else int(
         np.random.SeedSequence().entropy % 2**32)
     jobs = cmp.make_jobs(walks, cells, args.seeds, root, base)
@@ -396,7 +452,69 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"run": _cmd_run, "bench": _cmd_bench, "arenas": _cmd_arenas,
+def _cmd_validate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from swarm_abm import validate as val
+    from swarm_abm.runner import RunConfig
+    from swarm_abm.sweep import run_jobs
+
+    if not 0.0 < args.alpha < 1.0:
+        raise SwarmConfigError("not a test level", key="--alpha", value=args.alpha,
+                               allowed="a number in (0, 1)")  # fmt: skip
+    reference = val.read_reference(val.shipped(args.reference))
+    states = val.read_states(val.shipped(args.states, "states")) if args.states else None
+    base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller,
+                     walk=args.walk)  # fmt: skip
+    jobs = val.make_jobs(reference, args.seeds, args.root_seed, base, arena=args.arena)
+    for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
+        job.config.build(0)
+    _check_out_dir(args.out_dir)
+    print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
+          f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "
+          f"root seed {args.root_seed}", file=sys.stderr, flush=True)  # fmt: skip
+    result = run_jobs(jobs, args.jobs)
+    model = val.model_frame(result, reference.times)
+    if not model.empty:
+        model.to_csv(args.out_dir / "model_runs.csv", index=False)
+    if not result.complete:
+        print(f"swarm-abm: error: stopped after {len(result.records)} of {len(jobs)} runs "
+              f"({result.error}); the finished runs are in {args.out_dir / 'model_runs.csv'}",
+              file=sys.stderr)  # fmt: skip
+        return 130 if result.error == "interrupted" else 1
+    rng = np.random.default_rng(args.root_seed)
+    table = val.compare(reference, model, args.ticks, args.alpha, rng)
+    table = val.add_mean_intervals(table, reference, model, args.ticks, rng)
+    table.to_csv(args.out_dir / "validation.csv", index=False)
+    val.plot(table, args.out_dir / "validation.png")
+    print(f"swarm-abm {__version__} validate  reference {reference.path}  root seed "
+          f"{args.root_seed}  ticks {args.ticks}")
+    print(val.format_table(table, reference.times, args.alpha))
+    written = ["validation.csv", "model_runs.csv", "validation.png"]
+    if states is not None:
+        compared = val.compare_states(states, model, reference.configurations())
+        compared.to_csv(args.out_dir / "states.csv", index=False)
+        written.append("states.csv")
+        print("\nwhere the time goes (share of robot-time; transitions per run):")
+        print(val.format_states(compared))
+    print("\n" + val.summary_line(table))
+    print(f"wrote {', '.join(written)} in {args.out_dir}")
+    return 0
+
+
+def _check_out_dir(path: Path) -> None:
+    """Create an output folder, or say in one line why it cannot be."""
+    if path.exists() and not path.is_dir():
+        raise SwarmConfigError("exists and is not a folder", key="--out-dir", value=str(path),
+                               allowed="a folder path")  # fmt: skip
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SwarmConfigError(f"cannot create the folder ({err.strerror or err})",
+                               key="--out-dir", value=str(path)) from None  # fmt: skip
+
+
+COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench, "arenas": _cmd_arenas,
             "compare": _cmd_compare, "plugins": _cmd_plugins}  # fmt: skip
 
 

@@ -29,11 +29,12 @@ class Cell:
     arena: str
     robots: int
     cluster_size: int
-    boxes: int
+    boxes: int | None
 
     def label(self) -> str:
         """Short text label."""
-        return f"{self.arena}, {self.robots} robots, N={self.cluster_size}, {self.boxes} boxes"
+        boxes = "the arena's boxes" if self.boxes is None else f"{self.boxes} boxes"
+        return f"{self.arena}, {self.robots} robots, N={self.cluster_size}, {boxes}"
 
     def config(self, base: RunConfig, walk: str | None = None) -> RunConfig:
         """``base`` with this cell's arena, robots, cluster size and boxes (and ``walk``)."""
@@ -139,18 +140,19 @@ def format_summary(summary: pd.DataFrame, tests: pd.DataFrame, cells: Sequence[C
                           f"[{r['median_lo']:.3f}, {r['median_hi']:.3f}]",
                           f"{r['never_explored']:.2f}", f"{r['coverage']:.3f}",
                           *(f"{r[k]:.0f}" for k in t_cols)])  # fmt: skip
-        out.append(_table(head, lines))
+        out.append(format_rows(head, lines))
         pairs = tests[tests["cell"] == c]
         if not pairs.empty:
             out.append("paired Wilcoxon signed-rank test of goodness (Holm-adjusted):")
             rows = [[f"{r['walk_a']} vs {r['walk_b']}", str(r["pairs"]),
                      f"{r['median_difference']:+.3f}", f"{r['p_value']:.3g}",
                      f"{r['p_holm']:.3g}"] for _, r in pairs.iterrows()]  # fmt: skip
-            out.append(_table(["pair", "pairs", "median diff", "p", "p (Holm)"], rows))
+            out.append(format_rows(["pair", "pairs", "median diff", "p", "p (Holm)"], rows))
     return "\n".join(out)
 
 
-def _table(head: list[str], rows: list[list[str]]) -> str:
+def format_rows(head: list[str], rows: list[list[str]]) -> str:
+    """A plain-text table: a header, a rule, and one line per row, columns aligned."""
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     fmt = "  ".join(f"{{:<{w}}}" for w in widths)
     return "\n".join([fmt.format(*head), fmt.format(*("-" * w for w in widths))]

@@ -10,7 +10,7 @@ A controller file is TOML::
     cluster_size = 3                   # (swarm_abm.controller.ControllerParams)
 
 States not listed stand still. The built-in file ``study.toml`` (in
-``swarm_abm.behaviours``) is the SPEC's composition and the default.
+``swarm_abm.behaviours``) is the study's composition and the default.
 :meth:`Composition.with_walk` swaps the exploration walk (the behaviours of
 kind "walk" in the exploring and biased-exploration states), which is what
 ``--walk NAME[:param=value,...]`` does.

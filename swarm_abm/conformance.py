@@ -7,7 +7,8 @@ contract of :mod:`swarm_abm.behaviour`:
 
 * parameters: every declared default lies in its declared range, and the
   behaviour can be built with its defaults;
-* forces: shape ``(robots, 2)``, finite, at most a sane speed;
+* forces: shape ``(robots, 2)`` of ``(length, angle)``, finite, lengths at most a
+  sane speed;
 * determinism: two instances fed the same readings and generator states give
   bit-identical forces;
 * memory reset: after ``reset`` of every robot an instance behaves exactly as
@@ -106,8 +107,8 @@ def check_behaviour(behaviour: str | type[Behaviour], *, ticks: int = 30, seed: 
         if not np.all(np.isfinite(f)):
             problems.append(f"non-finite forces at call {t}")
             break
-        if np.abs(f).max() > MAX_FORCE:
-            problems.append(f"force of {np.abs(f).max():.3g} m/s at call {t} (units?)")
+        if np.abs(f[:, 0]).max(initial=0.0) > MAX_FORCE:
+            problems.append(f"force of {np.abs(f[:, 0]).max():.3g} m/s at call {t} (units?)")
             break
     # memory reset: a used instance, reset, behaves as a fresh one
     a.reset(np.arange(n))

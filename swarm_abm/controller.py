@@ -1,9 +1,9 @@
-"""The study's controller: its parameters, transition rules and state graph (SPEC §5).
+"""The study's controller: its parameters, transition rules and state graph (docs/model.md §5).
 
 :func:`study_controller` returns the probabilistic state machine of the study
 as a :class:`networkx.DiGraph` (see :mod:`swarm_abm.statemachine` for the
 format). Every number is a field of :class:`ControllerParams`, whose defaults
-are the SPEC's.
+are the study's.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields
 import networkx as nx
 import numpy as np
 
+from swarm_abm import defaults
 from swarm_abm.behaviour import MotorSchema, RobotView
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.sensors import (
@@ -30,13 +31,13 @@ RECONNAISSANCE = "reconnaissance"
 RETURNING = "returning"
 STATES = (RESTING, EXPLORING, BIASED, WAITING, RECONNAISSANCE, RETURNING)
 
-JOIN_RULES = ("formula", "always")
+JOIN_RULES = defaults.JOIN_RULES
 P3_RULES = ("constant", "time")
 
 
 @dataclass(frozen=True)
 class ControllerParams:
-    """Every number of the state machine (SPEC §5), with the SPEC's defaults.
+    """Every number of the state machine (docs/model.md §5), with the study's defaults.
 
     Attributes:
         cluster_size: expected cluster size N.
@@ -46,9 +47,12 @@ class ControllerParams:
         kappa: patience enhancer κ.
         p_return: P3, per tick probability that an explorer goes home.
         p_return_rule: "constant" (P3) or "time" (P3 · f(t), growing with exploration time).
-        join: "formula" (P2 as in the SPEC) or "always" (the study's code: P2 = 1
-            and a fixed join distance equal to ``landmark_range``).
-        join_distance: interval each robot's own join distance is drawn from (m).
+        join: "always" (the study's controller code, the default: an explorer that
+            hears a landmark within ``landmark_range`` joins at once) or "formula"
+            (the paper's equation P2 = f(t)·tanh(n/λ)/(λκ) with each robot's own join
+            distance drawn from ``join_distance``; the study's code never used it).
+        join_distance: interval each robot's own join distance is drawn from (m),
+            under the "formula" join rule.
         landmark_range: range of the landmark signal a robot reacts to (m).
         neighbour_range: range within which neighbour signals are counted (m).
         explored_range: a landmark hearing an explored notification within this
@@ -58,14 +62,14 @@ class ControllerParams:
 
     """
 
-    cluster_size: int = 3
+    cluster_size: int = defaults.CLUSTER_SIZE
     shift: float = 500.0
     patience: float = 200.0
     lam: float = 5.0
     kappa: float = 10.0
     p_return: float = 0.001
     p_return_rule: str = "constant"
-    join: str = "formula"
+    join: str = defaults.JOIN
     join_distance: tuple[float, float] = (0.20, 0.30)
     landmark_range: float = 0.30
     neighbour_range: float = 0.65
@@ -116,7 +120,7 @@ class ControllerParams:
 
 
 def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> np.ndarray:
-    """Time response of the state machine: tanh((t − shift)/patience) + 1 (SPEC §5)."""
+    """Time response of the state machine: tanh((t − shift)/patience) + 1 (docs/model.md §5)."""
     return np.tanh((t - shift) * (1.0 / patience)) + 1.0
 
 

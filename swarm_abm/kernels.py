@@ -136,7 +136,7 @@ def proximity(
     segs, s_start, s_items, sx0, sy0, scell, snx, sny,
     near_value, k_num, k_off, out,
 ):  # fmt: skip
-    """Proximity readings of the given robots (SPEC §4), written to rows ``out[robots]``.
+    """Proximity readings of the given robots (docs/model.md §4), written to rows ``out[robots]``.
 
     Each ray starts on the body surface; with d the distance from the surface
     to the nearest hit within ``ray_len`` the reading is 1 if d < near_value
@@ -343,7 +343,7 @@ def line_of_sight_pairs(
     d_start, d_items, gx0, gy0, gcell, gnx, gny,
     segs, s_start, s_items, sx0, sy0, scell, snx, sny,
 ):  # fmt: skip
-    """Range-and-bearing links from emitters to receivers (SPEC §4, RAB).
+    """Range-and-bearing links from emitters to receivers (docs/model.md §4, RAB).
 
     A link exists when the centres are within ``max_range`` and no other body
     (disc or static segment) crosses the segment between them.
@@ -388,7 +388,7 @@ def light(
     d_start, d_items, gx0, gy0, gcell, gnx, gny,
     segs, seg_height, s_start, s_items, sx0, sy0, scell, snx, sny, out,
 ):  # fmt: skip
-    """Light readings of the given robots (SPEC §4), with occlusion, into ``out[robots]``.
+    """Light readings of the given robots (docs/model.md §4), with occlusion, into ``out[robots]``.
 
     ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
     the sensor ring to a light, divided by its intensity, the on-axis value is
@@ -595,8 +595,8 @@ def move_and_collide(
 
 
 @njit(cache=True)
-def ground_disc(robots, pos, heading, offsets, cx, cy, r, out):
-    """Ground readings over a black disc base on a white floor, into ``out[robots]``."""
+def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
+    """Ground readings over a black elliptic (or round) base on a white floor, into ``out``."""
     k = robots.shape[0]
     m = offsets.shape[0]
     for q in range(k):
@@ -607,15 +607,13 @@ def ground_disc(robots, pos, heading, offsets, cx, cy, r, out):
         for p in range(m):
             x = pos[i, 0] + c * offsets[p, 0] - s * offsets[p, 1] - cx
             y = pos[i, 1] + s * offsets[p, 0] + c * offsets[p, 1] - cy
-            if x * x + y * y <= r * r:
+            if (x / a) ** 2 + (y / b) ** 2 <= 1.0:
                 out[i, p] = 0.0
 
 
 @njit(cache=True, inline="always")
 def _wheels(length, theta, half_separation, max_wheel_speed):
-    """SPEC §6: ``v_l = ℓ − (L/2)·θ``, ``v_r = ℓ + (L/2)·θ``, θ in (-π, π], clamped."""
-    if theta <= -math.pi or theta > math.pi:
-        theta = -_wrap(-theta)
+    """The wheel mapping: ``v_l = ℓ − (L/2)·θ``, ``v_r = ℓ + (L/2)·θ``, θ as given, clamped."""
     turn = half_separation * theta
     v_left = min(max(length - turn, -max_wheel_speed), max_wheel_speed)
     v_right = min(max(length + turn, -max_wheel_speed), max_wheel_speed)
@@ -635,11 +633,9 @@ def wheel_speeds(length, angle, half_separation, max_wheel_speed):
 
 @njit(cache=True)
 def drive(force, idx, v, omega, separation, max_wheel_speed):
-    """Robot-frame forces of robots ``idx`` to unicycle speeds, written into ``v``, ``omega``."""
+    """Forces ``(length, angle)`` of robots ``idx`` to unicycle speeds, into ``v``, ``omega``."""
     for q in range(idx.shape[0]):
-        length = math.sqrt(force[q, 0] ** 2 + force[q, 1] ** 2)
-        theta = math.atan2(force[q, 1], force[q, 0])
-        vl, vr = _wheels(length, theta, 0.5 * separation, max_wheel_speed)
+        vl, vr = _wheels(force[q, 0], force[q, 1], 0.5 * separation, max_wheel_speed)
         v[idx[q]], omega[idx[q]] = _unicycle(vl, vr, separation)
 
 
@@ -658,15 +654,3 @@ def unicycle(v_left, v_right, separation):
     for q in range(k):
         v[q], omega[q] = _unicycle(v_left[q], v_right[q], separation)
     return v, omega
-
-
-@njit(cache=True)
-def polar(length, angle):
-    """``(k, 2)`` vectors of the given lengths (one or per vector) and angles."""
-    k = angle.shape[0]
-    out = np.empty((k, 2))
-    for q in range(k):
-        ell = length[q] if length.shape[0] == k else length[0]
-        out[q, 0] = ell * math.cos(angle[q])
-        out[q, 1] = ell * math.sin(angle[q])
-    return out

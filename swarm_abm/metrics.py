@@ -1,6 +1,6 @@
 """Metrics of an exploration run: goodness, E(t), worst case, coverage, time per state.
 
-Conventions (SPEC section 7):
+Conventions (docs/model.md §7):
 
 - A run's result is an array of M landmark *exploration times* in ticks. A landmark
   never explored has time T, the horizon. Because a landmark explored exactly at tick
@@ -590,3 +590,24 @@ def time_in_states(state_ticks: Any, state_names: Sequence[str]) -> dict[str, fl
     if total <= 0:
         raise SwarmConfigError("no robot-time recorded in any state", key="state_ticks")
     return {name: float(share) for name, share in zip(names, per_state / total, strict=True)}
+
+
+def transition_counts(transitions: Any, state_names: Sequence[str]) -> dict[str, int]:
+    """Named counts of the transitions that happened: ``{"u_to_v": count}``.
+
+    Args:
+        transitions: An ``(S, S)`` array; entry ``(i, j)`` counts moves from state
+            ``i`` to state ``j`` (the model's ``transitions``).
+        state_names: The ``S`` state names.
+
+    Returns:
+        One entry per pair ``i != j``, in row-major order, zero counts included.
+
+    """
+    names = list(state_names)
+    counts = np.asarray(transitions)
+    if counts.shape != (len(names), len(names)):
+        raise SwarmConfigError("transition counts must be an (S, S) array", key="transitions",
+                               value=counts.shape, allowed=f"({len(names)}, {len(names)})")
+    return {f"{u}_to_{v}": int(counts[i, j]) for i, u in enumerate(names)
+            for j, v in enumerate(names) if i != j}  # fmt: skip

@@ -19,7 +19,7 @@ import os
 import mesa
 import numpy as np
 
-from swarm_abm import kernels
+from swarm_abm import defaults, kernels
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
 from swarm_abm.behaviour import RobotView
@@ -35,7 +35,9 @@ from swarm_abm.space import make_space, position_array
 from swarm_abm.statemachine import StateMachine, group_by_state
 
 TICK_SECONDS = 0.1
-DEFAULT_HORIZON = 3000
+DEFAULT_ARENA = defaults.ARENA
+DEFAULT_ROBOTS = defaults.ROBOTS
+DEFAULT_HORIZON = defaults.TICKS
 
 
 def _whole(value, key: str, low: int) -> int:
@@ -46,7 +48,11 @@ def _whole(value, key: str, low: int) -> int:
 
 
 class SwarmModel(mesa.Model):
-    """A foot-bot swarm exploring landmarks (SPEC §1–§7).
+    """A foot-bot swarm exploring landmarks (see ``docs/model.md``).
+
+    With no arguments it is the study's basic configuration: the side arena with
+    its 10 boxes, 30 robots, cluster size 3, the study's controller (join rule
+    "always"), 3000 ticks.
 
     Args:
         arena: a built-in arena name, a path to an arena TOML file, or an
@@ -55,15 +61,15 @@ class SwarmModel(mesa.Model):
         cluster_size: expected cluster size N (overrides ``controller``).
         n_boxes: random boxes; None takes the arena file's default.
         horizon: T, the number of ticks of a run.
-        join: "formula" or "always" (overrides ``controller``).
+        join: "always" or "formula" (overrides ``controller``).
         controller: all state-machine numbers; when None, the composition's
-            ``[parameters]`` over the SPEC defaults.
+            ``[parameters]`` over the study's defaults.
         composition: motor schemas per state: a
             :class:`~swarm_abm.composition.Composition` or a controller file;
-            the study's (SPEC §6) when None.
+            the study's (docs/model.md §6) when None.
         walk: exploration walk replacing the composition's,
             ``NAME[:param=value,...]`` (as ``--walk``).
-        robot: robot constants; SPEC defaults when None.
+        robot: robot constants; the study's defaults when None.
         agent_every: collect agent-level data every k ticks (0: never).
         rng: seed (int) of the model's generator; a fresh one (recorded in
             ``model.seed``) when None.
@@ -75,6 +81,7 @@ class SwarmModel(mesa.Model):
         heading: ``(n,)`` robot headings.
         state: ``(n,)`` state index per robot (see ``machine.names``).
         t_in_state: ticks each robot has spent in its state.
+        transitions: ``(S, S)`` count of robots that went from state ``i`` to ``j``.
         landmark_time: tick each landmark was explored (-1: not yet).
         counts: robots per state at the end of the last tick (a list).
 
@@ -82,8 +89,8 @@ class SwarmModel(mesa.Model):
 
     def __init__(
         self,
-        arena: str | os.PathLike | ArenaSpec = "side",
-        n_robots: int = 20,
+        arena: str | os.PathLike | ArenaSpec = DEFAULT_ARENA,
+        n_robots: int = DEFAULT_ROBOTS,
         cluster_size: int | None = None,
         n_boxes: int | None = None,
         horizon: int = DEFAULT_HORIZON,
@@ -138,13 +145,13 @@ class SwarmModel(mesa.Model):
         self.heading = self.body_heading[:n_robots]
         self.heading[:] = self.layout.robot_headings
 
-        base_disc = None
-        if self.layout.base_radius is not None:
-            base_disc = (*self.layout.base_centre, self.layout.base_radius)
+        base_ellipse = None
+        if self.layout.spec.base_axes is not None:
+            base_ellipse = (*self.layout.base_centre, *self.layout.spec.base_axes)
         lights = np.array([[*li.position, li.height, li.intensity] for li in self.layout.lights],
                           dtype=np.float64).reshape(-1, 4)  # fmt: skip
         self.sensors = Sensors(self.world, self.robot, self.bodies, self.body_heading, self.radius,
-                               self.robot.height, lights, self.layout.base, base_disc,
+                               self.robot.height, lights, self.layout.base, base_ellipse,
                                n_robots)  # fmt: skip
 
         graph = study_controller(self.params, composition.build())
@@ -162,6 +169,7 @@ class SwarmModel(mesa.Model):
         self.landmark_explored = np.zeros(self.n_landmarks, dtype=bool)
         self.landmark_time = np.full(self.n_landmarks, -1, dtype=np.int64)
         self.state_ticks = np.zeros((n_robots, len(self.machine.names)), dtype=np.int64)
+        self.transitions = np.zeros((len(self.machine.names),) * 2, dtype=np.int64)
         self.collisions = np.zeros(n_robots, dtype=np.int64)
         self.distance = np.zeros(n_robots)
         self.coverage = CoverageGrid(self.layout.free_space, self.layout.bounds, cell=0.1)
@@ -188,6 +196,10 @@ class SwarmModel(mesa.Model):
         old = self.state
         new = self.machine.step(self, old)
         changed = new != old
+        if np.logical_or.reduce(changed):
+            n_states = len(self.machine.names)
+            self.transitions += np.bincount(old[changed] * n_states + new[changed],
+                                            minlength=n_states * n_states).reshape(n_states, -1)
         self.state = new
         self._move(changed)
         self.t_in_state += 1
@@ -294,7 +306,7 @@ class SwarmModel(mesa.Model):
 
     @property
     def exploration_times(self) -> np.ndarray:
-        """Tick each landmark was explored; the horizon T when it was not (SPEC §7)."""
+        """Tick each landmark was explored; the horizon T when it was not (docs/model.md §7)."""
         return np.where(self.landmark_explored, self.landmark_time, self.horizon)
 
     @property

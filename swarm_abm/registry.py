@@ -25,7 +25,6 @@ from __future__ import annotations
 import difflib
 import importlib.metadata as md
 import inspect
-import math
 import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -291,7 +290,7 @@ def function_behaviour(
         out = np.empty((view.size, 2))
         for row, i in enumerate(view.idx.tolist()):
             length, angle = fn(RobotReading(view, row), view.rng, self.memory[i], **self.values)
-            out[row] = (length * math.cos(angle), length * math.sin(angle))
+            out[row] = (length, angle)
         return out
 
     namespace = {

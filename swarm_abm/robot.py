@@ -1,6 +1,6 @@
 """The foot-bot-like robot: body, drive, sensor constants and the wheel mapping.
 
-All numbers are SPEC §4 defaults and can be changed per model by passing a
+All numbers are docs/model.md §4 defaults and can be changed per model by passing a
 different :class:`RobotSpec`.
 """
 
@@ -87,10 +87,11 @@ def ring_angles(count: int, first: float) -> np.ndarray:
 def wheel_speeds(
     length: np.ndarray, angle: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Map force vectors to wheel speeds (SPEC §6), clamped to the wheel limit.
+    """Map force vectors to wheel speeds (docs/model.md §6), clamped to the wheel limit.
 
     ``v_l = ℓ − (L/2)·θ`` and ``v_r = ℓ + (L/2)·θ`` with ℓ the vector length as
-    a speed (m/s) and θ its angle in the robot frame, normalised to (−π, π].
+    a speed (m/s) and θ its angle in the robot frame, used as given (so an angle
+    of 3π/2 turns left, clamped by the wheel limit, not right).
 
     Args:
         length: vector lengths (m/s).
@@ -116,7 +117,7 @@ def unicycle(
 
 
 def forces_to_motion(force: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Robot-frame force vectors ``(k, 2)`` (m/s) to linear and angular speed."""
+    """Forces ``(k, 2)`` of ``(length m/s, angle rad)`` to linear and angular speed."""
     k = force.shape[0]
     v, omega = np.empty(k), np.empty(k)
     drive(force, np.arange(k), v, omega, spec)
@@ -126,6 +127,6 @@ def forces_to_motion(force: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np
 def drive(
     force: np.ndarray, idx: np.ndarray, v: np.ndarray, omega: np.ndarray, spec: RobotSpec
 ) -> None:
-    """Forces ``(k, 2)`` of robots ``idx`` to speeds, written into ``v[idx]``, ``omega[idx]``."""
+    """Forces ``(k, 2)`` ``(length, angle)`` of robots ``idx`` to ``v[idx]``, ``omega[idx]``."""
     kernels.drive(np.ascontiguousarray(force, dtype=np.float64), idx, v, omega,
                   spec.wheel_separation, spec.max_wheel_speed)

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swarm_abm import __version__
-from swarm_abm.metrics import time_in_states
-from swarm_abm.model import DEFAULT_HORIZON, SwarmModel
+from swarm_abm.metrics import time_in_states, transition_counts
+from swarm_abm.model import DEFAULT_HORIZON, DEFAULT_ROBOTS, SwarmModel
 
 
 @dataclass(frozen=True)
@@ -28,10 +28,11 @@ class RunConfig:
     Attributes:
         arena: built-in arena name or path to an arena file.
         robots: swarm size.
-        cluster_size: expected cluster size N.
-        boxes: random boxes (None: the arena file's default).
+        cluster_size: expected cluster size N (None: the controller's, 3 by default).
+        boxes: random boxes (None: the arena file's count).
         ticks: horizon T.
-        join: join rule, "formula" or "always".
+        join: join rule, "always" or "formula" (None: the controller's, "always" by
+            default).
         walk: exploration walk ``NAME[:param=value,...]`` (None: the controller's).
         controller: controller file (None: the built-in study composition).
         agent_every: agent-level data every k ticks (0: off).
@@ -39,11 +40,11 @@ class RunConfig:
     """
 
     arena: str = "side"
-    robots: int = 30
-    cluster_size: int = 3
-    boxes: int | None = 10
+    robots: int = DEFAULT_ROBOTS
+    cluster_size: int | None = None
+    boxes: int | None = None
     ticks: int = DEFAULT_HORIZON
-    join: str = "formula"
+    join: str | None = None
     walk: str | None = None
     controller: str | None = None
     agent_every: int = 0
@@ -74,6 +75,7 @@ class RunRecord:
     wall_seconds: float
     landmarks: list[list[float]] = field(default_factory=list)
     boxes_placed: int = 0
+    transitions: dict[str, int] = field(default_factory=dict)
 
     def row(self) -> dict:
         """A flat dict: one row of a results table."""
@@ -87,6 +89,8 @@ class RunRecord:
             row[f"t{i + 1}"] = t
         for name, share in self.time_in_states.items():
             row[f"share_{name}"] = share
+        for name, count in self.transitions.items():
+            row[f"n_{name}"] = count
         return row
 
     def to_json(self) -> dict:
@@ -111,6 +115,7 @@ def record(model: SwarmModel, config: RunConfig, wall_seconds: float) -> RunReco
         wall_seconds=float(wall_seconds),
         landmarks=np.round(model.layout.landmarks, 6).tolist(),
         boxes_placed=int(model.layout.n_boxes),
+        transitions=transition_counts(model.transitions, model.machine.names),
     )
 
 

@@ -1,4 +1,4 @@
-"""Vectorised samplers for the random-walk family (SPEC §6).
+"""Vectorised samplers for the random-walk family (docs/model.md §6).
 
 Turning angles come from a wrapped Cauchy distribution and step lengths from a
 symmetric α-stable (Lévy) distribution. Every sampler takes the generator it

@@ -1,4 +1,4 @@
-"""The robots' sensors (SPEC §4), computed lazily for the robots that read them.
+"""The robots' sensors (docs/model.md §4), computed lazily for the robots that read them.
 
 A :class:`Sensors` object belongs to one model. At the start of each tick
 :meth:`Sensors.begin_tick` indexes the bodies in a grid and forgets last tick's
@@ -22,7 +22,7 @@ from swarm_abm import kernels
 from swarm_abm.geometry import StaticWorld
 from swarm_abm.robot import RobotSpec
 
-#: RAB channel indices (SPEC §4): landmark signal, explored notification, neighbour signal.
+#: RAB channel indices (docs/model.md §4): landmark signal, explored notification, neighbour signal.
 LANDMARK_SIGNAL, EXPLORED_NOTIFICATION, NEIGHBOUR_SIGNAL = 0, 1, 2
 N_CHANNELS = 3
 
@@ -99,7 +99,8 @@ class Sensors:
         body_height: height of robots and landmarks (for light occlusion).
         lights: ``(L, 4)`` rows ``x, y, height, intensity``.
         base: the black floor region (shapely geometry).
-        base_disc: ``(cx, cy, r)`` when the base is a disc (fast path), else None.
+        base_ellipse: ``(cx, cy, a, b)`` when the base is a disc or an axis-aligned
+            ellipse (fast path), else None.
         n_robots: the first ``n_robots`` bodies are robots.
 
     """
@@ -114,7 +115,7 @@ class Sensors:
         body_height: float,
         lights: np.ndarray,
         base,
-        base_disc: tuple[float, float, float] | None,
+        base_ellipse: tuple[float, float, float, float] | None,
         n_robots: int,
     ) -> None:
         self.world = world
@@ -125,7 +126,7 @@ class Sensors:
         self.body_height = float(body_height)
         self.lights = np.ascontiguousarray(lights, dtype=np.float64)
         self.base = base
-        self.base_disc = base_disc
+        self.base_ellipse = base_ellipse
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
         self._prox_angles = spec.proximity_angles
@@ -250,9 +251,9 @@ class Sensors:
         )  # fmt: skip
 
     def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
-        if self.base_disc is not None:
-            kernels.ground_disc(idx, self.positions, self.heading, self._ground_offsets,
-                                *self.base_disc, out)  # fmt: skip
+        if self.base_ellipse is not None:
+            kernels.ground_ellipse(idx, self.positions, self.heading, self._ground_offsets,
+                                   *self.base_ellipse, out)  # fmt: skip
             return
         h = self.heading[idx]
         c, s = np.cos(h)[:, None], np.sin(h)[:, None]

@@ -1,4 +1,4 @@
-"""Arena files, their validation, and random layouts (SPEC section 3)."""
+"""Arena files, their validation, and random layouts (docs/model.md §3)."""
 
 from __future__ import annotations
 
@@ -84,12 +84,12 @@ def test_builtin_loads_through_a_path_too():
     assert spec.landmark_positions == load_arena("side").landmark_positions
 
 
-def test_default_builtin_is_the_basic_side_arena_without_boxes():
+def test_default_builtin_is_the_basic_side_arena_with_ten_boxes():
     spec = load_arena(BUILTIN_DEFAULT)
     assert BUILTIN_DEFAULT == "side"
     assert spec.landmark_layout == "side"
     assert spec.size == (4.0, 4.0)
-    assert spec.boxes == 0
+    assert spec.boxes == 10
 
 
 def test_basic_arena_walls_are_centred_at_1_9_and_interior_is_1_85():
@@ -105,30 +105,31 @@ def test_basic_arena_walls_are_centred_at_1_9_and_interior_is_1_85():
     assert spec.bounds == (-2.0, 2.0, -2.0, 2.0)
 
 
-def test_basic_arena_defaults_match_the_spec():
+def test_basic_arena_is_the_studys():
     spec = load_arena("side")
-    assert spec.base_centre == (0.0, 0.0)
-    assert spec.base_radius == 0.65
-    assert spec.base.area == pytest.approx(math.pi * 0.65**2, rel=1e-3)
+    assert spec.base_centre == (-0.13, 0.08)  # the floor image's black spot
+    assert spec.base_radius is None and spec.base_axes == (0.663, 0.686)
+    assert spec.base.area == pytest.approx(math.pi * 0.663 * 0.686, rel=1e-3)
     assert spec.lights == (Light(position=(0.0, 0.0), height=0.5, intensity=1.0),)
     assert spec.landmark_count == 4
     assert spec.landmark_radius == 0.085
     assert spec.landmark_min_separation == 0.65
     assert spec.box_size == (0.2, 0.2)
-    assert spec.obstacle_height == 0.5
+    assert spec.obstacle_height == 0.2 and spec.wall_height == 0.5
     assert spec.obstacles == ()
     assert spec.start_centre == (0.0, 0.0)
     assert spec.start_half_size == (0.7, 0.7)
 
 
-def test_an_empty_file_is_the_basic_arena(tmp_path):
+def test_an_empty_file_is_the_basic_arena_with_a_centred_disc_base_and_no_boxes(tmp_path):
     spec = load_arena(write(tmp_path, "", "minimal.toml"))
     basic = load_arena("side")
     assert spec.name == "minimal"
-    for field in ("size", "wall_centre", "base_radius", "lights", "landmark_positions",
-                  "start_half_size", "boxes", "box_size"):
+    for field in ("size", "wall_centre", "wall_height", "lights", "landmark_positions",
+                  "start_centre", "start_half_size", "box_size", "obstacle_height"):
         assert getattr(spec, field) == getattr(basic, field), field
     assert spec.interior.equals(basic.interior)
+    assert (spec.base_centre, spec.base_radius, spec.boxes) == ((0.0, 0.0), 0.65, 0)
 
 
 def test_side_landmarks_are_a_line_at_y_1_5():
@@ -349,7 +350,7 @@ def test_bad_input_raises_an_error_naming_the_file_the_key_and_the_value(
 def test_unknown_key_lists_the_allowed_keys(tmp_path):
     with pytest.raises(SwarmConfigError) as info:
         load_arena(write(tmp_path, "[boxes]\nnumber = 3"))
-    assert info.value.allowed == "count, size, height"
+    assert info.value.allowed == "count, size, height, clear_of_start"
     assert "allowed: count, size, height" in str(info.value)
 
 
@@ -410,7 +411,7 @@ def test_random_landmarks_stay_out_of_the_base_inside_the_interior_and_apart(nam
     lay = build_layout(spec, n_robots=5, n_boxes=0, rng=np.random.default_rng(seed))
     pts, r = lay.landmarks, spec.landmark_radius
     assert pts.shape == (spec.landmark_count, 2) and pts.dtype == np.float64
-    assert np.all(np.hypot(*(pts - spec.base_centre).T) >= spec.base_radius + r)
+    assert np.all(shapely.distance(shapely.points(pts), spec.base) >= r)
     x0, y0, x1, y1 = spec.interior.bounds
     assert np.all((pts[:, 0] - r >= x0) & (pts[:, 0] + r <= x1))
     assert np.all((pts[:, 1] - r >= y0) & (pts[:, 1] + r <= y1))
@@ -466,20 +467,48 @@ radius = 0.3
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_boxes_never_overlap_walls_each_other_landmarks_or_the_start_area(seed):
+def test_boxes_never_overlap_walls_each_other_landmarks_or_robots(seed):
     spec = load_arena("side")
-    lay = build_layout(spec, n_robots=40, n_boxes=20, rng=np.random.default_rng(seed))
+    lay = build_layout(spec, n_robots=30, n_boxes=20, rng=np.random.default_rng(seed))
     boxes = lay.obstacles[len(spec.obstacles):]
     assert lay.n_boxes == len(boxes) == 20
-    interior, start = spec.interior.buffer(1e-9), spec.start_area
+    interior = spec.interior.buffer(1e-9)
     discs = [Point(p).buffer(spec.landmark_radius, quad_segs=32) for p in lay.landmarks]
+    robots = [Point(p).buffer(lay.robot_radius, quad_segs=32) for p in lay.robot_positions]
     for i, b in enumerate(boxes):
         assert b.area == pytest.approx(0.04)
         assert interior.covers(b)
         assert not any(b.intersects(w) and b.intersection(w).area > 1e-12 for w in spec.walls)
-        assert not b.intersects(start)
         assert not any(b.intersects(d) for d in discs)
+        assert not any(b.intersects(r) for r in robots)
         assert not any(b.intersects(o) for o in boxes[i + 1:])
+
+
+def test_boxes_may_stand_in_the_start_square_as_in_the_study():
+    spec = load_arena("side")
+    inside = 0
+    for seed in range(10):
+        lay = build_layout(spec, n_robots=30, n_boxes=20, rng=np.random.default_rng(seed))
+        inside += sum(b.intersects(spec.start_area) for b in lay.obstacles)
+    # the start square is 1.96 of 13.7 m^2: about one box in seven lands on it
+    assert 10 <= inside <= 60
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_clear_of_start_keeps_boxes_out_of_the_start_area(tmp_path, seed):
+    spec = load_arena(write(tmp_path, "[boxes]\nclear_of_start = true"))
+    lay = build_layout(spec, n_robots=40, n_boxes=20, rng=np.random.default_rng(seed))
+    assert not any(b.intersects(spec.start_area) for b in lay.obstacles)
+
+
+def test_a_layout_whose_robots_do_not_fit_among_the_boxes_is_redrawn_from_the_same_seed():
+    spec = load_arena("side")
+    # 40 robots and 20 boxes: the study's simulator gave up on most such seeds
+    for seed in range(6):
+        a = build_layout(spec, n_robots=40, n_boxes=20, rng=np.random.default_rng(seed))
+        b = build_layout(spec, n_robots=40, n_boxes=20, rng=np.random.default_rng(seed))
+        assert len(a.robot_positions) == 40
+        np.testing.assert_array_equal(a.robot_positions, b.robot_positions)
 
 
 def test_boxes_have_varied_orientations():
@@ -591,7 +620,7 @@ def test_layout_carries_the_arena_geometry():
     assert lay.spec is spec
     assert lay.walls == spec.walls
     assert lay.bounds == (-2.0, 2.0, -2.0, 2.0)
-    assert lay.base is spec.base and lay.base_centre == (0.0, 0.0) and lay.base_radius == 0.65
+    assert lay.base is spec.base and lay.base_centre == (-0.13, 0.08)
     assert lay.lights == spec.lights
     assert lay.landmark_radius == 0.085
     np.testing.assert_array_equal(lay.landmarks, np.array(spec.landmark_positions))

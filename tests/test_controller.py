@@ -1,4 +1,4 @@
-"""The state machine of SPEC §5: formulas, parameters, and every edge in a crafted scene."""
+"""The state machine (docs/model.md §5): formulas, parameters, every edge in a crafted scene."""
 
 import math
 
@@ -75,13 +75,22 @@ def test_explorer_beyond_its_join_distance_keeps_exploring(scene):
     assert states(m) == ["exploring"]
 
 
-def test_join_formula_is_used_by_default(scene):
+def test_the_studys_join_rule_is_the_default_and_joins_at_once(scene):
+    assert ControllerParams().join == "always"
     m = scene([(0.0, 1.25, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
               controller=ControllerParams(p_return=0.0))
+    m.step()
+    assert states(m) == ["waiting"]
+
+
+def test_the_join_formula_is_a_small_probability_at_first(scene):
+    m = scene([(0.0, 1.25, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
+              controller=ControllerParams(p_return=0.0, join="formula"))
     m.step()  # P2 = f(0) tanh(1/5)/50 ~ 5e-5
     assert states(m) == ["exploring"]
     m2 = scene([(0.0, 1.31, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
-               controller=ControllerParams(p_return=0.0, lam=0.2, kappa=1e-3))
+               controller=ControllerParams(p_return=0.0, lam=0.2, kappa=1e-3,
+                                           join="formula"))
     m2.t_in_state[:] = 10_000  # P2 = 2 tanh(5)/(2e-4): certain
     m2.step()
     assert states(m2) == ["waiting"]
@@ -210,8 +219,9 @@ def test_explored_landmark_no_longer_attracts_explorers(scene):
     assert states(m)[1] == "exploring"
 
 
-def test_join_distance_is_drawn_per_robot_from_the_interval(scene):
-    m = scene([(x, -0.3, 0.0, "resting") for x in (-0.4, -0.2, 0.0, 0.2, 0.4)])
+def test_join_distance_is_drawn_per_robot_from_the_interval_under_the_formula(scene):
+    m = scene([(x, -0.3, 0.0, "resting") for x in (-0.4, -0.2, 0.0, 0.2, 0.4)],
+              controller=ControllerParams(join="formula"))
     assert np.all((m.join_distance >= 0.20) & (m.join_distance <= 0.30))
     assert len(set(m.join_distance)) == 5
     always = scene([(0.0, 0.0, 0.0, "resting")], controller=ControllerParams(join="always"))
@@ -227,7 +237,7 @@ def test_the_study_machine_describes_its_transitions_in_spec_order():
                            initial="resting")
     assert machine.describe().splitlines() == [
         "resting -> exploring: P1 = f(t)",
-        "exploring -> waiting: near landmark, P2 = f(t) tanh(n/λ)/(λκ)",
+        "exploring -> waiting: near landmark",
         "exploring -> returning: P3 = 0.001",
         "biased_exploration -> exploring: t >= 100",
         "waiting -> reconnaissance: neighbours >= 2",

@@ -1,4 +1,4 @@
-"""Kinematics and contacts: bodies never interpenetrate and never leave the walls (SPEC §4)."""
+"""Kinematics and contacts: bodies never interpenetrate nor leave the walls (docs/model.md §4)."""
 
 import math
 

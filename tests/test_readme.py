@@ -17,10 +17,13 @@ def test_readme_opens_with_an_install_and_run_command_and_an_install_and_test_co
     assert "pip install" in test and "pytest" in test
 
 
-def test_ci_runs_the_readme_test_command_verbatim():
+def test_ci_runs_both_readme_commands_verbatim_one_after_the_other():
     ci = (ROOT / ".ci" / "run").read_text()
-    command = re.search(r"^TEST_COMMAND='(.*)'$", ci, flags=re.M).group(1)
-    assert command == first_blocks(2)[1]
+    run = re.search(r"^RUN_COMMAND='(.*)'$", ci, flags=re.M).group(1)
+    test = re.search(r"^TEST_COMMAND='(.*)'$", ci, flags=re.M).group(1)
+    assert [run, test] == first_blocks(2)
+    assert ci.index('bash -c "$RUN_COMMAND"') < ci.index('run_suite "$TEST_COMMAND"')
+    assert ci.index('run_suite "$TEST_COMMAND"') < ci.index("swarm-abm --help")
 
 
 def test_python_examples_in_the_readme_run():

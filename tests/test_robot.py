@@ -27,10 +27,12 @@ def test_wheel_speeds_are_clamped_to_the_wheel_limit():
     assert vl[0] == vr[0] == pytest.approx(0.15)
 
 
-def test_wheel_mapping_normalises_angles_to_minus_pi_pi():
-    a = wheel_speeds(np.array([0.02]), np.array([1.5 * math.pi]), SPEC)
-    b = wheel_speeds(np.array([0.02]), np.array([-0.5 * math.pi]), SPEC)
-    np.testing.assert_allclose(a, b)
+def test_wheel_mapping_uses_the_angle_as_given_so_three_half_pi_spins_left():
+    # the study's controller fed angles in [0, 2π) to this mapping unnormalised
+    vl, vr = wheel_speeds(np.array([0.10]), np.array([1.5 * math.pi]), SPEC)
+    assert vl[0] == pytest.approx(-0.15) and vr[0] == pytest.approx(0.15)
+    vl, vr = wheel_speeds(np.array([0.10]), np.array([-0.5 * math.pi]), SPEC)
+    assert vl[0] > 0 > vr[0]
 
 
 def test_unicycle_speeds_from_wheels():
@@ -40,7 +42,7 @@ def test_unicycle_speeds_from_wheels():
 
 
 def test_force_vector_to_motion_turns_towards_its_side():
-    v, w = forces_to_motion(np.array([[0.0, 0.05], [0.0, -0.05]]), SPEC)
+    v, w = forces_to_motion(np.array([[0.05, math.pi / 2], [0.05, -math.pi / 2]]), SPEC)
     assert w[0] > 0 > w[1]
 
 

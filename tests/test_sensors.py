@@ -1,4 +1,4 @@
-"""Sensor readings against hand-computed geometry (SPEC §4)."""
+"""Sensor readings against hand-computed geometry (docs/model.md §4)."""
 
 import math
 

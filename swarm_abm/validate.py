@@ -1,0 +1,401 @@
+"""``swarm-abm validate``: the model against runs of a reference simulator.
+
+A *reference file* is a CSV with one row per run of the reference simulator
+(for the study, ARGoS running the study's own controllers)::
+
+    robots,cluster_size,obstacles,layout,seed,t1,t2,t3,t4
+    30,1,0,side,1,86,127,180,749
+
+``obstacles`` is the number of boxes, ``layout`` a built-in arena (or an arena
+file), ``seed`` the reference's own seed (not used by the model) and
+``t1..tM`` the landmarks' exploration times in ticks, sorted or not (the
+horizon T means never explored). Every configuration found in the file is run
+by the model with as many seeds as the file has runs of it (or ``seeds``),
+and per configuration the two samples are compared: mean goodness, mean
+sorted exploration times, the difference of the means with a 95 % bootstrap
+interval, and a two-sided Mann–Whitney U test of goodness. A configuration is
+*flagged* when the test rejects at ``alpha``.
+
+An optional *states file* (same configurations, one row per run, columns
+``frac_<state>`` and transition counts such as ``departures``) compares where
+the robots' time goes: the share of robot-time per state and the mean number
+of each transition per run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from swarm_abm.errors import SwarmConfigError
+from swarm_abm.metrics import bootstrap_ci
+from swarm_abm.runner import RunConfig
+from swarm_abm.sweep import Job, SweepResult, paired_seeds
+
+#: The columns that define a configuration, and the model's name for each.
+CONFIG_COLUMNS = {"robots": "robots", "cluster_size": "cluster_size", "obstacles": "boxes",
+                  "layout": "arena"}  # fmt: skip
+#: The reference's state names (as in its controller) and the model's.
+STATE_NAMES = {
+    "resting": "resting",
+    "exploring": "exploring",
+    "waiting_for_cluster": "waiting",
+    "reconnaissance": "reconnaissance",
+    "biased_exploration": "biased_exploration",
+    "returning_base": "returning",
+}
+#: The reference's transition counts and the model's transitions.
+TRANSITIONS = {
+    "departures": ("resting", "exploring"),
+    "joins": ("exploring", "waiting"),
+    "completions": ("waiting", "reconnaissance"),
+    "leaves": ("waiting", "biased_exploration"),
+    "give_ups": ("exploring", "returning"),
+    "recon_done": ("reconnaissance", "returning"),
+    "bias_done": ("biased_exploration", "exploring"),
+    "homecomings": ("returning", "resting"),
+}
+#: Relative and absolute tolerance on mean exploration times used for the ``times ok`` column.
+TIME_TOLERANCE = (0.20, 200.0)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A reference file, read and checked.
+
+    Attributes:
+        path: where it was read from.
+        frame: one row per run; ``t1..tM`` sorted ascending per run.
+        times: the names of the time columns, ``t1..tM``.
+
+    """
+
+    path: str
+    frame: pd.DataFrame
+    times: tuple[str, ...]
+
+    def configurations(self) -> list[tuple]:
+        """The distinct configurations, in the order they first appear."""
+        keys = list(CONFIG_COLUMNS)
+        return list(dict.fromkeys(map(tuple, self.frame[keys].itertuples(index=False))))
+
+    def runs(self, configuration: tuple) -> pd.DataFrame:
+        """The reference's runs of one configuration."""
+        mask = np.ones(len(self.frame), dtype=bool)
+        for key, value in zip(CONFIG_COLUMNS, configuration, strict=True):
+            mask &= (self.frame[key] == value).to_numpy()
+        return self.frame[mask]
+
+
+def _time_columns(columns: Sequence[str]) -> tuple[str, ...]:
+    times = [c for c in columns if c[:1] == "t" and c[1:].isdigit()]
+    return tuple(sorted(times, key=lambda c: int(c[1:])))
+
+
+def read_reference(path: str | Path) -> Reference:
+    """Read a reference CSV; every problem names the file, the column and the row.
+
+    Raises:
+        SwarmConfigError: if the file is missing or unreadable, a column is
+            missing, a count is not a whole number of the right sign, or a time
+            is not a whole number of ticks >= 0.
+
+    """
+    source = str(path)
+    try:
+        frame = pd.read_csv(path)
+    except FileNotFoundError:
+        raise SwarmConfigError("no such file", key="--reference", value=source,
+                               allowed="a reference CSV file") from None  # fmt: skip
+    except (OSError, ValueError, pd.errors.ParserError) as err:
+        raise SwarmConfigError(f"cannot read it as CSV ({err})", source=source) from None
+    times = _time_columns(frame.columns)
+    needed = [*CONFIG_COLUMNS, "seed"]
+    missing = [c for c in needed if c not in frame.columns]
+    if missing or not times:
+        raise SwarmConfigError(
+            "missing columns", source=source, value=missing or "t1..tM",
+            allowed="columns " + ", ".join(needed) + ", t1, t2, ... (exploration times)",
+        )  # fmt: skip
+    if frame.empty:
+        raise SwarmConfigError("the file has no runs", source=source,
+                               allowed="one row per reference run")  # fmt: skip
+    lows = {"robots": 1, "cluster_size": 1, "obstacles": 0, **dict.fromkeys(times, 0)}
+    for column, low in lows.items():
+        values = pd.to_numeric(frame[column], errors="coerce")
+        bad = values.isna() | (values != values.round()) | (values < low)
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise SwarmConfigError(
+                "not a whole number in range", source=f"{source}, row {row + 2}", key=column,
+                value=frame[column].iloc[row], allowed=f"a whole number >= {low}",
+            )  # fmt: skip
+        frame[column] = values.astype(np.int64)
+    frame["layout"] = frame["layout"].astype(str)
+    frame[list(times)] = np.sort(frame[list(times)].to_numpy(), axis=1)
+    return Reference(source, frame, times)
+
+
+def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfig,
+              arena: str | None = None) -> list[Job]:  # fmt: skip
+    """The model's runs: per configuration, ``seeds`` runs (default: as many as the reference).
+
+    ``arena``, when given, replaces the reference's ``layout`` for every configuration.
+    """
+    configurations = reference.configurations()
+    counts = [seeds or len(reference.runs(c)) for c in configurations]
+    table = paired_seeds(root, len(configurations), max(counts))
+    jobs = []
+    for c, (configuration, count) in enumerate(zip(configurations, counts, strict=True)):
+        values = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
+        if arena is not None:
+            values["arena"] = arena
+        config = replace(base, **values)
+        for r in range(count):
+            jobs.append(Job(config, int(table[c, r]), c, r, "model"))
+    return jobs
+
+
+def _goodness(times: np.ndarray, horizon: int) -> np.ndarray:
+    return (horizon - np.minimum(times, horizon)).sum(axis=1) / (horizon * times.shape[1])
+
+
+def _mean_difference_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
+                        n_boot: int = 10_000) -> tuple[float, float]:  # fmt: skip
+    """95 % percentile bootstrap interval of mean(a) − mean(b), each sample resampled."""
+    if len(a) < 2 or len(b) < 2:
+        return math.nan, math.nan
+    ma = a[rng.integers(0, len(a), (n_boot, len(a)))].mean(axis=1)
+    mb = b[rng.integers(0, len(b), (n_boot, len(b)))].mean(axis=1)
+    lo, hi = np.quantile(ma - mb, [0.025, 0.975])
+    return float(lo), float(hi)
+
+
+def _mann_whitney(a: np.ndarray, b: np.ndarray) -> float:
+    from scipy.stats import mannwhitneyu
+
+    if len(a) == 0 or len(b) == 0:
+        return math.nan
+    if np.all(a == a[0]) and np.all(b == a[0]):
+        return 1.0  # identical constant samples: no evidence of a difference
+    return float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
+
+
+def model_frame(result: SweepResult, times: Sequence[str]) -> pd.DataFrame:
+    """The model's runs as rows: configuration, seed, sorted times, states and transitions."""
+    rows = []
+    for job, record in result.records:
+        row = record.row()
+        row["cell"] = job.cell
+        sorted_times = sorted(record.exploration_times)
+        if len(sorted_times) != len(times):
+            raise SwarmConfigError(
+                f"the model's arena has {len(sorted_times)} landmarks, the reference "
+                f"{len(times)}", key="layout", value=job.config.arena,
+                allowed=f"an arena with {len(times)} landmarks",
+            )  # fmt: skip
+        for name, t in zip(times, sorted_times, strict=True):
+            row[name] = t
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: float,
+            rng: np.random.Generator) -> pd.DataFrame:  # fmt: skip
+    """One row per configuration: both samples' means, the difference, its interval, the test."""
+    rows = []
+    times = list(reference.times)
+    for c, configuration in enumerate(reference.configurations()):
+        ref_t = reference.runs(configuration)[times].to_numpy(dtype=float)
+        mod = model[model["cell"] == c]
+        if mod.empty:
+            continue
+        mod_t = mod[times].to_numpy(dtype=float)
+        g_ref, g_mod = _goodness(ref_t, horizon), _goodness(mod_t, horizon)
+        lo, hi = _mean_difference_ci(g_mod, g_ref, rng)
+        p = _mann_whitney(g_mod, g_ref)
+        row = dict(zip(CONFIG_COLUMNS, configuration, strict=True))
+        row.update(runs_reference=len(g_ref), runs_model=len(g_mod),
+                   goodness_reference=float(g_ref.mean()), goodness_model=float(g_mod.mean()),
+                   difference=float(g_mod.mean() - g_ref.mean()), difference_lo=lo,
+                   difference_hi=hi, p_value=p, flagged=bool(p < alpha))  # fmt: skip
+        rel, absolute = TIME_TOLERANCE
+        ok = True
+        for k, name in enumerate(times):
+            a, b = float(mod_t[:, k].mean()), float(ref_t[:, k].mean())
+            row[f"{name}_reference"], row[f"{name}_model"] = b, a
+            ok &= abs(a - b) <= max(rel * b, absolute)
+        row["times_ok"] = bool(ok)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def compare_states(states: pd.DataFrame, model: pd.DataFrame,
+                   configurations: Sequence[tuple]) -> pd.DataFrame:  # fmt: skip
+    """Per configuration and quantity: the reference's mean and the model's."""
+    rows = []
+    keys = [k for k in CONFIG_COLUMNS if k in states.columns]
+    for c, configuration in enumerate(configurations):
+        mask = np.ones(len(states), dtype=bool)
+        for key, value in zip(CONFIG_COLUMNS, configuration, strict=True):
+            if key in keys:
+                mask &= (states[key] == value).to_numpy()
+        ref, mod = states[mask], model[model["cell"] == c]
+        if ref.empty or mod.empty:
+            continue
+        base = dict(zip(CONFIG_COLUMNS, configuration, strict=True))
+        for theirs, ours in STATE_NAMES.items():
+            if f"frac_{theirs}" in ref and f"share_{ours}" in mod:
+                rows.append({**base, "quantity": f"share {ours}",
+                             "reference": float(ref[f"frac_{theirs}"].mean()),
+                             "model": float(mod[f"share_{ours}"].mean())})  # fmt: skip
+        for theirs, (u, v) in TRANSITIONS.items():
+            if theirs in ref and f"n_{u}_to_{v}" in mod:
+                rows.append({**base, "quantity": f"{u} -> {v}",
+                             "reference": float(ref[theirs].mean()),
+                             "model": float(mod[f"n_{u}_to_{v}"].mean())})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def read_states(path: str | Path) -> pd.DataFrame:
+    """Read a states CSV (configuration columns, ``frac_<state>``, transition counts)."""
+    source = str(path)
+    try:
+        frame = pd.read_csv(path)
+    except FileNotFoundError:
+        raise SwarmConfigError("no such file", key="--states", value=source,
+                               allowed="a states CSV file") from None  # fmt: skip
+    except (OSError, ValueError, pd.errors.ParserError) as err:
+        raise SwarmConfigError(f"cannot read it as CSV ({err})", source=source) from None
+    needed = ["robots", "cluster_size", "obstacles"]
+    missing = [c for c in needed if c not in frame.columns]
+    known = [c for c in frame.columns if c.startswith("frac_") or c in TRANSITIONS]
+    if missing or not known:
+        raise SwarmConfigError(
+            "missing columns", source=source, value=missing or "frac_<state> / counts",
+            allowed=", ".join(needed) + " and frac_<state> or " + ", ".join(TRANSITIONS),
+        )  # fmt: skip
+    return frame
+
+
+def summary_line(table: pd.DataFrame) -> str:
+    """Mean |difference|, flagged configurations and time agreement, in one line."""
+    flagged = int(table["flagged"].sum())
+    times_ok = int(table["times_ok"].sum())
+    return (f"mean |difference| of mean goodness {table['difference'].abs().mean():.3f} over "
+            f"{len(table)} configurations; {flagged} flagged; mean times within "
+            f"{TIME_TOLERANCE[0]:.0%} or {TIME_TOLERANCE[1]:.0f} ticks in {times_ok} of "
+            f"{len(table)}")  # fmt: skip
+
+
+def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str:
+    """The comparison as a text table."""
+    head = ["robots", "N", "boxes", "runs", "goodness ref", "model", "diff [95% CI]",
+            "p (MW)", *(f"{t} ref/model" for t in times), ""]  # fmt: skip
+    rows = []
+    for _, r in table.iterrows():
+        rows.append([
+            str(r["robots"]), str(r["cluster_size"]), str(r["obstacles"]),
+            f"{r['runs_reference']}/{r['runs_model']}",
+            f"{r['goodness_reference']:.3f}", f"{r['goodness_model']:.3f}",
+            f"{r['difference']:+.3f} [{r['difference_lo']:+.3f}, {r['difference_hi']:+.3f}]",
+            f"{r['p_value']:.3g}",
+            *(f"{r[f'{t}_reference']:.0f}/{r[f'{t}_model']:.0f}" for t in times),
+            ("DIFFERS" if r["flagged"] else "") + ("" if r["times_ok"] else " times"),
+        ])  # fmt: skip
+    from swarm_abm.compare import format_rows
+
+    note = (f"DIFFERS: Mann-Whitney p < {alpha:g}; times: a mean exploration time off by more "
+            f"than {TIME_TOLERANCE[0]:.0%} and {TIME_TOLERANCE[1]:.0f} ticks")
+    return format_rows(head, rows) + "\n" + note
+
+
+def format_states(states: pd.DataFrame) -> str:
+    """The states comparison as a text table, one column per configuration."""
+    if states.empty:
+        return ""
+    from swarm_abm.compare import format_rows
+
+    states = states.assign(config=[f"{r}/{n}/{b}" for r, n, b in
+                                   zip(states["robots"], states["cluster_size"],
+                                       states["obstacles"], strict=True)])  # fmt: skip
+    configs = list(dict.fromkeys(states["config"]))
+    head = ["quantity (reference / model)", *configs]
+    rows = []
+    for quantity in dict.fromkeys(states["quantity"]):
+        block = states[states["quantity"] == quantity].set_index("config")
+        fmt = "{:.3f}" if quantity.startswith("share") else "{:.1f}"
+        rows.append([quantity, *(
+            f"{fmt.format(block.loc[c, 'reference'])} / {fmt.format(block.loc[c, 'model'])}"
+            if c in block.index else "" for c in configs)])  # fmt: skip
+    return "robots/N/boxes\n" + format_rows(head, rows)
+
+
+def plot(table: pd.DataFrame, path: str | Path) -> None:
+    """Mean goodness per configuration, reference vs model, with 95 % bootstrap intervals."""
+    from matplotlib.figure import Figure
+
+    labels = [f"{r}/{n}/{b}" for r, n, b in
+              zip(table["robots"], table["cluster_size"], table["obstacles"], strict=True)]
+    x = np.arange(len(table))
+    fig = Figure(figsize=(max(6.0, 0.75 * len(table) + 2), 4.0))
+    ax = fig.subplots()
+    width = 0.38
+    ref = table["goodness_reference"].to_numpy()
+    mod = table["goodness_model"].to_numpy()
+    ref_err = np.vstack([ref - table["reference_lo"], table["reference_hi"] - ref])
+    mod_err = np.vstack([mod - table["model_lo"], table["model_hi"] - mod])
+    ax.bar(x - width / 2, ref, width, yerr=ref_err, capsize=3, label="reference",
+           color="#7f7f7f")  # fmt: skip
+    ax.bar(x + width / 2, mod, width, yerr=mod_err, capsize=3, label="swarm-abm",
+           color="#1f77b4")  # fmt: skip
+    for i in np.flatnonzero(table["flagged"].to_numpy()):
+        ax.annotate("*", (x[i], max(ref[i], mod[i]) + 0.05), ha="center", fontsize=14)
+    ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
+    ax.set_xlabel("robots / cluster size / boxes")
+    ax.set_ylabel("mean goodness (95% CI)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    ax.set_title(f"reference vs model; * Mann-Whitney p < alpha. {summary_line(table)}",
+                 fontsize=7)  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def add_mean_intervals(table: pd.DataFrame, reference: Reference, model: pd.DataFrame,
+                       horizon: int, rng: np.random.Generator) -> pd.DataFrame:  # fmt: skip
+    """Columns ``reference_lo/hi`` and ``model_lo/hi``: 95 % bootstrap intervals of each mean."""
+    table = table.copy()
+    times = list(reference.times)
+    bounds: dict[str, list[float]] = {k: [] for k in
+                                      ("reference_lo", "reference_hi", "model_lo", "model_hi")}
+    for c, configuration in enumerate(reference.configurations()):
+        mod = model[model["cell"] == c]
+        if mod.empty:
+            continue
+        for side, t in (("reference", reference.runs(configuration)[times]), ("model", mod[times])):
+            g = _goodness(t.to_numpy(dtype=float), horizon)
+            lo, hi = bootstrap_ci(g, rng) if len(g) > 1 else (float(g.mean()),) * 2
+            bounds[f"{side}_lo"].append(lo)
+            bounds[f"{side}_hi"].append(hi)
+    for key, values in bounds.items():
+        table[key] = values
+    return table
+
+
+#: The reference runs shipped with the package (``--reference study``).
+SHIPPED = {"reference": "argos_side_30robots.csv", "states": "argos_side_30robots_states.csv"}
+
+
+def shipped(name: str | None, kind: str = "reference") -> str | None:
+    """``name``, or the path of the shipped file when ``name`` is ``"study"``."""
+    if name != "study":
+        return name
+    from importlib import resources
+
+    return str(resources.files("swarm_abm.data").joinpath(SHIPPED[kind]))

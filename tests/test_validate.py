@@ -1,0 +1,123 @@
+"""``swarm-abm validate``: the model against a reference simulator's runs."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.stats import mannwhitneyu
+
+from swarm_abm import validate as val
+from swarm_abm.cli import main
+from swarm_abm.errors import SwarmConfigError
+
+HEADER = "robots,cluster_size,obstacles,layout,seed,t1,t2,t3,t4\n"
+
+
+def reference_file(tmp_path, rows, name="ref.csv"):
+    path = tmp_path / name
+    path.write_text(HEADER + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    return path
+
+
+def test_validate_runs_every_configuration_of_the_file_and_writes_table_runs_and_figure(
+    tmp_path, capsys
+):
+    ref = reference_file(tmp_path, [
+        (4, 1, 0, "side", 1, 100, 200, 300, 300), (4, 1, 0, "side", 2, 150, 300, 300, 300),
+        (4, 1, 2, "side", 1, 300, 300, 300, 300), (4, 1, 2, "side", 2, 250, 300, 300, 300),
+    ])  # fmt: skip
+    out = tmp_path / "out"
+    code = main(["validate", "--reference", str(ref), "--ticks", "300", "--seeds", "3",
+                 "--jobs", "1", "--out-dir", str(out)])  # fmt: skip
+    assert code == 0
+    table = pd.read_csv(out / "validation.csv")
+    assert table[["robots", "cluster_size", "obstacles"]].values.tolist() == [[4, 1, 0], [4, 1, 2]]
+    assert table["runs_reference"].tolist() == [2, 2] and table["runs_model"].tolist() == [3, 3]
+    # goodness = sum(T - t_i) / (T M): (200 + 100) / 1200 and 150 / 1200; 0 and 50 / 1200
+    assert table["goodness_reference"].tolist() == pytest.approx([0.1875, 50 / 2400])
+    runs = pd.read_csv(out / "model_runs.csv")
+    assert len(runs) == 6 and set(runs["boxes"]) == {0, 2}
+    assert (np.diff(runs[["t1", "t2", "t3", "t4"]].to_numpy(), axis=1) >= 0).all()  # sorted
+    assert (out / "validation.png").stat().st_size > 1000
+    text = capsys.readouterr().out
+    assert "mean |difference| of mean goodness" in text and "root seed 1" in text
+
+
+def test_reference_goodness_is_the_mean_of_its_runs(tmp_path):
+    ref = val.read_reference(reference_file(tmp_path, [
+        (30, 1, 0, "side", 1, 500, 1500, 2000, 2300), (30, 1, 0, "side", 2, 161, 258, 343, 1081),
+    ]))  # fmt: skip
+    model = ref.frame.assign(cell=0)
+    table = val.compare(ref, model, 3000, 0.01, np.random.default_rng(0))
+    assert table["goodness_reference"][0] == pytest.approx((0.475 + 0.846) / 2, abs=1e-3)
+    assert table["difference"][0] == 0.0 and not table["flagged"][0]
+
+
+def test_two_clearly_different_samples_are_flagged_with_the_mann_whitney_p_value(tmp_path):
+    rows = [(30, 3, 0, "side", s, 3000 - 50 * s, 3000, 3000, 3000) for s in range(1, 11)]
+    ref = val.read_reference(reference_file(tmp_path, rows))
+    model = ref.frame.assign(cell=0, t1=100 + ref.frame["seed"], t2=200, t3=300, t4=400)
+    table = val.compare(ref, model, 3000, 0.01, np.random.default_rng(0))
+    g_ref = val._goodness(ref.frame[["t1", "t2", "t3", "t4"]].to_numpy(float), 3000)
+    g_mod = val._goodness(model[["t1", "t2", "t3", "t4"]].to_numpy(float), 3000)
+    assert table["p_value"][0] == pytest.approx(mannwhitneyu(g_mod, g_ref).pvalue)
+    assert table["flagged"][0] and not table["times_ok"][0]
+    assert table["difference_lo"][0] <= table["difference"][0] <= table["difference_hi"][0]
+
+
+def test_times_within_twenty_percent_or_two_hundred_ticks_count_as_agreeing(tmp_path):
+    ref = val.read_reference(
+        reference_file(tmp_path, [(30, 1, 0, "side", 1, 100, 1000, 2000, 3000)])
+    )
+    close = ref.frame.assign(cell=0, t1=290, t2=1190, t3=2390, t4=3000)
+    far = ref.frame.assign(cell=0, t1=310, t2=1000, t3=2000, t4=3000)
+    rng = np.random.default_rng(0)
+    assert val.compare(ref, close, 3000, 0.01, rng)["times_ok"][0]
+    assert not val.compare(ref, far, 3000, 0.01, rng)["times_ok"][0]
+
+
+def test_reference_times_are_sorted_per_run(tmp_path):
+    ref = val.read_reference(reference_file(tmp_path, [(30, 1, 0, "side", 1, 900, 100, 3000, 50)]))
+    assert ref.frame[["t1", "t2", "t3", "t4"]].values.tolist() == [[50, 100, 900, 3000]]
+
+
+def test_the_shipped_study_reference_has_nine_configurations_of_ten_runs():
+    ref = val.read_reference(val.shipped("study"))
+    assert len(ref.configurations()) == 9
+    assert all(len(ref.runs(c)) == 10 for c in ref.configurations())
+    states = val.read_states(val.shipped("study", "states"))
+    assert {"frac_exploring", "departures", "joins"} <= set(states.columns)
+
+
+@pytest.mark.parametrize(
+    ("content", "words"),
+    [
+        ("robots,cluster_size,layout,seed,t1\n30,1,side,1,5\n", ["missing columns", "obstacles"]),
+        (HEADER + "30,1,0,side,1,10,20,x,40\n", ["row 2", "t3", "'x'", "whole number"]),
+        (HEADER + "30,-1,0,side,1,10,20,30,40\n", ["row 2", "cluster_size", ">= 1"]),
+        (HEADER, ["no runs"]),
+    ],
+)
+def test_a_malformed_reference_file_is_one_line_naming_file_row_and_column(
+    tmp_path, capsys, content, words
+):
+    path = tmp_path / "bad.csv"
+    path.write_text(content)
+    assert main(["validate", "--reference", str(path), "--out-dir", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and str(path) in err and "Traceback" not in err
+    for word in words:
+        assert word in err
+
+
+def test_a_missing_reference_file_or_unknown_layout_is_one_clear_line(tmp_path, capsys):
+    assert main(["validate", "--reference", str(tmp_path / "nope.csv")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    ref = reference_file(tmp_path, [(30, 1, 0, "sidee", 1, 10, 20, 30, 40)])
+    assert main(["validate", "--reference", str(ref), "--out-dir", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "sidee" in err and "\n" not in err
+
+
+def test_read_reference_raises_the_one_error_type(tmp_path):
+    with pytest.raises(SwarmConfigError):
+        val.read_reference(tmp_path / "nope.csv")
