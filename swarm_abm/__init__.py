@@ -1,4 +1,12 @@
-"""swarm-abm: an agent-based simulator of foot-bot swarms on Mesa."""
+"""swarm-abm: an agent-based simulator of foot-bot swarms on Mesa.
+
+The public API is importable from the package root::
+
+    from swarm_abm import SwarmModel, Behaviour, Param, polar, register, goodness
+
+Names are loaded on first use, so ``import swarm_abm`` (and ``swarm-abm --help``)
+stays fast.
+"""
 
 from __future__ import annotations
 
@@ -34,4 +42,45 @@ def _use_user_kernel_cache() -> None:
 
 _use_user_kernel_cache()
 
-__all__ = ["__version__"]
+#: Public name -> the module that defines it.
+_API = {
+    "SwarmModel": "swarm_abm.model",
+    "RunConfig": "swarm_abm.runner",
+    "run_one": "swarm_abm.runner",
+    "Behaviour": "swarm_abm.behaviour",
+    "Param": "swarm_abm.behaviour",
+    "RobotView": "swarm_abm.behaviour",
+    "polar": "swarm_abm.behaviour",
+    "register": "swarm_abm.registry",
+    "ControllerParams": "swarm_abm.controller",
+    "load_arena": "swarm_abm.arena",
+    "goodness": "swarm_abm.metrics",
+    "explored_curve": "swarm_abm.metrics",
+    "worst_case": "swarm_abm.metrics",
+    "summarise_runs": "swarm_abm.metrics",
+    "cluster_weighted_goodness": "swarm_abm.metrics",
+    "bootstrap_ci": "swarm_abm.metrics",
+    "time_in_states": "swarm_abm.metrics",
+    "SwarmConfigError": "swarm_abm.errors",
+    "UnknownNameError": "swarm_abm.errors",
+    "InvalidFileError": "swarm_abm.errors",
+    "LayoutError": "swarm_abm.errors",
+}
+
+
+def __getattr__(name: str):
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'swarm_abm' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_API])
+
+
+__all__ = ["__version__", *_API]

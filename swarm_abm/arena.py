@@ -111,7 +111,7 @@ from shapely import STRtree
 from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import InvalidFileError, LayoutError, SwarmConfigError, UnknownNameError
 
 __all__ = [
     "BUILTIN_DEFAULT",
@@ -389,7 +389,7 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
                 return _load_builtin(text)
             close = difflib.get_close_matches(text, builtins, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise SwarmConfigError(
+            raise UnknownNameError(
                 f"unknown built-in arena{hint}",
                 key="arena",
                 value=text,
@@ -408,14 +408,14 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
     source = str(path)
     if not path.is_file():
         problem = "is a directory, not an arena file" if path.is_dir() else "no such arena file"
-        raise SwarmConfigError(
+        raise InvalidFileError(
             problem, source=source, allowed=f"a path to a .toml file, or a built-in: {listing}"
         )
     try:
         raw = path.read_bytes()
     except OSError as exc:
         reason = exc.strerror or str(exc)
-        raise SwarmConfigError(f"cannot read the file: {reason}", source=source) from exc
+        raise InvalidFileError(f"cannot read the file: {reason}", source=source) from exc
     return _parse_bytes(raw, source=source, default_name=path.stem)
 
 
@@ -443,9 +443,9 @@ def _parse_bytes(raw: bytes, *, source: str, default_name: str) -> ArenaSpec:
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:
-        raise SwarmConfigError(f"not UTF-8 text: {exc.reason}", source=source) from exc
+        raise InvalidFileError(f"not UTF-8 text: {exc.reason}", source=source) from exc
     except tomllib.TOMLDecodeError as exc:
-        raise SwarmConfigError(f"not valid TOML: {exc}", source=source) from exc
+        raise InvalidFileError(f"not valid TOML: {exc}", source=source) from exc
     return _parse(data, _Reader(source), default_name=default_name)
 
 
@@ -469,7 +469,7 @@ class _Reader:
     def fail(
         self, problem: str, key: str | None = None, value: object = None, allowed: str | None = None
     ) -> NoReturn:
-        raise SwarmConfigError(problem, source=self.source, key=key, value=value, allowed=allowed)
+        raise InvalidFileError(problem, source=self.source, key=key, value=value, allowed=allowed)
 
     def table(self, value: object, key: str, allowed: Sequence[str]) -> Mapping[str, Any]:
         if not isinstance(value, Mapping):
@@ -998,7 +998,7 @@ def build_layout(
             if n_boxes == 0:
                 raise
             if attempt == LAYOUT_REDRAWS - 1:
-                raise SwarmConfigError(
+                raise LayoutError(
                     f"{err.problem}, among {n_boxes} boxes drawn {LAYOUT_REDRAWS} times",
                     source=err.source, key=err.key, value=err.value,
                     allowed="enlarge [start] half_size or use fewer robots or boxes",
@@ -1107,7 +1107,7 @@ def _place_landmarks(spec: ArenaSpec, rng: np.random.Generator, max_tries: int) 
         elif len(_kd_tree(pts).query_pairs(sep, output_type="ndarray")):
             continue
         return pts
-    raise SwarmConfigError(
+    raise LayoutError(
         f"could not draw {m} random landmarks clear of the base and obstacles and "
         f"{_fmt(spec.landmark_min_separation)} m apart in {max_tries} tries",
         source=spec.source,
@@ -1316,7 +1316,7 @@ def _place_boxes(
         angles[grid.count : grid.count + len(accepted)] = theta[accepted]
         grid.add(c[accepted])
     if grid.count < n:
-        raise SwarmConfigError(
+        raise LayoutError(
             f"placed only {grid.count} of {n} boxes ({_fmt(2 * a)} x {_fmt(2 * b)} m) clear of "
             f"the walls, obstacles, landmarks, start area and each other after {max_tries} "
             "consecutive failed tries",
@@ -1387,7 +1387,7 @@ def _place_robots(
         accepted, misses = _accept_in_order(ok, clash, n - grid.count, misses, max_tries)
         grid.add(c[accepted])
     if grid.count < n:
-        raise SwarmConfigError(
+        raise LayoutError(
             f"placed only {grid.count} of {n} robots (radius {_fmt(radius)} m) without overlap "
             f"in the start area {_fmt(2 * hx)} x {_fmt(2 * hy)} m after {max_tries} "
             "consecutive failed tries",

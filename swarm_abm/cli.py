@@ -429,9 +429,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         frame.to_csv(results_path, index=False) if args.format == "csv" else frame.to_parquet(
             results_path, index=False)
     if not result.complete:
-        print(f"swarm-abm: error: stopped after {len(result.records)} of {len(jobs)} runs "
-              f"({result.error}); the finished runs are in {results_path}", file=sys.stderr)
-        return 130 if result.error == "interrupted" else 1
+        print(f"swarm-abm: error: {result.summary(len(jobs))}; the finished runs are in "
+              f"{results_path}", file=sys.stderr)  # fmt: skip
+        return 130 if result.interrupted else 1
     rng = np.random.default_rng(root)
     summary = cmp.summary_table(frame, rng)
     tests = cmp.paired_tests(frame)
@@ -478,10 +478,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     if not model.empty:
         model.to_csv(args.out_dir / "model_runs.csv", index=False)
     if not result.complete:
-        print(f"swarm-abm: error: stopped after {len(result.records)} of {len(jobs)} runs "
-              f"({result.error}); the finished runs are in {args.out_dir / 'model_runs.csv'}",
-              file=sys.stderr)  # fmt: skip
-        return 130 if result.error == "interrupted" else 1
+        print(f"swarm-abm: error: {result.summary(len(jobs))}; the finished runs are in "
+              f"{args.out_dir / 'model_runs.csv'}", file=sys.stderr)  # fmt: skip
+        return 130 if result.interrupted else 1
     rng = np.random.default_rng(args.root_seed)
     table = val.compare(reference, model, args.ticks, args.alpha, rng)
     table = val.add_mean_intervals(table, reference, model, args.ticks, rng)

@@ -32,7 +32,7 @@ from typing import Any
 from swarm_abm import registry
 from swarm_abm.behaviour import MotorSchema
 from swarm_abm.controller import BIASED, EXPLORING, STATES, ControllerParams
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import InvalidFileError, SwarmConfigError
 
 BUILTIN = "study"
 WALK_STATES = (EXPLORING, BIASED)
@@ -111,7 +111,7 @@ class Composition:
 
 
 def _fail(source: str, key: str, problem: str, value: Any = None, allowed: str | None = None):
-    raise SwarmConfigError(problem, source=source, key=key, value=value, allowed=allowed)
+    raise InvalidFileError(problem, source=source, key=key, value=value, allowed=allowed)
 
 
 def _number(source: str, key: str, value: Any) -> float:

@@ -49,7 +49,7 @@ class ConformanceError(AssertionError):
 def _scene(seed: int) -> SwarmModel:
     spec = arena_from_dict({"landmarks": {"layout": "explicit", "positions": [[1.5, 1.5]]}},
                            source="<conformance scene>", name="conformance")  # fmt: skip
-    model = SwarmModel(spec, n_robots=len(SCENE), n_boxes=0, rng=seed)
+    model = SwarmModel(arena=spec, robots=len(SCENE), boxes=0, rng=seed)
     xy = np.array([(x, y) for x, y, _ in SCENE])
     model.place(xy, np.array([h for _, _, h in SCENE]), ["exploring"] * len(SCENE))
     model.sensors.begin_tick()

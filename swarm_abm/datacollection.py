@@ -38,35 +38,70 @@ def robots_in_state(model: SwarmModel, code: int) -> int:
     return model.counts[code]
 
 
-class SwarmDataCollector(DataCollector):
-    """A DataCollector that records agent variables only every ``agent_every`` ticks.
+def goodness_so_far(model: SwarmModel) -> float:
+    """Goodness of the run so far: the final goodness once the horizon is reached."""
+    return model.goodness
 
-    Model variables are recorded every tick by calling each reporter and
-    appending its value to ``model_vars`` (what Mesa's own ``collect`` does,
-    without its per-value ``deepcopy``: every reporter here returns a fresh
-    number). Agent variables go through Mesa's ``collect`` unchanged.
+
+def exploration_times(model: SwarmModel) -> tuple[int, ...]:
+    """Tick each landmark was explored, the horizon T for those not (yet) explored."""
+    return tuple(model.exploration_times.tolist())
+
+
+#: The model reporters every run records, every tick.
+BUILTIN_REPORTERS = {
+    "landmarks_explored": landmarks_explored,
+    "goodness": goodness_so_far,
+    "exploration_times": exploration_times,
+    "coverage": coverage,
+}
+
+
+class SwarmDataCollector(DataCollector):
+    """A Mesa DataCollector with fast built-in model reporters and agent data every k ticks.
+
+    The built-in model reporters (:data:`BUILTIN_REPORTERS` and robots per state)
+    are recorded every tick by calling each and appending its value to
+    ``model_vars`` (what Mesa's own ``collect`` does, without its per-value
+    ``deepcopy``: each returns a fresh value). A user's extra model reporters, in
+    any form Mesa takes, go through Mesa's ``collect`` every tick; agent
+    reporters (built-in and the user's) every ``agent_every`` ticks.
     """
 
-    def __init__(self, model_reporters, agent_reporters, agent_every: int) -> None:
-        super().__init__(model_reporters=model_reporters, agent_reporters=agent_reporters)
+    def __init__(self, builtin, extra, agent_reporters, agent_every: int) -> None:
+        clash = sorted(set(builtin) & set(extra))
+        if clash:
+            raise ValueError(f"model reporter names taken by swarm-abm: {', '.join(clash)}")
+        super().__init__(model_reporters={**builtin, **extra}, agent_reporters=agent_reporters)
+        self._builtin = builtin
+        self._extra = extra
         self.agent_every = agent_every
 
     def collect(self, model) -> None:
         """Record model variables; agent variables too on every ``agent_every``-th tick."""
-        for name, reporter in self.model_reporters.items():
+        for name, reporter in self._builtin.items():
             self.model_vars[name].append(reporter(model))
-        if self.agent_reporters and model.steps % self.agent_every == 0:
-            model_reporters, self.model_reporters = self.model_reporters, {}
-            try:
-                super().collect(model)
-            finally:
-                self.model_reporters = model_reporters
+        agents_due = bool(self.agent_reporters) and model.steps % self.agent_every == 0
+        if not self._extra and not agents_due:
+            return
+        model_reporters, agent_reporters = self.model_reporters, self.agent_reporters
+        self.model_reporters = self._extra
+        if not agents_due:
+            self.agent_reporters = {}
+        try:
+            super().collect(model)
+        finally:
+            self.model_reporters, self.agent_reporters = model_reporters, agent_reporters
 
 
-def make_datacollector(model: SwarmModel) -> SwarmDataCollector:
-    """The model's collector: every tick for the model, every k ticks for agents."""
-    reporters = {"landmarks_explored": landmarks_explored, "coverage": coverage}
+def make_datacollector(
+    model: SwarmModel, model_reporters: dict | None = None, agent_reporters: dict | None = None
+) -> SwarmDataCollector:
+    """The model's collector: built-ins and ``model_reporters`` every tick, agents every k."""
+    builtin = dict(BUILTIN_REPORTERS)
     for code, name in enumerate(model.machine.names):
-        reporters[name] = partial(robots_in_state, code=code)
-    agents = AGENT_REPORTERS if model.agent_every else None
-    return SwarmDataCollector(reporters, agents, model.agent_every)
+        builtin[name] = partial(robots_in_state, code=code)
+    agents = dict(AGENT_REPORTERS) if model.agent_every or agent_reporters else {}
+    agents.update(agent_reporters or {})
+    every = model.agent_every or 1
+    return SwarmDataCollector(builtin, dict(model_reporters or {}), agents or None, every)

@@ -1,9 +1,12 @@
-"""The one exception type for bad input, and how it is worded.
+"""The one exception family for bad input, and how it is worded.
 
 Every problem a user can cause (a malformed arena file, an unknown behaviour name,
 an impossible layout, a negative count) is raised as :class:`SwarmConfigError`
 with a message that names where the problem is (file, key), the value found and
 what is allowed. The CLI prints the message alone and exits with status 2.
+Subclasses let a caller catch one kind: :class:`UnknownNameError`,
+:class:`InvalidFileError`, :class:`LayoutError`. ``SwarmConfigError`` is a
+``ValueError``, so code that catches ``ValueError`` catches it too.
 """
 
 from __future__ import annotations
@@ -36,3 +39,18 @@ class SwarmConfigError(ValueError):
         if self.allowed:
             text += f"; allowed: {self.allowed}"
         return text
+
+
+class UnknownNameError(SwarmConfigError):
+    """A name that is not known: a behaviour, a built-in arena, a state, a scenario."""
+
+
+class InvalidFileError(SwarmConfigError):
+    """A file that cannot be used: unreadable, malformed, or with an invalid value."""
+
+
+class LayoutError(SwarmConfigError):
+    """A layout that cannot be drawn: landmarks, boxes or robots do not fit."""
+
+
+__all__ = ["InvalidFileError", "LayoutError", "SwarmConfigError", "UnknownNameError"]

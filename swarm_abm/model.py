@@ -28,7 +28,7 @@ from swarm_abm.controller import ControllerParams, study_controller
 from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.geometry import compile_world
-from swarm_abm.metrics import CoverageGrid, goodness
+from swarm_abm.metrics import CoverageGrid
 from swarm_abm.robot import RobotSpec, drive
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
@@ -38,6 +38,20 @@ TICK_SECONDS = 0.1
 DEFAULT_ARENA = defaults.ARENA
 DEFAULT_ROBOTS = defaults.ROBOTS
 DEFAULT_HORIZON = defaults.TICKS
+
+
+def seed_of(rng: int | np.random.SeedSequence | np.random.Generator | None) -> int:
+    """The integer seed a model runs from (see :class:`SwarmModel`'s ``rng``)."""
+    if rng is None:
+        return int(np.random.SeedSequence().entropy % (2**63))
+    if isinstance(rng, np.random.SeedSequence):
+        return int(rng.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+    if isinstance(rng, np.random.Generator):
+        return int(rng.integers(0, 2**63))
+    if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
+        raise TypeError("rng must be an int, a numpy SeedSequence or Generator, or None; "
+                        f"got {type(rng).__name__}")  # fmt: skip
+    return _whole(rng, "seed", 0)
 
 
 def _whole(value, key: str, low: int) -> int:
@@ -54,25 +68,38 @@ class SwarmModel(mesa.Model):
     its 10 boxes, 30 robots, cluster size 3, the study's controller (join rule
     "always"), 3000 ticks.
 
+    Every argument is a keyword, named as the command line's flags, the run
+    configuration's fields and the results' columns are (``swarm_abm.defaults``).
+
     Args:
         arena: a built-in arena name, a path to an arena TOML file, or an
             :class:`~swarm_abm.arena.ArenaSpec`.
-        n_robots: swarm size.
-        cluster_size: expected cluster size N (overrides ``controller``).
-        n_boxes: random boxes; None takes the arena file's default.
-        horizon: T, the number of ticks of a run.
-        join: "always" or "formula" (overrides ``controller``).
-        controller: all state-machine numbers; when None, the composition's
-            ``[parameters]`` over the study's defaults.
-        composition: motor schemas per state: a
-            :class:`~swarm_abm.composition.Composition` or a controller file;
-            the study's (docs/model.md §6) when None.
-        walk: exploration walk replacing the composition's,
+        robots: swarm size.
+        cluster_size: expected cluster size N (None: the controller's).
+        boxes: random boxes (None: the arena file's count).
+        ticks: T, the number of ticks of a run.
+        join: "always" or "formula" (None: the controller's).
+        walk: exploration walk replacing the controller's,
             ``NAME[:param=value,...]`` (as ``--walk``).
+        controller: motor schemas per state and state-machine numbers: a
+            controller file or a :class:`~swarm_abm.composition.Composition`;
+            the study's (docs/model.md §6) when None.
+        params: every state-machine number as a
+            :class:`~swarm_abm.controller.ControllerParams`, instead of the
+            controller file's ``[parameters]`` (``cluster_size`` and ``join``
+            still override it).
         robot: robot constants; the study's defaults when None.
         agent_every: collect agent-level data every k ticks (0: never).
-        rng: seed (int) of the model's generator; a fresh one (recorded in
-            ``model.seed``) when None.
+        model_reporters: extra model reporters, in any form Mesa's
+            ``DataCollector`` takes (a function of the model, an attribute name,
+            ``[function, [args]]``), collected every tick.
+        agent_reporters: extra agent reporters in Mesa's forms, collected with
+            the built-in ones every ``agent_every`` ticks (every tick when
+            ``agent_every`` is 0).
+        rng: an int seed, a ``numpy.random.SeedSequence`` or a
+            ``numpy.random.Generator``; a fresh seed when None. The model always
+            runs from an integer seed, recorded in ``model.seed``: a sequence
+            gives its first 63-bit word, a generator its next draw.
 
     Attributes:
         seed: the seed the run can be reproduced with.
@@ -89,27 +116,31 @@ class SwarmModel(mesa.Model):
 
     def __init__(
         self,
+        *,
         arena: str | os.PathLike | ArenaSpec = DEFAULT_ARENA,
-        n_robots: int = DEFAULT_ROBOTS,
+        robots: int = DEFAULT_ROBOTS,
         cluster_size: int | None = None,
-        n_boxes: int | None = None,
-        horizon: int = DEFAULT_HORIZON,
+        boxes: int | None = None,
+        ticks: int = DEFAULT_HORIZON,
         join: str | None = None,
-        controller: ControllerParams | None = None,
-        composition: Composition | str | os.PathLike | None = None,
         walk: str | None = None,
+        controller: Composition | str | os.PathLike | None = None,
+        params: ControllerParams | None = None,
         robot: RobotSpec | None = None,
         agent_every: int = 0,
-        rng: int | None = None,
+        model_reporters: dict | None = None,
+        agent_reporters: dict | None = None,
+        rng: int | np.random.SeedSequence | np.random.Generator | None = None,
     ) -> None:
-        if rng is None:
-            rng = int(np.random.SeedSequence().entropy % (2**63))
-        self.seed = _whole(rng, "seed", 0)
+        self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
         self.dt = TICK_SECONDS
-        self.horizon = _whole(horizon, "ticks", 1)
+        self.horizon = _whole(ticks, "ticks", 1)
         self.agent_every = _whole(agent_every, "agent_every", 0)
-        n_robots = _whole(n_robots, "robots", 1)
+        n_robots = _whole(robots, "robots", 1)
+        if params is not None and not isinstance(params, ControllerParams):
+            raise TypeError(f"params must be a ControllerParams, not {type(params).__name__}")
+        composition = controller
         if not isinstance(composition, Composition):
             composition = load_composition(composition)
         if walk is not None:
@@ -117,11 +148,11 @@ class SwarmModel(mesa.Model):
         self.composition = composition
         overrides = {k: v for k, v in (("cluster_size", cluster_size), ("join", join))
                      if v is not None}  # fmt: skip
-        base = controller if controller is not None else composition.controller_params()
+        base = params if params is not None else composition.controller_params()
         self.params = dataclasses.replace(base, **overrides)
         self.robot = robot or RobotSpec()
         spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
-        self.layout = build_layout(spec, n_robots=n_robots, n_boxes=n_boxes, rng=self.rng,
+        self.layout = build_layout(spec, n_robots=n_robots, n_boxes=boxes, rng=self.rng,
                                    robot_radius=self.robot.radius)  # fmt: skip
         self.n_robots = n_robots
         self.n_landmarks = len(self.layout.landmarks)
@@ -182,7 +213,7 @@ class SwarmModel(mesa.Model):
         self._broadcast()
         self.sensors.begin_tick()  # readings are valid before the first step too
         self.counts = self.state_counts().tolist()
-        self.datacollector = make_datacollector(self)
+        self.datacollector = make_datacollector(self, model_reporters, agent_reporters)
         self.datacollector.collect(self)
 
     # -- the tick -----------------------------------------------------------------
@@ -190,6 +221,11 @@ class SwarmModel(mesa.Model):
     def step(self) -> None:
         """Advance the swarm by one tick (0.1 s)."""
         tick = self.steps
+        if self.space.agent_positions is not self.bodies:
+            raise RuntimeError(
+                "agents were added to or removed from the model's space, so Mesa moved its "
+                "position array: a swarm-abm model has a fixed set of robots and landmarks"
+            )
         self.sensors.begin_tick()
         self._hear_explored(tick)
 
@@ -316,8 +352,9 @@ class SwarmModel(mesa.Model):
 
     @property
     def goodness(self) -> float:
-        """Goodness of the run so far (final once the horizon is reached)."""
-        return goodness(self.exploration_times, self.horizon, explored=self.landmark_explored)
+        """Goodness of the run so far (final once the horizon is reached; docs/model.md §7)."""
+        done = self.landmark_time[self.landmark_explored]
+        return float((self.horizon - done).sum() / (self.horizon * max(1, self.n_landmarks)))
 
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""
@@ -334,7 +371,7 @@ def warm_up() -> float:
     import time
 
     start = time.perf_counter()
-    model = SwarmModel(n_robots=2, n_boxes=1, horizon=2, rng=0)
+    model = SwarmModel(robots=2, boxes=1, ticks=2, rng=0)
     model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
     model.run()
     model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)

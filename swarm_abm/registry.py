@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from swarm_abm.behaviour import KINDS, Behaviour, Param, RobotView
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import SwarmConfigError, UnknownNameError
 
 GROUP = "swarm_abm.behaviours"
 
@@ -237,7 +237,7 @@ class Registry:
                 problem += f"; did you mean {' or '.join(repr(c) for c in close)}?"
             if not names:
                 problem += "; no behaviours are registered: is swarm-abm installed (pip install .)?"
-            raise SwarmConfigError(problem, allowed=", ".join(names) or None)
+            raise UnknownNameError(problem, allowed=", ".join(names) or None)
         return spec
 
     def make(self, name: str, **params: Any) -> Behaviour:

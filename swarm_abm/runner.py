@@ -52,9 +52,9 @@ class RunConfig:
     def build(self, seed: int) -> SwarmModel:
         """The model of this configuration for one seed."""
         return SwarmModel(
-            arena=self.arena, n_robots=self.robots, cluster_size=self.cluster_size,
-            n_boxes=self.boxes, horizon=self.ticks, join=self.join, walk=self.walk,
-            composition=self.controller, agent_every=self.agent_every, rng=seed,
+            arena=self.arena, robots=self.robots, cluster_size=self.cluster_size,
+            boxes=self.boxes, ticks=self.ticks, join=self.join, walk=self.walk,
+            controller=self.controller, agent_every=self.agent_every, rng=seed,
         )  # fmt: skip
 
 

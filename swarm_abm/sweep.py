@@ -6,8 +6,9 @@ so every variant compared in a cell (e.g. every walk) runs on the same seeds,
 hence the same arenas, boxes and start poses, and adding a cell or a
 replicate never changes the seeds of the others.
 
-If a run fails or the user interrupts, the runs already finished are
-returned (with ``complete=False``) so that nothing computed is lost.
+A run that raises is recorded with its error (``SweepResult.failures``) and
+the sweep goes on; if the user interrupts, the runs already finished are
+returned (with ``interrupted=True``), so nothing computed is lost either way.
 """
 
 from __future__ import annotations
@@ -47,11 +48,34 @@ class Job:
 
 @dataclass
 class SweepResult:
-    """What a sweep produced; ``complete`` is False when it stopped early."""
+    """What a sweep produced.
+
+    Attributes:
+        records: the finished runs, in the order of the jobs.
+        failures: the runs that raised, with the error as one line of text.
+        interrupted: the user stopped the sweep (Ctrl-C) before every run was done.
+
+    """
 
     records: list[tuple[Job, RunRecord]]
-    complete: bool
-    error: str | None = None
+    failures: list[tuple[Job, str]]
+    interrupted: bool = False
+
+    @property
+    def complete(self) -> bool:
+        """Every job ran to the end without an error."""
+        return not self.failures and not self.interrupted
+
+    def summary(self, total: int) -> str:
+        """``"N of M runs finished, K failed (first error: ...)"``."""
+        text = f"{len(self.records)} of {total} runs finished"
+        if self.failures:
+            job, error = self.failures[0]
+            text += (f", {len(self.failures)} failed (first: seed {job.seed}, "
+                     f"{job.variant}: {error})")  # fmt: skip
+        if self.interrupted:
+            text += ", interrupted"
+        return text
 
 
 def _ignore_interrupts() -> None:
@@ -59,10 +83,14 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run(item: tuple[int, Job]) -> tuple[int, RunRecord]:
+def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
+    """One job: its record, or the error it raised as text (a worker must not die)."""
     position, job = item
-    record, _ = run_one(job.config, job.seed)
-    return position, record
+    try:
+        record, _ = run_one(job.config, job.seed)
+    except Exception as err:  # noqa: BLE001 - any failure is recorded, the sweep goes on
+        return position, None, f"{type(err).__name__}: {err}".splitlines()[0]
+    return position, record, None
 
 
 def run_jobs(
@@ -71,9 +99,8 @@ def run_jobs(
     """Run every job, in parallel on ``processes`` cores (default: all).
 
     The result lists records in the order of ``jobs`` whatever order they
-    finished in. Bad input inside a run (SwarmConfigError) stops the sweep and
-    is reported in ``error``; KeyboardInterrupt stops it too. Either way the
-    finished runs are kept.
+    finished in. A run that raises anything is recorded in ``failures`` and the
+    others go on; KeyboardInterrupt stops the sweep and keeps the finished runs.
     """
     processes = processes or os.cpu_count() or 1
     if processes < 1:
@@ -85,28 +112,32 @@ def run_jobs(
 
         bar = tqdm(total=len(jobs), unit="run", desc="simulating", file=sys.stderr)
     done: dict[int, RunRecord] = {}
-    error = None
+    failed: dict[int, str] = {}
+    interrupted = False
     items = list(enumerate(jobs))
+
+    def keep(position: int, record: RunRecord | None, error: str | None) -> None:
+        if record is None:
+            failed[position] = error or "failed"
+        else:
+            done[position] = record
+        if bar is not None:
+            bar.update(1)
+
     try:
         if processes == 1 or len(jobs) == 1:
-            results = map(_run, items)
-            for position, record in results:
-                done[position] = record
-                if bar is not None:
-                    bar.update(1)
+            for outcome in map(_run, items):
+                keep(*outcome)
         else:
             ctx = mp.get_context("spawn")
             with ctx.Pool(min(processes, len(jobs)), initializer=_ignore_interrupts) as pool:
-                for position, record in pool.imap_unordered(_run, items):
-                    done[position] = record
-                    if bar is not None:
-                        bar.update(1)
-    except SwarmConfigError as err:
-        error = str(err)
+                for outcome in pool.imap_unordered(_run, items):
+                    keep(*outcome)
     except KeyboardInterrupt:
-        error = "interrupted"
+        interrupted = True
     finally:
         if bar is not None:
             bar.close()
     records = [(jobs[i], done[i]) for i in sorted(done)]
-    return SweepResult(records, len(records) == len(jobs), error)
+    failures = [(jobs[i], failed[i]) for i in sorted(failed)]
+    return SweepResult(records, failures, interrupted)

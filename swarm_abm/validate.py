@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import InvalidFileError, SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, SweepResult, paired_seeds
@@ -113,17 +113,17 @@ def read_reference(path: str | Path) -> Reference:
         raise SwarmConfigError("no such file", key="--reference", value=source,
                                allowed="a reference CSV file") from None  # fmt: skip
     except (OSError, ValueError, pd.errors.ParserError) as err:
-        raise SwarmConfigError(f"cannot read it as CSV ({err})", source=source) from None
+        raise InvalidFileError(f"cannot read it as CSV ({err})", source=source) from None
     times = _time_columns(frame.columns)
     needed = [*CONFIG_COLUMNS, "seed"]
     missing = [c for c in needed if c not in frame.columns]
     if missing or not times:
-        raise SwarmConfigError(
+        raise InvalidFileError(
             "missing columns", source=source, value=missing or "t1..tM",
             allowed="columns " + ", ".join(needed) + ", t1, t2, ... (exploration times)",
         )  # fmt: skip
     if frame.empty:
-        raise SwarmConfigError("the file has no runs", source=source,
+        raise InvalidFileError("the file has no runs", source=source,
                                allowed="one row per reference run")  # fmt: skip
     lows = {"robots": 1, "cluster_size": 1, "obstacles": 0, **dict.fromkeys(times, 0)}
     for column, low in lows.items():
@@ -131,7 +131,7 @@ def read_reference(path: str | Path) -> Reference:
         bad = values.isna() | (values != values.round()) | (values < low)
         if bad.any():
             row = int(np.flatnonzero(bad.to_numpy())[0])
-            raise SwarmConfigError(
+            raise InvalidFileError(
                 "not a whole number in range", source=f"{source}, row {row + 2}", key=column,
                 value=frame[column].iloc[row], allowed=f"a whole number >= {low}",
             )  # fmt: skip
@@ -271,12 +271,12 @@ def read_states(path: str | Path) -> pd.DataFrame:
         raise SwarmConfigError("no such file", key="--states", value=source,
                                allowed="a states CSV file") from None  # fmt: skip
     except (OSError, ValueError, pd.errors.ParserError) as err:
-        raise SwarmConfigError(f"cannot read it as CSV ({err})", source=source) from None
+        raise InvalidFileError(f"cannot read it as CSV ({err})", source=source) from None
     needed = ["robots", "cluster_size", "obstacles"]
     missing = [c for c in needed if c not in frame.columns]
     known = [c for c in frame.columns if c.startswith("frac_") or c in TRANSITIONS]
     if missing or not known:
-        raise SwarmConfigError(
+        raise InvalidFileError(
             "missing columns", source=source, value=missing or "frac_<state> / counts",
             allowed=", ".join(needed) + " and frac_<state> or " + ", ".join(TRANSITIONS),
         )  # fmt: skip

@@ -42,8 +42,8 @@ def make_scene(
         data["obstacles"] = obstacles
     data.update(arena)
     spec = arena_from_dict(data, source="<test scene>", name="scene")
-    model = SwarmModel(spec, n_robots=len(robots), n_boxes=0, controller=controller,
-                       horizon=horizon, rng=seed)
+    model = SwarmModel(arena=spec, robots=len(robots), boxes=0, params=controller,
+                       ticks=horizon, rng=seed)
     xy = np.array([[r[0], r[1]] for r in robots], dtype=float)
     model.place(xy, np.array([r[2] for r in robots]), [r[3] for r in robots])
     return model

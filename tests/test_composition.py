@@ -25,8 +25,8 @@ def test_walk_swaps_the_exploration_walk_of_both_exploring_states_only():
 
 
 def test_a_model_built_with_a_walk_uses_it_with_fresh_instances():
-    a = SwarmModel(n_robots=5, n_boxes=0, horizon=5, walk="levy", rng=1)
-    b = SwarmModel(n_robots=5, n_boxes=0, horizon=5, walk="levy", rng=1)
+    a = SwarmModel(robots=5, boxes=0, ticks=5, walk="levy", rng=1)
+    b = SwarmModel(robots=5, boxes=0, ticks=5, walk="levy", rng=1)
     sa = a.machine.schemas[a.machine.code["exploring"]].behaviours[0][0]
     sb = b.machine.schemas[b.machine.code["exploring"]].behaviours[0][0]
     assert sa.name == "levy" and sa is not sb
@@ -37,7 +37,7 @@ def test_controller_file_sets_schemas_and_parameters(tmp_path):
     f.write_text('[states.exploring]\nbehaviours = [{ name = "brownian", params = '
                  '{ step_scale = 0.5 } }, { name = "tangential_avoidance", weight = 0.2 }]\n'
                  "[parameters]\ncluster_size = 4\njoin_distance = [0.25, 0.3]\n")
-    m = SwarmModel(n_robots=4, n_boxes=0, horizon=3, composition=str(f), rng=0)
+    m = SwarmModel(robots=4, boxes=0, ticks=3, controller=str(f), rng=0)
     assert m.params.cluster_size == 4 and m.params.join_distance == (0.25, 0.3)
     names = [b.name for b, _ in m.machine.schemas[m.machine.code["exploring"]].behaviours]
     assert names == ["brownian", "tangential_avoidance"]

@@ -124,7 +124,7 @@ def test_the_study_base_is_the_floor_images_off_centre_ellipse(scene):
     assert spec.base_centre == (-0.13, 0.08)
     assert spec.base_axes == (0.663, 0.686)
     assert spec.base.area == pytest.approx(math.pi * 0.663 * 0.686, rel=1e-3)
-    model = SwarmModel(spec, n_robots=2, n_boxes=0, rng=0)
+    model = SwarmModel(arena=spec, robots=2, boxes=0, rng=0)
     # inside the ellipse but outside a centred 0.65 m disc, and the reverse
     model.place(np.array([[-0.13 - 0.58, 0.08], [0.60, 0.0]]), np.zeros(2))
     assert model.sensors.in_base(np.arange(2)).tolist() == [True, False]

@@ -16,7 +16,7 @@ from swarm_abm.model import SwarmModel
 SNIPPET = """
 import json, sys
 from swarm_abm.model import SwarmModel
-m = SwarmModel(n_robots=30, cluster_size=1, n_boxes=10, horizon=600, join="always", rng=1234)
+m = SwarmModel(robots=30, cluster_size=1, boxes=10, ticks=600, join="always", rng=1234)
 m.run()
 print(json.dumps({"t": m.exploration_times.tolist(), "xy": m.positions.round(12).tolist(),
                   "h": m.heading.round(12).tolist()}))
@@ -29,7 +29,7 @@ def fingerprint(m):
 
 
 def run(seed, **kw):
-    m = SwarmModel(n_robots=30, cluster_size=1, n_boxes=10, horizon=600, join="always",
+    m = SwarmModel(robots=30, cluster_size=1, boxes=10, ticks=600, join="always",
                    rng=seed, **kw)
     m.run()
     return m
@@ -53,15 +53,15 @@ def test_another_seed_gives_another_run():
 
 
 def test_unseeded_model_records_the_seed_it_drew():
-    m = SwarmModel(n_robots=10, horizon=50)
-    again = SwarmModel(n_robots=10, horizon=50, rng=m.seed)
+    m = SwarmModel(robots=10, ticks=50)
+    again = SwarmModel(robots=10, ticks=50, rng=m.seed)
     m.run()
     again.run()
     assert fingerprint(m) == fingerprint(again)
 
 
 def test_each_landmark_is_explored_at_most_once_and_its_time_never_changes():
-    m = SwarmModel(n_robots=40, cluster_size=1, n_boxes=0, join="always", horizon=1500, rng=5)
+    m = SwarmModel(robots=40, cluster_size=1, boxes=0, join="always", ticks=1500, rng=5)
     first = np.full(m.n_landmarks, -1)
     while m.running:
         m.step()
@@ -75,7 +75,7 @@ def test_each_landmark_is_explored_at_most_once_and_its_time_never_changes():
 
 
 def test_exploration_times_are_the_horizon_for_unexplored_landmarks():
-    m = SwarmModel(n_robots=5, cluster_size=5, n_boxes=0, horizon=30, rng=0)
+    m = SwarmModel(robots=5, cluster_size=5, boxes=0, ticks=30, rng=0)
     m.run()
     assert m.exploration_times.tolist() == [30, 30, 30, 30]
     assert m.goodness == 0.0
@@ -83,7 +83,7 @@ def test_exploration_times_are_the_horizon_for_unexplored_landmarks():
 
 
 def test_robots_and_landmarks_are_mesa_agents_on_the_continuous_space():
-    m = SwarmModel(n_robots=12, n_boxes=0, horizon=20, rng=3)
+    m = SwarmModel(robots=12, boxes=0, ticks=20, rng=3)
     m.run()
     robots = m.agents_by_type[Robot]
     assert len(robots) == 12 and len(m.agents_by_type[Landmark]) == 4
@@ -95,7 +95,7 @@ def test_robots_and_landmarks_are_mesa_agents_on_the_continuous_space():
 
 
 def test_model_level_data_every_tick_with_state_counts():
-    m = SwarmModel(n_robots=20, n_boxes=0, horizon=50, rng=3)
+    m = SwarmModel(robots=20, boxes=0, ticks=50, rng=3)
     m.run()
     df = m.datacollector.get_model_vars_dataframe()
     assert len(df) == 51  # tick 0 and every tick after
@@ -105,10 +105,10 @@ def test_model_level_data_every_tick_with_state_counts():
 
 
 def test_agent_level_data_only_every_k_ticks_and_off_by_default():
-    m = SwarmModel(n_robots=8, n_boxes=0, horizon=30, rng=3)
+    m = SwarmModel(robots=8, boxes=0, ticks=30, rng=3)
     m.run()
     assert m.datacollector.agent_reporters == {}
-    m = SwarmModel(n_robots=8, n_boxes=0, horizon=30, agent_every=10, rng=3)
+    m = SwarmModel(robots=8, boxes=0, ticks=30, agent_every=10, rng=3)
     m.run()
     agents = m.datacollector.get_agent_vars_dataframe()
     steps = sorted(set(agents.index.get_level_values(0)))
@@ -119,13 +119,13 @@ def test_agent_level_data_only_every_k_ticks_and_off_by_default():
 
 
 def test_reporters_are_picklable():
-    m = SwarmModel(n_robots=8, n_boxes=0, horizon=5, agent_every=1, rng=3)
+    m = SwarmModel(robots=8, boxes=0, ticks=5, agent_every=1, rng=3)
     pickle.dumps(m.datacollector.model_reporters)
     pickle.dumps(m.datacollector.agent_reporters)
 
 
-@pytest.mark.parametrize(("kw", "key"), [({"n_robots": 0}, "robots"), ({"n_robots": -3}, "robots"),
-                                          ({"horizon": 0}, "ticks"), ({"n_boxes": -1}, "boxes"),
+@pytest.mark.parametrize(("kw", "key"), [({"robots": 0}, "robots"), ({"robots": -3}, "robots"),
+                                          ({"ticks": 0}, "ticks"), ({"boxes": -1}, "boxes"),
                                           ({"cluster_size": 0}, "cluster_size"),
                                           ({"join": "maybe"}, "join")])
 def test_bad_model_parameters_raise_a_clear_error(kw, key):

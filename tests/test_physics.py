@@ -35,14 +35,14 @@ def assert_no_overlap(m: SwarmModel) -> None:
 def test_no_interpenetration_and_nobody_outside_the_walls_over_long_random_runs(
     seed, robots, boxes
 ):
-    m = SwarmModel(n_robots=robots, cluster_size=3, n_boxes=boxes, join="always", rng=seed)
+    m = SwarmModel(robots=robots, cluster_size=3, boxes=boxes, join="always", rng=seed)
     for _ in range(400):
         m.step()
         assert_no_overlap(m)
 
 
 def test_dense_swarm_in_a_small_arena_keeps_bodies_apart():
-    m = SwarmModel(n_robots=40, cluster_size=5, n_boxes=20, rng=3)
+    m = SwarmModel(robots=40, cluster_size=5, boxes=20, rng=3)
     m.t_in_state[:] = 10_000  # everybody leaves the base at once
     for _ in range(600):
         m.step()

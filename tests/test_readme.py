@@ -32,7 +32,7 @@ def test_python_examples_in_the_readme_run():
     assert blocks
     from swarm_abm import registry
 
-    shorter = {"n_robots=40": "n_robots=10", "rng=42,": "rng=42, horizon=100,"}
+    shorter = {"robots=40": "robots=10", "rng=42,": "rng=42, ticks=100,"}
     try:
         for block in blocks:
             for long, short in shorter.items():  # same code, a shorter run
