@@ -1,0 +1,243 @@
+"""The browser app: a Mesa ``SolaraViz`` page that shows a run as it happens.
+
+``swarm-abm viz`` serves it; ``solara run swarm_abm.app`` does too. The page
+shows the arena to scale (drawn by :mod:`swarm_abm.drawing`, the same picture
+``swarm-abm animate`` records), live plots of E(t) and of the robots in each
+state, and the goodness so far. The sidebar's model parameters are the run
+flags (arena, robots, cluster size, boxes, walk, join rule, seed); *Reset*
+rebuilds the run from them, *Step* and the play button advance it.
+
+The arena is drawn by a component of our own rather than Mesa's space
+renderer, which keeps only the agents it portrays after the first step (walls,
+boxes and the base would vanish). Needs the ``viz`` extra:
+``pip install "swarm-abm[viz]"``.
+
+Initial values of the controls come from the environment variable
+:data:`CONTROLS_ENV` (JSON, the keyword arguments of
+:func:`swarm_abm.drawing.make_model`), which ``swarm-abm viz`` sets from its
+flags.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import mesa
+import numpy as np
+import solara
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from mesa.visualization import SolaraViz
+from mesa.visualization.utils import update_counter
+
+from swarm_abm.drawing import arena_figure, line_colour, make_model, state_label
+from swarm_abm.errors import SwarmConfigError
+
+CONTROLS_ENV = "SWARM_ABM_VIZ_CONTROLS"
+CONTROLLER_WALK = "(the controller's walk)"
+DEFAULTS = {"arena": "side", "robots": 30, "cluster_size": 3, "boxes": 10, "ticks": 3000,
+            "join": "formula", "walk": None, "controller": None, "seed": 0}  # fmt: skip
+
+
+def initial_controls() -> dict:
+    """The defaults of the controls: :data:`DEFAULTS` updated from :data:`CONTROLS_ENV`."""
+    controls = dict(DEFAULTS)
+    text = os.environ.get(CONTROLS_ENV)
+    if text:
+        controls.update({k: v for k, v in json.loads(text).items() if k in DEFAULTS})
+    if controls["seed"] is None:
+        controls["seed"] = 0
+    return controls
+
+
+def parse_seed(text) -> int:
+    """A seed typed in the app: a whole number >= 0 (the text field gives a string)."""
+    try:
+        value = int(str(text).strip())
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise SwarmConfigError("invalid seed", key="seed", value=text,
+                               allowed="a whole number >= 0")  # fmt: skip
+    return value
+
+
+class SwarmApp(mesa.Model):
+    """The app's model: its keyword arguments are the controls, a swarm inside.
+
+    SolaraViz rebuilds the model on *Reset* by calling its class with the
+    controls, so the controls are this class's keyword arguments; the swarm
+    itself is a :class:`~swarm_abm.model.SwarmModel` built by
+    :func:`~swarm_abm.drawing.make_model` (``self.swarm``). Bad controls (a
+    seed that is not a number, more robots than the start area holds) leave
+    ``swarm`` None and the reason in ``error``, which the page shows.
+    """
+
+    def __init__(self, arena: str = "side", robots: int = 30, cluster_size: int = 3,
+                 boxes: int = 10, walk: str | None = None, join: str = "formula",
+                 seed: int | str = 0, ticks: int = 3000,
+                 controller: str | None = None) -> None:  # fmt: skip
+        super().__init__()
+        self.error: str | None = None
+        self.swarm = None
+        try:
+            self.swarm = make_model(
+                arena=arena, robots=int(robots), cluster_size=int(cluster_size),
+                boxes=int(boxes), walk=None if walk in (None, "", CONTROLLER_WALK) else walk,
+                join=join, seed=parse_seed(seed), ticks=int(ticks), controller=controller,
+            )  # fmt: skip
+        except SwarmConfigError as err:
+            self.error = str(err)
+            self.running = False
+
+    def step(self) -> None:
+        """One tick of the swarm."""
+        if self.swarm is None:
+            self.running = False
+            return
+        self.swarm.step()
+        self.running = self.swarm.running
+
+
+def _walk_names() -> list[str]:
+    from swarm_abm import registry
+
+    return [spec.name for spec in registry.available() if spec.kind == "walk"]
+
+
+def model_params(controls: dict | None = None) -> dict:
+    """SolaraViz's model parameters: one control per keyword of :class:`SwarmApp`.
+
+    The arenas are the built-in ones (and a file given on the command line), the
+    walks every registered behaviour of kind ``walk`` (plugins included), the
+    join rules those of the controller; ticks and controller file stay fixed.
+    """
+    from swarm_abm.arena import list_builtin_arenas
+    from swarm_abm.controller import JOIN_RULES
+
+    c = initial_controls() if controls is None else {**DEFAULTS, **controls}
+    arenas = list(list_builtin_arenas())
+    if c["arena"] not in arenas:
+        arenas.insert(0, c["arena"])
+    walks = _walk_names()
+    walk = c["walk"]
+    if c["controller"]:
+        walks.insert(0, CONTROLLER_WALK)
+        walk = walk or CONTROLLER_WALK
+    walk = walk or "ballistic"
+    if walk not in walks:
+        walks.insert(0, walk)
+    robots_max = max(100, int(c["robots"]))
+    boxes = 10 if c["boxes"] is None else int(c["boxes"])
+    return {
+        "arena": {"type": "Select", "value": c["arena"], "values": arenas, "label": "arena"},
+        "robots": {"type": "SliderInt", "value": int(c["robots"]), "min": 1, "max": robots_max,
+                   "step": 1, "label": "robots"},
+        "cluster_size": {"type": "SliderInt", "value": int(c["cluster_size"]), "min": 1,
+                         "max": max(10, int(c["cluster_size"])), "step": 1,
+                         "label": "cluster size N"},
+        "boxes": {"type": "SliderInt", "value": boxes, "min": 0, "max": max(40, boxes),
+                  "step": 1, "label": "boxes"},
+        "walk": {"type": "Select", "value": walk, "values": walks, "label": "walk"},
+        "join": {"type": "Select", "value": c["join"], "values": list(JOIN_RULES),
+                 "label": "join rule"},
+        "seed": {"type": "InputText", "value": str(c["seed"]), "label": "seed (whole number)"},
+        "ticks": int(c["ticks"]),
+        "controller": c["controller"],
+    }  # fmt: skip
+
+
+def first_values(params: dict) -> dict:
+    """The keyword arguments the controls start with (what *Reset* passes untouched)."""
+    return {k: v["value"] if isinstance(v, dict) else v for k, v in params.items()}
+
+
+def _status(swarm) -> str:
+    return (f"tick {swarm.steps} · {swarm.n_robots} robots · explored {swarm.n_explored}/"
+            f"{swarm.n_landmarks} · goodness {swarm.goodness:.3f}")  # fmt: skip
+
+
+@solara.component
+def ArenaView(model: SwarmApp):
+    """The arena, landmarks and robots as they are now, with a legend of the states."""
+    update_counter.get()
+    ranges, set_ranges = solara.use_state(False)
+    swarm = model.swarm
+    painter = solara.use_memo(
+        lambda: None if swarm is None else arena_figure(swarm, ranges=ranges, height_px=464)[1],
+        [swarm, ranges],
+    )
+    with solara.Column(classes=["swarm-arena"]):
+        if swarm is None:
+            solara.Error(f"swarm-abm: error: {model.error}", classes=["swarm-error"])
+            return
+        solara.Checkbox(label="show proximity and RAB ranges", value=ranges,
+                        on_value=set_ranges)  # fmt: skip
+        solara.Image(painter.png(), classes=["swarm-arena-image"])
+        solara.Text(_status(swarm), classes=["swarm-status"])
+
+
+class PlotPainter:
+    """E(t) and robots per state of one swarm, on one reused figure."""
+
+    def __init__(self, swarm) -> None:
+        self.swarm = swarm
+        self.fig = Figure(figsize=(5.6, 4.6), dpi=90)
+        FigureCanvasAgg(self.fig)
+        self.ax_e, self.ax_s = self.fig.subplots(2, 1, sharex=True)
+        names, leds = swarm.machine.names, swarm.machine.leds
+        (self.e_line,) = self.ax_e.step([], [], where="post", color="black", lw=1.5)
+        self.ax_e.set_ylabel("landmarks explored E(t)")
+        self.ax_e.set_ylim(-0.1, swarm.n_landmarks + 0.1)
+        self.ax_e.set_yticks(range(swarm.n_landmarks + 1))
+        self.state_lines = [self.ax_s.plot([], [], color=line_colour(c), lw=1.3,
+                                           label=state_label(n))[0]
+                            for n, c in zip(names, leds, strict=True)]  # fmt: skip
+        self.ax_s.set_ylabel("robots")
+        self.ax_s.set_xlabel("tick")
+        self.ax_s.set_ylim(0, swarm.n_robots * 1.02 + 0.5)
+        self.ax_s.legend(fontsize=7, ncol=3, loc="upper right", frameon=False)
+        self.fig.tight_layout()
+
+    def png(self) -> bytes:
+        """The plots up to the current tick, as PNG bytes."""
+        import io
+
+        vars_ = self.swarm.datacollector.model_vars
+        e = vars_["landmarks_explored"]
+        t = np.arange(len(e))
+        self.e_line.set_data(t, e)
+        for line, name in zip(self.state_lines, self.swarm.machine.names, strict=True):
+            line.set_data(t, vars_[name])
+        self.ax_s.set_xlim(0, max(10, len(e) - 1))
+        buf = io.BytesIO()
+        self.fig.savefig(buf, format="png")
+        return buf.getvalue()
+
+
+@solara.component
+def Plots(model: SwarmApp):
+    """Live E(t), robots per state and the goodness so far."""
+    update_counter.get()
+    swarm = model.swarm
+    painter = solara.use_memo(lambda: None if swarm is None else PlotPainter(swarm), [swarm])
+    with solara.Column(classes=["swarm-plots"]):
+        if swarm is None:
+            solara.Text("no run")
+            return
+        solara.Markdown(f"**goodness so far: {swarm.goodness:.3f}** · landmarks explored "
+                        f"{swarm.n_explored} of {swarm.n_landmarks}")  # fmt: skip
+        solara.Image(painter.png(), classes=["swarm-plot-image"])
+
+
+@solara.component
+def Page():
+    """The whole app: SolaraViz with the arena and the plots."""
+    params = solara.use_memo(model_params, [])
+    model = solara.use_memo(lambda: SwarmApp(**first_values(params)), [])
+    return SolaraViz(model, components=[(ArenaView, 0), (Plots, 0)], model_params=params,
+                     name="swarm-abm", play_interval=50)  # fmt: skip
+
+
+page = Page

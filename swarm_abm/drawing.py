@@ -1,0 +1,289 @@
+"""The picture of a run: the arena to scale, landmarks and robots coloured by state.
+
+One :class:`ArenaPainter` draws a :class:`~swarm_abm.model.SwarmModel` on a
+Matplotlib axes: the floor, walls, boxes and other obstacles, the base and the
+lights once, as static artists; landmarks (red until explored, green after) and
+robots (discs with a heading mark, coloured by the LED of their state, see
+``model.machine.leds``) as a few collections whose data :meth:`ArenaPainter.update`
+replaces in place. Nothing is re-created between frames, so a frame costs one
+redraw, and the same figure serves the browser app (:mod:`swarm_abm.app`) and
+the recorded animations (:mod:`swarm_abm.animate`).
+
+Only the object-oriented Matplotlib API is used (``matplotlib.figure.Figure``,
+no ``pyplot``), so figures are never registered with a GUI backend and can be
+drawn from any thread.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import EllipseCollection, LineCollection, PatchCollection
+from matplotlib.colors import to_rgba
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.patches import Rectangle
+
+FLOOR = "#e9e6df"
+WALL = "#4d4d4d"
+OBSTACLE = "#9c6b3c"
+BASE = "#8c8c8c"
+LIGHT = "#ffb000"
+UNEXPLORED = "#d62728"
+EXPLORED = "#2ca02c"
+OUTLINE = "#202020"
+
+#: How an LED colour name is shown where a line must stand out on white (plots).
+_ON_WHITE = {"white": "#b0b0b0", "yellow": "#d4b000"}
+
+
+def led_colour(led: str) -> tuple[float, float, float, float]:
+    """The RGBA colour of an LED name (``"grey"`` for one Matplotlib does not know)."""
+    try:
+        return to_rgba(led)
+    except ValueError:
+        return to_rgba("grey")
+
+
+def line_colour(led: str) -> tuple[float, float, float, float]:
+    """The colour a state's line gets in a plot on a white background."""
+    return led_colour(_ON_WHITE.get(led, led))
+
+
+def state_label(name: str) -> str:
+    """A state name as shown in legends: ``biased_exploration`` → ``biased exploration``."""
+    return name.replace("_", " ")
+
+
+def _polygon_patches(polygons) -> list[PolygonPatch]:
+    patches = []
+    for poly in polygons:
+        parts = getattr(poly, "geoms", [poly])
+        for part in parts:
+            patches.append(PolygonPatch(np.asarray(part.exterior.coords), closed=True))
+    return patches
+
+
+def state_legend_handles(leds: Sequence[str], names: Sequence[str]) -> list[Line2D]:
+    """Legend handles: one disc per state in its LED colour, then the landmarks."""
+    handles = [
+        Line2D([], [], linestyle="none", marker="o", markersize=8, markerfacecolor=led_colour(c),
+               markeredgecolor=OUTLINE, markeredgewidth=0.6, label=state_label(n))
+        for n, c in zip(names, leds, strict=True)
+    ]  # fmt: skip
+    for colour, label in ((UNEXPLORED, "landmark (dashed: signal range)"), (EXPLORED, "landmark, explored")):
+        handles.append(Line2D([], [], linestyle="none", marker="o", markersize=10,
+                              markerfacecolor=colour, markeredgecolor=OUTLINE,
+                              markeredgewidth=0.6, label=label))  # fmt: skip
+    return handles
+
+
+class ArenaPainter:
+    """Draws one model on one axes; :meth:`update` moves the robots and recolours.
+
+    Args:
+        ax: the axes to draw on (its limits and aspect are set here).
+        model: the :class:`~swarm_abm.model.SwarmModel` to draw.
+        ranges: also draw each robot's proximity range (body radius + ray
+            reach) and, faintly, its range-and-bearing range.
+        legend: put a legend of the states' LED colours beside the arena.
+        caption: show tick, landmarks explored and goodness above the arena.
+
+    """
+
+    def __init__(self, ax, model, *, ranges: bool = False, legend: bool = True,
+                 caption: bool = True) -> None:  # fmt: skip
+        self.ax = ax
+        self.model = model
+        layout = model.layout
+        xmin, xmax, ymin, ymax = layout.bounds
+        ax.set_xlim(xmin, xmax)
+        ax.set_ylim(ymin, ymax)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        for spine in ax.spines.values():
+            spine.set_visible(False)
+        ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, facecolor=FLOOR,
+                               edgecolor="none", zorder=0))  # fmt: skip
+        ax.add_collection(PatchCollection(_polygon_patches([layout.base]), facecolor=BASE,
+                                          edgecolor="none", zorder=1))  # fmt: skip
+        ax.add_collection(PatchCollection(_polygon_patches(layout.walls), facecolor=WALL,
+                                          edgecolor="none", zorder=2))  # fmt: skip
+        if layout.obstacles:
+            ax.add_collection(PatchCollection(_polygon_patches(layout.obstacles),
+                                              facecolor=OBSTACLE, edgecolor=OUTLINE,
+                                              linewidth=0.4, zorder=2))  # fmt: skip
+        lights = np.array([li.position for li in layout.lights], dtype=float).reshape(-1, 2)
+        ax.scatter(lights[:, 0], lights[:, 1], marker="*", s=160, color=LIGHT,
+                   edgecolors=OUTLINE, linewidths=0.6, zorder=6, label="light")  # fmt: skip
+
+        transform = ax.transData
+        n_lm = len(layout.landmarks)
+        lm_d = np.full(n_lm, 2 * layout.landmark_radius)
+        self.landmarks = EllipseCollection(
+            lm_d, lm_d, np.zeros(n_lm), units="xy", offsets=np.asarray(layout.landmarks),
+            offset_transform=transform, facecolors=UNEXPLORED, edgecolors=OUTLINE,
+            linewidths=2.0, zorder=3,
+        )  # fmt: skip
+        ax.add_collection(self.landmarks)
+        reach = np.full(n_lm, 2 * model.params.landmark_range)
+        ax.add_collection(EllipseCollection(
+            reach, reach, np.zeros(n_lm), units="xy", offsets=np.asarray(layout.landmarks),
+            offset_transform=transform, facecolors="none", edgecolors=OUTLINE,
+            linewidths=0.7, linestyles="--", zorder=3,
+        ))  # fmt: skip
+
+        n = model.n_robots
+        spec = model.robot
+        self._led = np.array([led_colour(c) for c in model.machine.leds])
+        # heading marks: dark on light discs, white on dark ones (biased exploration)
+        luminance = self._led[:, :3] @ np.array([0.299, 0.587, 0.114])
+        self._mark = np.where((luminance < 0.35)[:, None], to_rgba("white"), to_rgba(OUTLINE))
+        self.ranges = []
+        if ranges:
+            for reach, alpha, width in ((spec.radius + spec.proximity_range, 0.55, 0.6),
+                                        (spec.rab_range, 0.12, 0.5)):  # fmt: skip
+                d = np.full(n, 2 * reach)
+                coll = EllipseCollection(d, d, np.zeros(n), units="xy", offsets=model.positions,
+                                         offset_transform=transform, facecolors="none",
+                                         edgecolors=(0.2, 0.2, 0.6, alpha), linewidths=width,
+                                         zorder=3.5)  # fmt: skip
+                ax.add_collection(coll)
+                self.ranges.append(coll)
+        d = np.full(n, 2 * spec.radius)
+        self.robots = EllipseCollection(
+            d, d, np.zeros(n), units="xy", offsets=model.positions, offset_transform=transform,
+            edgecolors=OUTLINE, linewidths=0.6, zorder=4,
+        )  # fmt: skip
+        ax.add_collection(self.robots)
+        self._radius = spec.radius
+        self._segments = np.zeros((n, 2, 2))
+        self.headings = LineCollection(self._segments, colors=OUTLINE, linewidths=1.2, zorder=5)
+        ax.add_collection(self.headings)
+        self.caption = None
+        if caption:
+            self.caption = ax.text(0.0, 1.01, "", transform=ax.transAxes, ha="left",
+                                   va="bottom", fontsize=10, family="monospace")  # fmt: skip
+        if legend:
+            handles = state_legend_handles(model.machine.leds, model.machine.names)
+            handles.append(Line2D([], [], linestyle="none", marker="*", markersize=12,
+                                  markerfacecolor=LIGHT, markeredgecolor=OUTLINE,
+                                  markeredgewidth=0.6, label="light"))  # fmt: skip
+            handles.append(Rectangle((0, 0), 1, 1, facecolor=OBSTACLE, edgecolor=OUTLINE,
+                                     linewidth=0.4, label="box"))  # fmt: skip
+            handles.append(Rectangle((0, 0), 1, 1, facecolor=BASE, label="base"))
+            ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                      frameon=False, fontsize=9, handletextpad=0.3, borderaxespad=0.0)
+        # what changes between frames; everything else is drawn once, as the background
+        self.dynamic = [self.landmarks, *self.ranges, self.robots, self.headings]
+        if self.caption is not None:
+            self.dynamic.append(self.caption)
+        for artist in self.dynamic:
+            artist.set_animated(True)
+        self._background = None
+        self.update()
+
+    def caption_text(self) -> str:
+        """``tick 120  explored 1/4  goodness 0.123`` for the model's current state."""
+        m = self.model
+        return (f"tick {m.steps:>4}  explored {m.n_explored}/{m.n_landmarks}  "
+                f"goodness {m.goodness:.3f}")  # fmt: skip
+
+    def update(self) -> None:
+        """Show the model as it is now: robot poses and states, landmarks explored."""
+        m = self.model
+        pos = m.positions
+        self.robots.set_offsets(pos)
+        self.robots.set_facecolor(self._led[m.state])
+        for coll in self.ranges:
+            coll.set_offsets(pos)
+        seg = self._segments
+        seg[:, 0] = pos
+        seg[:, 1, 0] = pos[:, 0] + self._radius * np.cos(m.heading)
+        seg[:, 1, 1] = pos[:, 1] + self._radius * np.sin(m.heading)
+        self.headings.set_segments(seg)
+        self.headings.set_color(self._mark[m.state])
+        self.landmarks.set_facecolor(np.where(m.landmark_explored[:, None],
+                                              to_rgba(EXPLORED), to_rgba(UNEXPLORED)))
+        if self.caption is not None:
+            self.caption.set_text(self.caption_text())
+
+    def render(self) -> np.ndarray:
+        """Draw the figure as the model is now; its ``(height, width, 4)`` RGBA pixels.
+
+        The static part (floor, walls, boxes, base, legend) is rendered once and
+        kept as a bitmap; a frame restores it and draws only the robots,
+        landmarks and caption on top (blitting), several times faster than a
+        full redraw. The array is a view of the canvas buffer: copy it to keep it.
+        """
+        self.update()
+        fig = self.ax.figure
+        canvas = fig.canvas
+        if not isinstance(canvas, FigureCanvasAgg):
+            canvas = FigureCanvasAgg(fig)
+        if self._background is None or self._background_size != canvas.get_width_height():
+            canvas.draw()  # animated (dynamic) artists are left out of a full draw
+            self._background = canvas.copy_from_bbox(fig.bbox)
+            self._background_size = canvas.get_width_height()
+        else:
+            canvas.restore_region(self._background)
+        for artist in self.dynamic:
+            self.ax.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())
+
+    def png(self) -> bytes:
+        """The current picture as PNG bytes."""
+        import io
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        Image.fromarray(self.render()).convert("RGB").save(buf, format="png", compress_level=1)
+        return buf.getvalue()
+
+
+def arena_figure(model, *, height_px: int = 480, dpi: int = 100, ranges: bool = False,
+                 legend: bool = True) -> tuple[Figure, ArenaPainter]:  # fmt: skip
+    """A new figure with the model drawn on it, sized ``height_px`` high.
+
+    The arena takes a square of ``height_px``; the legend, when shown, a
+    column to its right. Both pixel dimensions are multiples of 16 (what
+    video encoders want).
+    """
+    height_px = max(16, int(round(height_px / 16)) * 16)
+    width_px = int(round(height_px * (1.45 if legend else 1.0) / 16)) * 16
+    fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)  # an Agg canvas of its own: no pyplot, no GUI backend
+    frac = (height_px * 0.9) / width_px
+    ax = fig.add_axes((0.02 * height_px / width_px, 0.02, frac, 0.9))
+    return fig, ArenaPainter(ax, model, ranges=ranges, legend=legend)
+
+
+def make_model(*, arena: str = "side", robots: int = 30, cluster_size: int = 3,
+               boxes: int | None = 10, ticks: int = 3000, join: str = "formula",
+               walk: str | None = None, controller: str | None = None, seed: int = 0):  # fmt: skip
+    """The model a picture shows, built as ``swarm-abm run`` builds it.
+
+    Every model the app, ``animate`` and ``nfa`` draw comes from here, through
+    :meth:`swarm_abm.runner.RunConfig.build`: the keyword arguments are the
+    run flags (``--robots``, ``--cluster-size``, ...), so a change of the
+    model's own keyword names is a change in ``RunConfig`` only.
+    """
+    from swarm_abm.runner import RunConfig
+
+    config = RunConfig(arena=str(arena), robots=robots, cluster_size=cluster_size, boxes=boxes,
+                       ticks=ticks, join=join, walk=walk or None,
+                       controller=controller or None)  # fmt: skip
+    return config.build(seed)
+
+
+def controls_from_args(args) -> dict:
+    """The :func:`make_model` keyword arguments of parsed run flags (``_add_run_arguments``)."""
+    return {"arena": str(args.arena), "robots": args.robots, "cluster_size": args.cluster_size,
+            "boxes": args.boxes, "ticks": args.ticks, "join": args.join,
+            "walk": getattr(args, "walk", None), "controller": args.controller,
+            "seed": getattr(args, "seed", None)}  # fmt: skip
