@@ -31,10 +31,10 @@ from matplotlib.figure import Figure
 from mesa.visualization import SolaraViz
 from mesa.visualization.utils import update_counter
 
-from swarm_abm.drawing import arena_figure, line_colour, make_model, state_label
+from swarm_abm.drawing import CONTROLS_ENV, arena_figure, line_colour, make_model, state_label
 from swarm_abm.errors import SwarmConfigError
 
-CONTROLS_ENV = "SWARM_ABM_VIZ_CONTROLS"
+__all__ = ["CONTROLS_ENV", "Page", "SwarmApp", "model_params", "page"]
 CONTROLLER_WALK = "(the controller's walk)"
 DEFAULTS = {"arena": "side", "robots": 30, "cluster_size": 3, "boxes": 10, "ticks": 3000,
             "join": "formula", "walk": None, "controller": None, "seed": 0}  # fmt: skip

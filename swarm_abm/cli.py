@@ -72,6 +72,91 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
 
 
 
+def _one_line_errors(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make ``p`` report a bad flag as one ``swarm-abm: error: ...`` line, exit status 2."""
+
+    def error(message: str):
+        sys.stderr.write(f"swarm-abm: error: {message}\n")
+        sys.exit(2)
+
+    p.error = error
+    return p
+
+
+def _add_walk_and_seed(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--walk", default=None, metavar="NAME[:k=v,...]",
+                   help="exploration walk of the exploring and biased-exploration states "
+                        "(default: the controller's, ballistic)")
+    p.add_argument("--seed", type=_non_negative, default=None,
+                   help="seed of the run (default: a fresh one, printed)")
+
+
+def _add_picture_parsers(sub) -> None:
+    """The ``viz``, ``animate`` and ``nfa`` subcommands."""
+    viz = _one_line_errors(sub.add_parser(
+        "viz", help="watch a run in the browser (Mesa SolaraViz app)",
+        description="Serve the browser app on HOST:PORT: the arena to scale with robots "
+                    "coloured by state, live plots of E(t) and of the robots per state, the "
+                    "goodness so far; step, play and reset it, change the run's parameters. "
+                    "The flags set the parameters the app starts with. Needs the viz extra: "
+                    "pip install 'swarm-abm[viz]'.",
+        epilog="example:\n  swarm-abm viz --join always --robots 40 --seed 7\n"
+               "then open the printed address (default http://127.0.0.1:8765).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    ))  # fmt: skip
+    _add_run_arguments(viz)
+    _add_walk_and_seed(viz)
+    viz.add_argument("--host", default="127.0.0.1", help="address to listen on "
+                     "(default: 127.0.0.1, this machine only)")  # fmt: skip
+    viz.add_argument("--port", type=_non_negative, default=8765,
+                     help="port to listen on; 0 picks a free one (default: 8765)")
+
+    anim = _one_line_errors(sub.add_parser(
+        "animate", help="record a run as an animated GIF or MP4",
+        description="Run one simulation and draw every K-th tick (the app's picture, with the "
+                    "tick, landmarks explored and goodness so far) into a GIF (Pillow) or an "
+                    "MP4 (needs the video extra: pip install 'swarm-abm[video]'). Frames are "
+                    "written as they are drawn, so memory stays flat however long the run.",
+        epilog="examples:\n  swarm-abm animate --ticks 3000 --every 10 --out run.gif\n"
+               "  swarm-abm animate --join always --seed 7 --every 20 --out run.mp4",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    ))  # fmt: skip
+    _add_run_arguments(anim)
+    _add_walk_and_seed(anim)
+    anim.add_argument("--every", type=_positive, default=10, metavar="K",
+                      help="draw every K-th tick (default: 10)")
+    anim.add_argument("--out", type=Path, required=True, metavar="FILE",
+                      help="the animation: FILE.gif or FILE.mp4")
+    anim.add_argument("--fps", type=_positive, default=20, metavar="N",
+                      help="frames per second of the animation (default: 20)")
+    anim.add_argument("--size", type=_whole_at_least(160), default=480, metavar="PIXELS",
+                      help="frame height in pixels (default: 480; the legend adds width)")
+    anim.add_argument("--ranges", action="store_true",
+                      help="also draw each robot's proximity and range-and-bearing ranges")
+    anim.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    nfa = _one_line_errors(sub.add_parser(
+        "nfa", help="draw the controller's state machine (PNG or SVG)",
+        description="Draw the state machine the robots execute, from the controller's own "
+                    "graph: every state in its LED colour, every transition labelled with its "
+                    "rule (P1 to P4, t1, t2 and the conditions).",
+        epilog="examples:\n  swarm-abm nfa --out nfa.svg\n"
+               "  swarm-abm nfa --controller my_controller.toml --join always --out nfa.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    ))  # fmt: skip
+    nfa.add_argument("--out", type=Path, required=True, metavar="FILE",
+                     help="the diagram: FILE.png or FILE.svg")
+    nfa.add_argument("--controller", default=None, metavar="FILE",
+                     help="controller file (TOML) whose state machine to draw (default: the "
+                          "study's)")
+    from swarm_abm.controller import JOIN_RULES
+
+    nfa.add_argument("--join", choices=JOIN_RULES, default=None,
+                     help="join rule to draw (default: the controller's, formula)")
+    nfa.add_argument("--cluster-size", type=_positive, default=None, metavar="N",
+                     help="cluster size N to draw (default: the controller's, 3)")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="swarm-abm",
@@ -158,6 +243,8 @@ def _build_parser() -> argparse.ArgumentParser:
                               "compare.json go (default: ./compare-results)")
     compare.add_argument("--format", choices=("csv", "parquet"), default="csv",
                          help="per-run results file format (default: csv)")
+
+    _add_picture_parsers(sub)
 
     sub.add_parser("plugins", help="list every behaviour and where it comes from",
                    description="List the registered behaviours: name, kind, parameters with "
@@ -396,8 +483,106 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fresh_seed(seed: int | None) -> int:
+    import numpy as np
+
+    return seed if seed is not None else int(np.random.SeedSequence().entropy % 2**32)
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    import time
+
+    from swarm_abm.animate import animate, check_out, n_frames
+    from swarm_abm.drawing import controls_from_args, make_model
+
+    check_out(args.out)
+    controls = controls_from_args(args)
+    controls["seed"] = _fresh_seed(args.seed)
+    model = make_model(**controls)
+    total = n_frames(args.ticks, args.every)
+    print(f"swarm-abm {__version__} animate  arena={model.layout.spec.name}  "
+          f"robots={args.robots}  cluster size={args.cluster_size}  "
+          f"boxes={model.layout.n_boxes}  ticks={args.ticks}  join={args.join}  "
+          f"seed={controls['seed']}  every={args.every}  frames={total}", flush=True)
+    bar, progress = _progress(args.ticks, args.quiet)
+    if bar is not None:
+        bar.set_description("animating")
+    start = time.perf_counter()
+    try:
+        frames = animate(model, args.out, every=args.every, fps=args.fps, height_px=args.size,
+                         ranges=args.ranges, progress=progress)  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"swarm-abm: interrupted at tick {model.steps} of {args.ticks}; the frames so "
+              f"far are in {args.out}", file=sys.stderr)  # fmt: skip
+        return 130
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"explored   {model.n_explored} of {model.n_landmarks} landmarks, goodness "
+          f"{model.goodness:.3f}")
+    print(f"wrote      {args.out} ({frames} frames, {args.out.stat().st_size / 1e6:.1f} MB) "
+          f"in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _cmd_nfa(args: argparse.Namespace) -> int:
+    from swarm_abm.drawing import make_model
+    from swarm_abm.nfa import check_out, draw_state_machine
+
+    check_out(args.out)
+    # None: the controller file's own join rule and cluster size (the study's by default)
+    model = make_model(controller=args.controller, join=args.join,
+                       cluster_size=args.cluster_size, robots=1, boxes=0, ticks=1)
+    p = model.params
+    name = args.controller or "the study's controller"
+    title = (f"{name}: join = {p.join}, N = {p.cluster_size}  "
+             "(state colour = the robots' LED; rules tried in the order listed)")
+    draw_state_machine(model.machine.graph, args.out, title=title)
+    print(f"wrote {args.out}: {model.machine.graph.number_of_nodes()} states, "
+          f"{model.machine.graph.number_of_edges()} transitions")
+    return 0
+
+
+def _cmd_viz(args: argparse.Namespace) -> int:
+    import importlib.util
+    import os
+
+    missing = [m for m in ("solara", "altair") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise SwarmConfigError(
+            f"the browser app needs {' and '.join(missing)}, not installed here", key="viz",
+            allowed="install them with: pip install 'swarm-abm[viz]'",
+        )  # fmt: skip
+    from swarm_abm.arena import load_arena
+    from swarm_abm.composition import load_composition, parse_walk
+    from swarm_abm.drawing import CONTROLS_ENV, controls_from_args
+
+    load_arena(args.arena)  # bad input fails here, in one line, before the server starts
+    composition = load_composition(args.controller)
+    if args.walk is not None:
+        composition.with_walk(parse_walk(args.walk))
+    controls = controls_from_args(args)
+    controls["seed"] = _fresh_seed(args.seed)
+    port = args.port
+    if port == 0:
+        import socket
+
+        with socket.socket() as s:
+            s.bind((args.host, 0))
+            port = s.getsockname()[1]
+    env = dict(os.environ)
+    env[CONTROLS_ENV] = json.dumps(controls)
+    print(f"swarm-abm {__version__} viz: serving on http://{args.host}:{port}  "
+          f"(seed {controls['seed']}; Ctrl-C stops it)", flush=True)
+    command = [sys.executable, "-m", "solara", "run", "swarm_abm.app:page", "--host", args.host,
+               "--port", str(port), "--production", "--no-open", "--log-level", "warning"]
+    os.execve(sys.executable, command, env)
+    return 0  # pragma: no cover - execve does not return
+
+
 COMMANDS = {"run": _cmd_run, "bench": _cmd_bench, "arenas": _cmd_arenas,
-            "compare": _cmd_compare, "plugins": _cmd_plugins}  # fmt: skip
+            "compare": _cmd_compare, "plugins": _cmd_plugins, "viz": _cmd_viz,
+            "animate": _cmd_animate, "nfa": _cmd_nfa}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

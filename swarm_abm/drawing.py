@@ -187,6 +187,14 @@ class ArenaPainter:
         self._background = None
         self.update()
 
+    def colours(self) -> list[tuple[float, float, float, float]]:
+        """Every colour the picture can show, and each LED blended with floor and base."""
+        plain = [to_rgba(c) for c in (FLOOR, WALL, OBSTACLE, BASE, LIGHT, UNEXPLORED, EXPLORED,
+                                      OUTLINE, "white", "black")]  # fmt: skip
+        blends = [tuple(0.5 * np.add(led, to_rgba(bg))) for led in self._led
+                  for bg in (FLOOR, BASE)]  # fmt: skip
+        return [*map(tuple, self._led), *plain, *blends]
+
     def caption_text(self) -> str:
         """``tick 120  explored 1/4  goodness 0.123`` for the model's current state."""
         m = self.model
@@ -261,6 +269,10 @@ def arena_figure(model, *, height_px: int = 480, dpi: int = 100, ranges: bool = 
     frac = (height_px * 0.9) / width_px
     ax = fig.add_axes((0.02 * height_px / width_px, 0.02, frac, 0.9))
     return fig, ArenaPainter(ax, model, ranges=ranges, legend=legend)
+
+
+#: Environment variable through which ``swarm-abm viz`` passes its flags to the app (JSON).
+CONTROLS_ENV = "SWARM_ABM_VIZ_CONTROLS"
 
 
 def make_model(*, arena: str = "side", robots: int = 30, cluster_size: int = 3,

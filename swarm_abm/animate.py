@@ -1,0 +1,202 @@
+"""Recorded animations of a run: every k-th tick drawn and streamed to a GIF or MP4.
+
+The picture is the app's (:class:`swarm_abm.drawing.ArenaPainter`), with the
+tick, the landmarks explored and the goodness so far on every frame. One figure
+is reused for the whole run and each frame is written to the file as soon as it
+is drawn, so memory does not grow with the number of frames:
+
+* **GIF** through Pillow: a frame is quantised to its own 256-colour palette
+  (local colour table) and appended to the open file with Pillow's GIF frame
+  encoder, instead of Pillow's ``save_all``, which keeps every frame until the
+  end;
+* **MP4** (H.264) through the ``ffmpeg`` binary that ``imageio-ffmpeg`` ships
+  (the ``video`` extra), fed one raw frame at a time.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from swarm_abm.drawing import arena_figure
+from swarm_abm.errors import SwarmConfigError
+
+FORMATS = (".gif", ".mp4")
+VIDEO_HINT = 'pip install "swarm-abm[video]" (installs imageio-ffmpeg, which ships ffmpeg)'
+
+
+def check_out(out: Path) -> None:
+    """Raise a :class:`SwarmConfigError` if ``out`` cannot take an animation."""
+    suffix = out.suffix.lower()
+    if suffix not in FORMATS:
+        raise SwarmConfigError("unsupported animation format", key="--out", value=str(out),
+                               allowed="a file name ending in .gif or .mp4")  # fmt: skip
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise SwarmConfigError("the output folder does not exist", key="--out",
+                               value=str(parent), allowed="an existing folder")  # fmt: skip
+    if suffix == ".mp4":
+        _ffmpeg_writer()  # fails early, before any simulation, when the extra is missing
+    existed = out.exists()
+    try:
+        with open(out, "ab"):
+            pass
+        if not existed:
+            out.unlink()
+    except OSError as err:
+        raise SwarmConfigError(f"cannot write the output file ({err.strerror or err})",
+                               key="--out", value=str(out),
+                               allowed="a writable file path")  # fmt: skip
+
+
+class GifWriter:
+    """Appends RGB frames to a looping GIF as they come (constant memory).
+
+    The first frame, with a swatch of ``colours`` (the colours the picture can
+    show, so that states absent from the first frame still get exact entries),
+    fixes one 256-colour palette; every frame is mapped to it (no dithering)
+    and appended to the open file with Pillow's GIF frame encoder.
+
+    Args:
+        path: the file to write.
+        fps: frames per second (GIF stores delays in 1/100 s).
+        colours: RGB(A) colours in [0, 1] to reserve palette entries for.
+
+    """
+
+    def __init__(self, path: Path, fps: float, colours=()) -> None:
+        self.path = Path(path)
+        self.delay_ms = max(20, int(round(1000 / fps / 10)) * 10)
+        self.colours = [tuple(c)[:3] for c in colours]
+        self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        self._palette = None
+        self.frames = 0
+
+    def _make_palette(self, image):
+        from PIL import Image
+
+        width, height = image.size
+        swatch = np.zeros((40, width, 3), dtype=np.uint8)
+        if self.colours:
+            cells = np.array_split(np.arange(width), len(self.colours))
+            for cols, colour in zip(cells, self.colours, strict=True):
+                swatch[:, cols] = np.round(np.asarray(colour) * 255).astype(np.uint8)
+        both = np.concatenate([np.asarray(image), swatch])
+        return Image.fromarray(both, "RGB").quantize(256, method=Image.Quantize.FASTOCTREE,
+                                                     dither=Image.Dither.NONE)  # fmt: skip
+
+    def _header(self, width: int, height: int, palette: bytes) -> bytes:
+        # Logical screen with a 256-colour global table, then the NETSCAPE
+        # application extension: loop forever.
+        screen = b"GIF89a" + struct.pack("<HHBBB", width, height, 0xF7, 0, 0)
+        loop = b"!\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", 0) + b"\x00"
+        return screen + palette + loop
+
+    def write(self, rgb: np.ndarray) -> None:
+        """Append one ``(height, width, 3)`` uint8 frame."""
+        from PIL import GifImagePlugin, Image
+
+        image = Image.fromarray(np.ascontiguousarray(rgb), "RGB")
+        if self._palette is None:
+            self._palette = self._make_palette(image)
+            table = bytes(self._palette.getpalette("RGB")[: 3 * 256]).ljust(768, b"\0")
+            self._fp.write(self._header(*image.size, table))
+        frame = image.quantize(palette=self._palette, dither=Image.Dither.NONE)
+        for chunk in GifImagePlugin.getdata(frame, duration=self.delay_ms):
+            self._fp.write(chunk)
+        self.frames += 1
+
+    def close(self) -> None:
+        """Write the trailer and close the file."""
+        if not self._fp.closed:
+            self._fp.write(b";")
+            self._fp.close()
+
+
+def _ffmpeg_writer():
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise SwarmConfigError("MP4 output needs imageio-ffmpeg, which is not installed",
+                               key="--out", allowed=f"a .gif file, or {VIDEO_HINT}") from None
+    return imageio_ffmpeg
+
+
+class Mp4Writer:
+    """Streams RGB frames to ffmpeg (H.264, yuv420p) as they come."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        self.path = Path(path)
+        self.fps = fps
+        self._gen = None
+        self.frames = 0
+
+    def write(self, rgb: np.ndarray) -> None:
+        """Append one ``(height, width, 3)`` uint8 frame (both sides multiples of 16)."""
+        if self._gen is None:
+            height, width = rgb.shape[:2]
+            self._gen = _ffmpeg_writer().write_frames(
+                str(self.path), (width, height), fps=self.fps, codec="libx264",
+                pix_fmt_in="rgb24", pix_fmt_out="yuv420p", quality=7, macro_block_size=16,
+                ffmpeg_log_level="error",
+            )  # fmt: skip
+            self._gen.send(None)
+        self._gen.send(np.ascontiguousarray(rgb))
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the video."""
+        if self._gen is not None:
+            self._gen.close()
+            self._gen = None
+
+
+def open_writer(out: Path, fps: float, colours=()):
+    """The streaming writer for ``out``'s suffix (``.gif`` or ``.mp4``)."""
+    if out.suffix.lower() == ".mp4":
+        return Mp4Writer(out, fps)
+    return GifWriter(out, fps, colours)
+
+
+def frame_ticks(ticks: int, every: int) -> list[int]:
+    """The ticks that become frames: k, 2k, ... and the last tick, ``ticks``."""
+    shown = list(range(every, ticks + 1, every))
+    if not shown or shown[-1] != ticks:
+        shown.append(ticks)
+    return shown
+
+
+def n_frames(ticks: int, every: int) -> int:
+    """How many frames :func:`animate` writes for a run of ``ticks`` ticks."""
+    return len(frame_ticks(ticks, every))
+
+
+def animate(model, out: Path, *, every: int = 10, fps: float = 20.0, height_px: int = 480,
+            ranges: bool = False, progress: Callable[[int], None] | None = None) -> int:  # fmt: skip
+    """Run ``model`` to its horizon, writing every ``every``-th tick to ``out``.
+
+    Frames show ticks k, 2k, ... and the last tick (:func:`frame_ticks`). ``progress`` is called
+    with the tick after every step. Returns the number of frames written. The
+    file is complete even when the run is interrupted (Ctrl-C): the frames so
+    far are kept and the exception propagates.
+    """
+    if every < 1:
+        raise SwarmConfigError("invalid frame interval", key="--every", value=every,
+                               allowed="a whole number >= 1")  # fmt: skip
+    out = Path(out)
+    fig, painter = arena_figure(model, height_px=height_px, ranges=ranges)
+    writer = open_writer(out, fps, painter.colours())
+    try:
+        while model.running:
+            model.step()
+            if progress is not None:
+                progress(model.steps)
+            if model.steps % every == 0 or not model.running:
+                writer.write(painter.render()[:, :, :3])
+    finally:
+        writer.close()
+        fig.clear()
+    return writer.frames
