@@ -574,8 +574,13 @@ def _cmd_viz(args: argparse.Namespace) -> int:
     env[CONTROLS_ENV] = json.dumps(controls)
     print(f"swarm-abm {__version__} viz: serving on http://{args.host}:{port}  "
           f"(seed {controls['seed']}; Ctrl-C stops it)", flush=True)
-    command = [sys.executable, "-m", "solara", "run", "swarm_abm.app:page", "--host", args.host,
-               "--port", str(port), "--production", "--no-open", "--log-level", "warning"]
+    # (Mesa's ComponentsView trips solara's hook linter, and solara warns about cookies
+    # over plain http on localhost: neither is the user's to act on)
+    quiet = ["-W", "ignore::UserWarning:solara.validate_hooks",
+             "-W", "ignore::UserWarning:solara.server.starlette"]  # fmt: skip
+    command = [sys.executable, *quiet, "-m", "solara", "run", "swarm_abm.app:page",
+               "--host", args.host, "--port", str(port), "--production", "--no-open",
+               "--log-level", "warning"]  # fmt: skip
     os.execve(sys.executable, command, env)
     return 0  # pragma: no cover - execve does not return
 

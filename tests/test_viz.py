@@ -1,0 +1,216 @@
+"""The picture of a run and the browser app, rendered headless (no browser, no server)."""
+
+import importlib.util
+import io
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
+from PIL import Image
+
+from swarm_abm import drawing
+from swarm_abm.cli import main
+from swarm_abm.drawing import arena_figure, make_model
+
+try:
+    import ipyvuetify as v
+    import ipywidgets
+    import solara
+
+    from swarm_abm import app
+except ImportError:  # the viz extra is not installed
+    solara = None
+
+needs_app = pytest.mark.skipif(solara is None, reason="the app needs the viz extra: "
+                               "pip install -e '.[viz]'")  # fmt: skip
+
+
+def pixel(painter, rgba, xy):
+    """The RGB colour at data point ``xy`` in a rendered frame."""
+    x, y = painter.ax.transData.transform(xy)
+    height = rgba.shape[0]
+    return rgba[int(round(height - y)), int(round(x)), :3]
+
+
+def close(rgb, colour, tol=12):
+    want = np.round(np.asarray(to_rgba(colour)[:3]) * 255)
+    return np.abs(rgb.astype(int) - want).max() <= tol
+
+
+def count_colour(png_or_rgb, colour, tol=6):
+    rgb = png_or_rgb
+    if isinstance(rgb, bytes | memoryview):
+        rgb = np.asarray(Image.open(io.BytesIO(bytes(rgb))).convert("RGB"))
+    want = np.round(np.asarray(to_rgba(colour)[:3]) * 255)
+    return int((np.abs(rgb[..., :3].astype(int) - want).max(axis=-1) <= tol).sum())
+
+
+# -- the picture -------------------------------------------------------------------
+
+
+def test_robots_are_drawn_in_their_states_led_colour_where_they_are():
+    model = make_model(robots=6, boxes=0, ticks=10, seed=2)
+    names = list(model.machine.names)
+    xy = np.array([[-1.2, -1.2], [-0.6, -1.2], [0.0, -1.2], [0.6, -1.2], [1.2, -1.2],
+                   [1.2, -0.4]])  # fmt: skip
+    model.place(xy, np.zeros(6), names)
+    fig, painter = arena_figure(model, height_px=480)
+    rgba = painter.render()
+    for (x, y), name in zip(xy, names, strict=True):
+        led = model.machine.leds[model.machine.code[name]]
+        # left of the centre: the heading mark points right (+x)
+        assert close(pixel(painter, rgba, (x - 0.04, y)), led), name
+
+
+def test_landmarks_turn_from_red_to_green_when_explored():
+    model = make_model(robots=2, boxes=0, ticks=10, seed=2)
+    fig, painter = arena_figure(model)
+    lm = model.layout.landmarks[0]
+    assert close(pixel(painter, painter.render(), lm), drawing.UNEXPLORED)
+    model.landmark_explored[0] = True
+    assert close(pixel(painter, painter.render(), lm), drawing.EXPLORED)
+    assert close(pixel(painter, painter.render(), model.layout.landmarks[1]), drawing.UNEXPLORED)
+
+
+def test_boxes_walls_and_base_stay_drawn_after_steps():
+    model = make_model(robots=10, boxes=10, ticks=50, seed=4)
+    fig, painter = arena_figure(model)
+    first = np.array(painter.render())
+    boxes, walls = count_colour(first, drawing.OBSTACLE), count_colour(first, drawing.WALL)
+    assert boxes > 500 and walls > 2000
+    for _ in range(20):
+        model.step()
+    later = np.array(painter.render())
+    assert not np.array_equal(first, later)  # the robots moved
+    assert count_colour(later, drawing.OBSTACLE) > 0.8 * boxes
+    assert count_colour(later, drawing.WALL) > 0.95 * walls
+
+
+def test_ranges_are_drawn_only_when_asked():
+    model = make_model(robots=3, boxes=0, ticks=10, seed=1)
+    plain = arena_figure(model)[1]
+    ranged = arena_figure(model, ranges=True)[1]
+    assert plain.ranges == [] and len(ranged.ranges) == 2
+    widths = [coll.get_widths()[0] / 2 for coll in ranged.ranges]  # diameters
+    spec = model.robot
+    assert np.allclose(sorted(widths), [spec.radius + spec.proximity_range, spec.rab_range])
+
+
+def test_the_legend_names_every_state():
+    model = make_model(robots=2, boxes=0, ticks=10, seed=1)
+    painter = arena_figure(model)[1]
+    labels = [t.get_text() for t in painter.ax.get_legend().get_texts()]
+    for name in model.machine.names:
+        assert drawing.state_label(name) in labels
+
+
+# -- the app -----------------------------------------------------------------------
+
+
+@pytest.fixture
+def rendered():
+    @solara.component
+    def Wrapped():
+        # the sidebar (controls, Step, Reset) is only rendered inside an app layout
+        with solara.AppLayout():
+            app.Page()
+
+    box, rc = solara.render(Wrapped(), handle_error=False)
+    yield rc
+    rc.close()
+
+
+def type_seed(rc, text):
+    field = rc.find(v.TextField, label="seed (whole number)").widget
+    field.v_model = text
+    field.fire_event("keyup.enter", None)  # the text field commits on Enter or focus-out
+
+
+def status(rc):
+    return rc.find(v.Html, class_="swarm-status").widget.children[0]
+
+
+def images(rc):
+    return {cls: bytes(rc.find(ipywidgets.Image, _dom_classes=("solara-image", cls)).widget.value)
+            for cls in ("swarm-arena-image", "swarm-plot-image")}  # fmt: skip
+
+
+@needs_app
+def test_the_app_renders_and_steps(rendered):
+    rc = rendered
+    assert status(rc).startswith("tick 0 · 30 robots")
+    before = images(rc)
+    step = rc.find(v.Btn, children=["Step"])
+    for _ in range(3):
+        step.widget.click()
+    assert status(rc).startswith("tick 3 ")
+    after = images(rc)
+    assert after["swarm-arena-image"] != before["swarm-arena-image"]
+    assert after["swarm-plot-image"] != before["swarm-plot-image"]
+    # the boxes are still there after the steps (Mesa's own renderer drops them)
+    assert count_colour(after["swarm-arena-image"], drawing.OBSTACLE) > 300
+
+
+@needs_app
+def test_reset_rebuilds_the_run_from_the_controls(rendered):
+    rc = rendered
+    rc.find(v.Btn, children=["Step"]).widget.click()
+    rc.find(v.Slider, label="robots").widget.v_model = 12
+    type_seed(rc, "5")
+    rc.find(v.Btn, children=["Reset"]).widget.click()
+    assert status(rc).startswith("tick 0 · 12 robots")
+    first = images(rc)["swarm-arena-image"]
+    type_seed(rc, "6")
+    rc.find(v.Btn, children=["Reset"]).widget.click()
+    assert images(rc)["swarm-arena-image"] != first  # another seed, another layout
+
+
+@needs_app
+def test_a_seed_that_is_not_a_number_is_shown_as_an_error(rendered):
+    rc = rendered
+    type_seed(rc, "seven")
+    rc.find(v.Btn, children=["Reset"]).widget.click()
+    text = str(rc.find(v.Alert).widget.children)
+    assert "seed" in text and "seven" in text and "whole number" in text
+
+
+@needs_app
+def test_controls_come_from_the_runs_keyword_arguments():
+    from swarm_abm import registry
+    from swarm_abm.arena import list_builtin_arenas
+    from swarm_abm.controller import JOIN_RULES
+
+    params = app.model_params({"robots": 40, "join": "always", "seed": 9})
+    walks = {s.name for s in registry.available() if s.kind == "walk"}
+    assert walks <= set(params["walk"]["values"]) and "ballistic" in walks
+    assert set(list_builtin_arenas()) <= set(params["arena"]["values"])
+    assert params["join"]["values"] == list(JOIN_RULES) and params["join"]["value"] == "always"
+    assert params["robots"]["value"] == 40 and params["seed"]["value"] == "9"
+    model = app.SwarmApp(**app.first_values(params))  # what Reset does
+    assert model.swarm.seed == 9 and isinstance(model.swarm.seed, int)
+    assert model.swarm.n_robots == 40 and model.swarm.params.join == "always"
+
+
+@needs_app
+def test_plugin_walks_can_be_chosen():
+    if importlib.util.find_spec("swarm_abm_example") is None:
+        pytest.skip("the example plugin is not installed: pip install ./tests/plugin_example")
+    assert {"spiral", "zigzag"} <= set(app.model_params()["walk"]["values"])
+    model = app.SwarmApp(walk="zigzag", robots=4, boxes=0, seed=1)
+    model.step()
+    assert model.swarm.steps == 1
+
+
+@needs_app
+def test_the_app_module_is_a_solara_app():
+    assert app.page is app.Page
+
+
+def test_viz_without_solara_says_how_to_install_it(monkeypatch, capsys):
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "solara" else real(name, *a))
+    assert main(["viz"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swarm-abm: error:") and "\n" not in err
+    assert "pip install 'swarm-abm[viz]'" in err
