@@ -580,7 +580,7 @@ def _cmd_viz(args: argparse.Namespace) -> int:
              "-W", "ignore::UserWarning:solara.server.starlette"]  # fmt: skip
     command = [sys.executable, *quiet, "-m", "solara", "run", "swarm_abm.app:page",
                "--host", args.host, "--port", str(port), "--production", "--no-open",
-               "--log-level", "warning"]  # fmt: skip
+               "--no-check-version", "--log-level", "warning"]  # fmt: skip
     os.execve(sys.executable, command, env)
     return 0  # pragma: no cover - execve does not return
 
