@@ -25,6 +25,7 @@ from swarm_abm.drawing import arena_figure
 from swarm_abm.errors import SwarmConfigError
 
 FORMATS = (".gif", ".mp4")
+TRANSPARENT = 255  # GIF palette index of "unchanged since the previous frame"
 VIDEO_HINT = 'pip install "swarm-abm[video]" (installs imageio-ffmpeg, which ships ffmpeg)'
 
 
@@ -73,6 +74,7 @@ class GifWriter:
         self.colours = [tuple(c)[:3] for c in colours]
         self._fp = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         self._palette = None
+        self._previous: np.ndarray | None = None  # the last frame's palette indices
         self.frames = 0
 
     def _make_palette(self, image):
@@ -85,8 +87,14 @@ class GifWriter:
             for cols, colour in zip(cells, self.colours, strict=True):
                 swatch[:, cols] = np.round(np.asarray(colour) * 255).astype(np.uint8)
         both = np.concatenate([np.asarray(image), swatch])
-        return Image.fromarray(both, "RGB").quantize(256, method=Image.Quantize.FASTOCTREE,
-                                                     dither=Image.Dither.NONE)  # fmt: skip
+        # 255 colours: index 255 is kept for "same as the previous frame" (transparent)
+        quantized = Image.fromarray(both, "RGB").quantize(
+            255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+        table = quantized.getpalette("RGB")[: 3 * 255]
+        table += table[:3] * (255 - len(table) // 3)  # pad with repeats of entry 0
+        palette = Image.new("P", (1, 1))
+        palette.putpalette(table + [255, 0, 255])
+        return palette
 
     def _header(self, width: int, height: int, palette: bytes) -> bytes:
         # Logical screen with a 256-colour global table, then the NETSCAPE
@@ -105,7 +113,19 @@ class GifWriter:
             table = bytes(self._palette.getpalette("RGB")[: 3 * 256]).ljust(768, b"\0")
             self._fp.write(self._header(*image.size, table))
         frame = image.quantize(palette=self._palette, dither=Image.Dither.NONE)
-        for chunk in GifImagePlugin.getdata(frame, duration=self.delay_ms):
+        pixels = np.asarray(frame)
+        if self._previous is not None:
+            # pixels unchanged since the previous frame become transparent: long runs of
+            # one index, which LZW packs into a few bytes (most of the arena is still)
+            same = pixels == self._previous
+            self._previous = pixels
+            pixels = np.where(same, TRANSPARENT, pixels).astype(np.uint8)
+            frame = Image.fromarray(pixels, "P")
+            frame.putpalette(self._palette.getpalette("RGB"))
+        else:
+            self._previous = pixels
+        for chunk in GifImagePlugin.getdata(frame, duration=self.delay_ms,
+                                            transparency=TRANSPARENT, disposal=1):  # fmt: skip
             self._fp.write(chunk)
         self.frames += 1
 

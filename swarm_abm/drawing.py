@@ -74,7 +74,7 @@ def state_legend_handles(leds: Sequence[str], names: Sequence[str]) -> list[Line
                markeredgecolor=OUTLINE, markeredgewidth=0.6, label=state_label(n))
         for n, c in zip(names, leds, strict=True)
     ]  # fmt: skip
-    for colour, label in ((UNEXPLORED, "landmark (dashed: signal range)"), (EXPLORED, "landmark, explored")):
+    for colour, label in ((UNEXPLORED, "landmark"), (EXPLORED, "landmark, explored")):
         handles.append(Line2D([], [], linestyle="none", marker="o", markersize=10,
                               markerfacecolor=colour, markeredgecolor=OUTLINE,
                               markeredgewidth=0.6, label=label))  # fmt: skip

@@ -33,6 +33,26 @@ def test_the_gif_has_one_frame_per_kth_tick_and_loops(tmp_path, capsys):
         assert gif.convert("RGB").tobytes() != first  # the robots moved
 
 
+def test_the_decoded_gif_frames_are_the_pictures(tmp_path):
+    import numpy as np
+
+    out = tmp_path / "run.gif"
+    assert animate(make_model(robots=6, boxes=3, ticks=30, seed=4), out, every=10,
+                   height_px=160) == 3
+    twin = make_model(robots=6, boxes=3, ticks=30, seed=4)  # the same run, drawn directly
+    painter = arena_figure(twin, height_px=160)[1]
+    with Image.open(out) as gif:
+        for frame in range(3):
+            for _ in range(10):
+                twin.step()
+            gif.seek(frame)
+            got = np.asarray(gif.convert("RGB")).astype(int)
+            want = painter.render()[:, :, :3].astype(int)
+            assert got.shape == want.shape
+            off = np.abs(got - want).max(axis=-1)
+            assert off.mean() < 4 and (off > 48).mean() < 0.002, frame
+
+
 def test_each_frame_shows_the_tick_explored_count_and_goodness():
     model = make_model(robots=4, boxes=0, ticks=30, seed=1, join="always")
     painter = arena_figure(model)[1]

@@ -112,3 +112,45 @@ def test_the_app_steps_in_a_real_browser(served, browser_page, tmp_path):
     shot = os.environ.get("SWARM_ABM_SCREENSHOT")  # README's screenshot: set to a .png path
     if shot:
         page.screenshot(path=shot)
+
+
+def screenshot(path: str, ticks: int = 800) -> None:
+    """The README's screenshot: the app after ``ticks`` ticks (``python tests/test_browser.py``).
+
+    Steps with Mesa's *Render Interval* slider at its maximum (100 ticks a press).
+    """
+    import tempfile
+
+    from playwright.sync_api import sync_playwright
+
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "swarm_abm.cli", "viz", "--port", str(port),
+                             "--seed", "7", "--join", "always", "--robots", "30"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        url = f"http://127.0.0.1:{port}/"
+        _wait_until_up(url, proc)
+        with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
+            context = pw.chromium.launch_persistent_context(
+                profile, executable_path=CHROMIUM, headless=True, args=LAUNCH_ARGS,
+                viewport={"width": 1280, "height": 760},
+            )  # fmt: skip
+            page = context.pages[0] if context.pages else context.new_page()
+            page.goto(url)
+            page.locator(".swarm-status").wait_for(timeout=120_000)
+            page.locator(".v-slider").nth(1).click()  # Render Interval (steps)
+            page.keyboard.press("End")
+            for _ in range(ticks // 100):
+                page.get_by_role("button", name="Step").click()
+                page.wait_for_timeout(1500)
+            page.wait_for_timeout(2000)
+            page.screenshot(path=path)
+            print(page.locator(".swarm-status").inner_text())
+            context.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
+if __name__ == "__main__":
+    screenshot(sys.argv[1] if len(sys.argv) > 1 else "app.png")
