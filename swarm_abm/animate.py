@@ -50,7 +50,7 @@ def check_out(out: Path) -> None:
     except OSError as err:
         raise SwarmConfigError(f"cannot write the output file ({err.strerror or err})",
                                key="--out", value=str(out),
-                               allowed="a writable file path")  # fmt: skip
+                               allowed="a writable file path") from None  # fmt: skip
 
 
 class GifWriter:
@@ -89,7 +89,8 @@ class GifWriter:
         both = np.concatenate([np.asarray(image), swatch])
         # 255 colours: index 255 is kept for "same as the previous frame" (transparent)
         quantized = Image.fromarray(both, "RGB").quantize(
-            255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+            255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE
+        )
         table = quantized.getpalette("RGB")[: 3 * 255]
         table += table[:3] * (255 - len(table) // 3)  # pad with repeats of entry 0
         palette = Image.new("P", (1, 1))
@@ -140,8 +141,11 @@ def _ffmpeg_writer():
     try:
         import imageio_ffmpeg
     except ImportError:
-        raise SwarmConfigError("MP4 output needs imageio-ffmpeg, which is not installed",
-                               key="--out", allowed=f"a .gif file, or {VIDEO_HINT}") from None
+        raise SwarmConfigError(
+            "MP4 output needs imageio-ffmpeg, which is not installed",
+            key="--out",
+            allowed=f"a .gif file, or {VIDEO_HINT}",
+        ) from None
     return imageio_ffmpeg
 
 
@@ -194,8 +198,16 @@ def n_frames(ticks: int, every: int) -> int:
     return len(frame_ticks(ticks, every))
 
 
-def animate(model, out: Path, *, every: int = 10, fps: float = 20.0, height_px: int = 480,
-            ranges: bool = False, progress: Callable[[int], None] | None = None) -> int:  # fmt: skip
+def animate(
+    model,
+    out: Path,
+    *,
+    every: int = 10,
+    fps: float = 20.0,
+    height_px: int = 480,
+    ranges: bool = False,
+    progress: Callable[[int], None] | None = None,
+) -> int:
     """Run ``model`` to its horizon, writing every ``every``-th tick to ``out``.
 
     Frames show ticks k, 2k, ... and the last tick (:func:`frame_ticks`). ``progress`` is called

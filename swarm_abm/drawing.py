@@ -176,8 +176,15 @@ class ArenaPainter:
             handles.append(Rectangle((0, 0), 1, 1, facecolor=OBSTACLE, edgecolor=OUTLINE,
                                      linewidth=0.4, label="box"))  # fmt: skip
             handles.append(Rectangle((0, 0), 1, 1, facecolor=BASE, label="base"))
-            ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-                      frameon=False, fontsize=9, handletextpad=0.3, borderaxespad=0.0)
+            ax.legend(
+                handles=handles,
+                loc="upper left",
+                bbox_to_anchor=(1.01, 1.0),
+                frameon=False,
+                fontsize=9,
+                handletextpad=0.3,
+                borderaxespad=0.0,
+            )
         # what changes between frames; everything else is drawn once, as the background
         self.dynamic = [self.landmarks, *self.ranges, self.robots, self.headings]
         if self.caption is not None:
@@ -215,8 +222,9 @@ class ArenaPainter:
         seg[:, 1, 1] = pos[:, 1] + self._radius * np.sin(m.heading)
         self.headings.set_segments(seg)
         self.headings.set_color(self._mark[m.state])
-        self.landmarks.set_facecolor(np.where(m.landmark_explored[:, None],
-                                              to_rgba(EXPLORED), to_rgba(UNEXPLORED)))
+        self.landmarks.set_facecolor(
+            np.where(m.landmark_explored[:, None], to_rgba(EXPLORED), to_rgba(UNEXPLORED))
+        )
         if self.caption is not None:
             self.caption.set_text(self.caption_text())
 

@@ -103,7 +103,10 @@ def draw_state_machine(graph: nx.DiGraph, out: Path | None = None, *,
 def _edge(ax, pos, u: str, v: str, label: str, *, curved: bool, order: int) -> None:
     if u == v:  # a self-loop: a small arc above the state, label on top
         c = pos[u]
-        start, end = c + NODE_RADIUS * np.array([-0.5, 0.87]), c + NODE_RADIUS * np.array([0.5, 0.87])
+        start, end = (
+            c + NODE_RADIUS * np.array([-0.5, 0.87]),
+            c + NODE_RADIUS * np.array([0.5, 0.87]),
+        )
         ax.add_patch(FancyArrowPatch(start, end, connectionstyle="arc3,rad=-1.6",
                                      arrowstyle="-|>", mutation_scale=14, color=OUTLINE,
                                      lw=1.2, zorder=2))  # fmt: skip

@@ -22,8 +22,29 @@ def test_every_kth_tick_and_the_last_become_frames():
 
 def test_the_gif_has_one_frame_per_kth_tick_and_loops(tmp_path, capsys):
     out = tmp_path / "run.gif"
-    assert main(["animate", "--ticks", "45", "--every", "10", "--robots", "5", "--boxes", "2",
-                 "--seed", "3", "--size", "160", "--quiet", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                "--ticks",
+                "45",
+                "--every",
+                "10",
+                "--robots",
+                "5",
+                "--boxes",
+                "2",
+                "--seed",
+                "3",
+                "--size",
+                "160",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "seed=3" in capsys.readouterr().out
     with Image.open(out) as gif:
         assert gif.n_frames == 5  # ticks 10, 20, 30, 40, 45
@@ -37,8 +58,9 @@ def test_the_decoded_gif_frames_are_the_pictures(tmp_path):
     import numpy as np
 
     out = tmp_path / "run.gif"
-    assert animate(make_model(robots=6, boxes=3, ticks=30, seed=4), out, every=10,
-                   height_px=160) == 3
+    assert (
+        animate(make_model(robots=6, boxes=3, ticks=30, seed=4), out, every=10, height_px=160) == 3
+    )
     twin = make_model(robots=6, boxes=3, ticks=30, seed=4)  # the same run, drawn directly
     painter = arena_figure(twin, height_px=160)[1]
     with Image.open(out) as gif:
@@ -81,8 +103,10 @@ def test_memory_does_not_grow_with_the_number_of_frames(tmp_path):
     assert long < short + 1_000_000, (short, long)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("imageio_ffmpeg") is None,
-                    reason="MP4 needs the video extra: pip install -e '.[video]'")
+@pytest.mark.skipif(
+    importlib.util.find_spec("imageio_ffmpeg") is None,
+    reason="MP4 needs the video extra: pip install -e '.[video]'",
+)
 def test_mp4_has_one_frame_per_kth_tick(tmp_path):
     import imageio_ffmpeg
 
@@ -101,8 +125,9 @@ def test_mp4_without_imageio_ffmpeg_says_how_to_get_it(tmp_path, monkeypatch):
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True,
-                          text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True, text=True
+    )
 
 
 @pytest.mark.parametrize(
@@ -118,8 +143,12 @@ def cli(*args):
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args, expected, tmp_path):
-    res = subprocess.run([sys.executable, "-m", "swarm_abm.cli", "animate", *args],
-                         capture_output=True, text=True, cwd=tmp_path)
+    res = subprocess.run(
+        [sys.executable, "-m", "swarm_abm.cli", "animate", *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("swarm-abm: error:"), res.stderr

@@ -20,8 +20,10 @@ from pathlib import Path
 import pytest
 
 CHROMIUM = os.environ.get("SWARM_ABM_CHROMIUM", "/usr/bin/chromium")
-HOW = ("the browser test needs Debian's chromium (apt-get install -y chromium) and "
-       "Playwright's Python package (pip install -e '.[test]'; no 'playwright install' needed)")
+HOW = (
+    "the browser test needs Debian's chromium (apt-get install -y chromium) and "
+    "Playwright's Python package (pip install -e '.[test]'; no 'playwright install' needed)"
+)
 
 LAUNCH_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                "--disable-background-networking", "--disable-component-update",
@@ -124,9 +126,25 @@ def screenshot(path: str, ticks: int = 800) -> None:
     from playwright.sync_api import sync_playwright
 
     port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "swarm_abm.cli", "viz", "--port", str(port),
-                             "--seed", "7", "--join", "always", "--robots", "30"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "swarm_abm.cli",
+            "viz",
+            "--port",
+            str(port),
+            "--seed",
+            "7",
+            "--join",
+            "always",
+            "--robots",
+            "30",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         url = f"http://127.0.0.1:{port}/"
         _wait_until_up(url, proc)

@@ -38,8 +38,15 @@ def test_the_svg_has_every_state_and_every_transition_label(tmp_path):
     labels = [groups[g] for g in groups if g.startswith("rule-")]
     assert sorted(labels) == sorted(label for _, _, label in transitions(graph))
     assert len(labels) == graph.number_of_edges() == 8
-    for expected in ("P1 = f(t)", "P3 = 0.001", "P4 = f(t)/tanh(n/λ)/(λκ)", "t >= 20",
-                     "t >= 100", "neighbours >= 2", "in base"):
+    for expected in (
+        "P1 = f(t)",
+        "P3 = 0.001",
+        "P4 = f(t)/tanh(n/λ)/(λκ)",
+        "t >= 20",
+        "t >= 100",
+        "neighbours >= 2",
+        "in base",
+    ):
         assert expected in labels
     assert any(label.startswith("near landmark, P2 =") for label in labels)
 
@@ -58,23 +65,24 @@ def test_a_controller_file_is_drawn_as_it_would_run(tmp_path):
     study = resources.files("swarm_abm.behaviours").joinpath("study.toml").read_text()
     controller = tmp_path / "mine.toml"
     assert "\n[parameters]" not in study
-    controller.write_text(study + "\n[parameters]\ncluster_size = 6\njoin = \"always\"\n")
+    controller.write_text(study + '\n[parameters]\ncluster_size = 6\njoin = "always"\n')
     out = tmp_path / "nfa.svg"
     assert main(["nfa", "--controller", str(controller), "--out", str(out)]) == 0
     labels = set(svg_groups(out).values())
     assert "neighbours >= 5" in labels and "near landmark" in labels
     # --join on the command line overrides the file's
-    assert main(["nfa", "--controller", str(controller), "--join", "formula",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["nfa", "--controller", str(controller), "--join", "formula", "--out", str(out)]) == 0
+    )
     assert any(t.startswith("near landmark, P2") for t in svg_groups(out).values())
 
 
 def test_an_edge_added_to_the_graph_is_drawn(tmp_path):
     graph = make_model(robots=1, boxes=0, ticks=1).machine.graph.copy()
-    graph.add_edge("returning", "exploring", rule=when(lambda view: view.t > 0, "lost"),
-                   order=99)
-    graph.add_edge("exploring", "resting", rule=when(lambda view: view.t > 0, "tired"),
-                   order=100)  # the reverse of resting -> exploring: drawn curved
+    graph.add_edge("returning", "exploring", rule=when(lambda view: view.t > 0, "lost"), order=99)
+    graph.add_edge(
+        "exploring", "resting", rule=when(lambda view: view.t > 0, "tired"), order=100
+    )  # the reverse of resting -> exploring: drawn curved
     draw_state_machine(graph, tmp_path / "g.svg")
     labels = [t for g, t in svg_groups(tmp_path / "g.svg").items() if g.startswith("rule-")]
     assert "lost" in labels and "tired" in labels and len(labels) == 10
@@ -91,8 +99,12 @@ def test_the_png_colours_the_states_as_the_robots_leds(tmp_path):
 
 
 def test_bad_output_suffix_is_one_line_and_exit_2(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "swarm_abm.cli", "nfa", "--out", "nfa.pdf"],
-                         capture_output=True, text=True, cwd=tmp_path)
+    res = subprocess.run(
+        [sys.executable, "-m", "swarm_abm.cli", "nfa", "--out", "nfa.pdf"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert res.returncode == 2
     assert res.stderr.strip().startswith("swarm-abm: error: --out")
     assert ".png or .svg" in res.stderr and "Traceback" not in res.stderr

@@ -208,8 +208,9 @@ def test_the_app_module_is_a_solara_app():
 
 def test_viz_without_solara_says_how_to_install_it(monkeypatch, capsys):
     real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "solara" else real(name, *a))
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "solara" else real(name, *a)
+    )
     assert main(["viz"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("swarm-abm: error:") and "\n" not in err
