@@ -563,13 +563,17 @@ def _cmd_viz(args: argparse.Namespace) -> int:
         composition.with_walk(parse_walk(args.walk))
     controls = controls_from_args(args)
     controls["seed"] = _fresh_seed(args.seed)
-    port = args.port
-    if port == 0:
-        import socket
+    import socket
 
+    try:  # a busy port or an address not of this machine: one line now, not a traceback later
         with socket.socket() as s:
-            s.bind((args.host, 0))
+            s.bind((args.host, args.port))
             port = s.getsockname()[1]
+    except OSError as err:
+        raise SwarmConfigError(f"cannot listen there ({err.strerror or err})", key="--port",
+                               value=f"{args.host}:{args.port}",
+                               allowed="a free port on an address of this machine, or "
+                                       "--port 0 for any free port") from None  # fmt: skip
     env = dict(os.environ)
     env[CONTROLS_ENV] = json.dumps(controls)
     print(f"swarm-abm {__version__} viz: serving on http://{args.host}:{port}  "

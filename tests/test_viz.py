@@ -215,3 +215,35 @@ def test_viz_without_solara_says_how_to_install_it(monkeypatch, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("swarm-abm: error:") and "\n" not in err
     assert "pip install 'swarm-abm[viz]'" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--arena", "nope"], "unknown built-in arena"),
+        (["--walk", "nowhere"], "nowhere"),
+        (["--port", "-1"], "--port"),
+        (["--join", "sometimes"], "--join"),
+    ],
+)
+def test_viz_bad_input_is_one_line_and_exit_2(args, expected):
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "swarm_abm.cli", "viz", *args],
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("swarm-abm: error:") and expected in lines[0]
+
+
+def test_viz_on_a_busy_port_is_one_line_and_exit_2(capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert main(["viz", "--port", str(port)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("swarm-abm: error: --port") and f"127.0.0.1:{port}" in err
