@@ -97,9 +97,9 @@ def _peak_bytes(tmp_path, frames):
 
 
 def test_memory_does_not_grow_with_the_number_of_frames(tmp_path):
-    _peak_bytes(tmp_path, 3)  # warm caches (fonts, kernels) first
-    short, long = _peak_bytes(tmp_path, 20), _peak_bytes(tmp_path, 80)
-    # 60 more frames of 240 x 160 RGB would be >= 6.9 MB if they were kept
+    _peak_bytes(tmp_path, 2)  # warm caches (fonts, kernels) first
+    short, long = _peak_bytes(tmp_path, 12), _peak_bytes(tmp_path, 48)
+    # 36 more frames of 240 x 160 RGB would be >= 4.1 MB if they were kept
     assert long < short + 1_000_000, (short, long)
 
 
@@ -124,10 +124,13 @@ def test_mp4_without_imageio_ffmpeg_says_how_to_get_it(tmp_path, monkeypatch):
     assert "swarm-abm[video]" in str(err.value) and "--out" in str(err.value)
 
 
-def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True, text=True
-    )
+def run_cli(args, capsys):
+    """Exit status and stderr of ``swarm-abm ARGS`` (in this process: no interpreter start-up)."""
+    try:
+        status = main(args)
+    except SystemExit as stop:  # argparse's errors
+        status = stop.code
+    return status, capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
@@ -142,15 +145,22 @@ def cli(*args):
         (["--robots", "300", "--ticks", "5", "--out", "x.gif"], "robots"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(args, expected, tmp_path):
+def test_bad_input_is_one_line_and_exit_2(args, expected, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    status, err = run_cli(["animate", *args], capsys)
+    assert status == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("swarm-abm: error:"), err
+    assert expected in lines[0]
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_bad_input_from_the_command_line_has_no_traceback(tmp_path):
     res = subprocess.run(
-        [sys.executable, "-m", "swarm_abm.cli", "animate", *args],
+        [sys.executable, "-m", "swarm_abm.cli", "animate", "--every", "0", "--out", "x.gif"],
         capture_output=True,
         text=True,
         cwd=tmp_path,
     )
-    assert res.returncode == 2, res.stderr
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("swarm-abm: error:"), res.stderr
-    assert expected in lines[0]
-    assert not (tmp_path / "x.gif").exists()
+    assert res.returncode == 2
+    assert res.stderr == "swarm-abm: error: argument --every: must be >= 1, got 0\n"

@@ -100,7 +100,7 @@ def test_the_png_colours_the_states_as_the_robots_leds(tmp_path):
 
 def test_bad_output_suffix_is_one_line_and_exit_2(tmp_path):
     res = subprocess.run(
-        [sys.executable, "-m", "swarm_abm.cli", "nfa", "--out", "nfa.pdf"],
+        [sys.executable, "-m", "swarm_abm.cli", "nfa", "--out", "nfa.pdf"],  # before any model
         capture_output=True,
         text=True,
         cwd=tmp_path,

@@ -226,14 +226,13 @@ def test_viz_without_solara_says_how_to_install_it(monkeypatch, capsys):
         (["--join", "sometimes"], "--join"),
     ],
 )
-def test_viz_bad_input_is_one_line_and_exit_2(args, expected):
-    import subprocess
-    import sys
-
-    res = subprocess.run([sys.executable, "-m", "swarm_abm.cli", "viz", *args],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert res.returncode == 2, res.stderr
-    lines = res.stderr.strip().splitlines()
+def test_viz_bad_input_is_one_line_and_exit_2(args, expected, capsys):
+    try:
+        status = main(["viz", *args])
+    except SystemExit as stop:  # argparse's errors
+        status = stop.code
+    assert status == 2
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("swarm-abm: error:") and expected in lines[0]
 
 
