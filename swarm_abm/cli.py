@@ -574,19 +574,22 @@ def _cmd_viz(args: argparse.Namespace) -> int:
                                value=f"{args.host}:{args.port}",
                                allowed="a free port on an address of this machine, or "
                                        "--port 0 for any free port") from None  # fmt: skip
-    env = dict(os.environ)
-    env[CONTROLS_ENV] = json.dumps(controls)
+    os.environ[CONTROLS_ENV] = json.dumps(controls)
     print(f"swarm-abm {__version__} viz: serving on http://{args.host}:{port}  "
-          f"(seed {controls['seed']}; Ctrl-C stops it)", flush=True)
-    # (Mesa's ComponentsView trips solara's hook linter, and solara warns about cookies
-    # over plain http on localhost: neither is the user's to act on)
-    quiet = ["-W", "ignore::UserWarning:solara.validate_hooks",
-             "-W", "ignore::UserWarning:solara.server.starlette"]  # fmt: skip
-    command = [sys.executable, *quiet, "-m", "solara", "run", "swarm_abm.app:page",
-               "--host", args.host, "--port", str(port), "--production", "--no-open",
-               "--no-check-version", "--log-level", "warning"]  # fmt: skip
-    os.execve(sys.executable, command, env)
-    return 0  # pragma: no cover - execve does not return
+          f"(seed {controls['seed']}; Ctrl-C stops it)", flush=True)  # fmt: skip
+    import warnings
+
+    # Mesa's ComponentsView trips solara's hook linter, and solara warns about cookies
+    # over plain http on localhost: neither is the user's to act on.
+    warnings.filterwarnings("ignore", category=UserWarning, module="solara.validate_hooks")
+    warnings.filterwarnings("ignore", category=UserWarning, module="solara.server.starlette")
+    from solara.__main__ import cli as solara_cli
+
+    # in this process: the simulator's modules are loaded already, the server starts sooner
+    solara_cli(["run", "swarm_abm.app:page", "--host", args.host, "--port", str(port),
+                "--production", "--no-open", "--no-check-version", "--log-level", "warning"],
+               prog_name="solara", standalone_mode=False)  # fmt: skip
+    return 0
 
 
 COMMANDS = {"run": _cmd_run, "bench": _cmd_bench, "arenas": _cmd_arenas,
