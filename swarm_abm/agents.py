@@ -67,7 +67,7 @@ class Landmark(ContinuousSpaceAgent):
 
     @property
     def state(self) -> str:
-        """"explored" or "unexplored" (a landmark's state in agent-level data)."""
+        """The state in agent-level data: "explored" or "unexplored"."""
         return "explored" if self.explored else "unexplored"
 
     @property
@@ -95,4 +95,3 @@ class Landmark(ContinuousSpaceAgent):
     def led(self) -> str:
         """Red until explored, then green."""
         return "green" if self.explored else "red"
-

@@ -576,8 +576,9 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
     thickness = r.positive(
         arena.get("wall_thickness", _DEFAULTS["wall_thickness"]), "arena.wall_thickness"
     )
-    wall_height = r.positive(arena.get("wall_height", _DEFAULTS["wall_height"]),
-                             "arena.wall_height")
+    wall_height = r.positive(
+        arena.get("wall_height", _DEFAULTS["wall_height"]), "arena.wall_height"
+    )
     if "wall_centre" in arena:
         wall_centre = r.positive_pair(arena["wall_centre"], "arena.wall_centre")
         wall_key, wall_value = "arena.wall_centre", arena["wall_centre"]
@@ -625,13 +626,18 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
         base_key, base_value = "base.vertices", base_t["vertices"]
     elif "semi_axes" in base_t:
         if "radius" in base_t:
-            r.fail("give either radius or semi_axes, not both", "base.radius", base_t["radius"],
-                   allowed="radius (a disc) or semi_axes (an ellipse)")
+            r.fail(
+                "give either radius or semi_axes, not both",
+                "base.radius",
+                base_t["radius"],
+                allowed="radius (a disc) or semi_axes (an ellipse)",
+            )
         base_centre = r.pair(base_t.get("centre", [0.0, 0.0]), "base.centre")
         base_axes = r.positive_pair(base_t["semi_axes"], "base.semi_axes")
         base_radius = None
-        base = shapely.affinity.scale(Point(base_centre).buffer(1.0, quad_segs=64),
-                                      base_axes[0], base_axes[1])
+        base = shapely.affinity.scale(
+            Point(base_centre).buffer(1.0, quad_segs=64), base_axes[0], base_axes[1]
+        )
         base_key, base_value = "base.semi_axes", base_t["semi_axes"]
     else:
         base_centre = r.pair(base_t.get("centre", [0.0, 0.0]), "base.centre")
@@ -757,8 +763,9 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
     height = r.positive(bx.get("height", _DEFAULTS["obstacle_height"]), "boxes.height")
     clear_of_start = bx.get("clear_of_start", False)
     if not isinstance(clear_of_start, bool):
-        r.fail("expected true or false", "boxes.clear_of_start", clear_of_start,
-               allowed="true, false")
+        r.fail(
+            "expected true or false", "boxes.clear_of_start", clear_of_start, allowed="true, false"
+        )
 
     # [start]
     st = r.table(top.get("start", {}), "start", _START_KEYS)
@@ -1000,7 +1007,9 @@ def build_layout(
             if attempt == LAYOUT_REDRAWS - 1:
                 raise LayoutError(
                     f"{err.problem}, among {n_boxes} boxes drawn {LAYOUT_REDRAWS} times",
-                    source=err.source, key=err.key, value=err.value,
+                    source=err.source,
+                    key=err.key,
+                    value=err.value,
                     allowed="enlarge [start] half_size or use fewer robots or boxes",
                 ) from None
     headings = rng.uniform(-math.pi, math.pi, n_robots)

@@ -52,28 +52,58 @@ _positive = _whole_at_least(1)
 
 def _add_run_arguments(p: argparse.ArgumentParser) -> None:
 
-    p.add_argument("--arena", default=defaults.ARENA, metavar="NAME|FILE",
-                   help="built-in arena name (see 'swarm-abm arenas') or path to an arena "
-                        "TOML file (default: side, the study's basic arena)")
-    p.add_argument("--robots", type=_positive, default=defaults.ROBOTS, metavar="N",
-                   help=f"swarm size (default: {defaults.ROBOTS})")
-    p.add_argument("--cluster-size", type=_positive, default=None, metavar="N",
-                   help="robots needed to explore a landmark (default: the controller "
-                        f"file's, else {defaults.CLUSTER_SIZE})")
-    p.add_argument("--boxes", type=_non_negative, default=None, metavar="N",
-                   help="random 0.2 x 0.2 m boxes (default: the arena file's count, 10 in "
-                        "the study's arenas)")
-    p.add_argument("--ticks", type=_positive, default=defaults.TICKS, metavar="T",
-                   help=f"horizon in ticks of 0.1 s (default: {defaults.TICKS})")
-    p.add_argument("--join", choices=defaults.JOIN_RULES, default=None,
-                   help="join rule: 'always' (the study's controller code: join at once "
-                        "within 0.30 m of a landmark; the default) or 'formula' (the paper's "
-                        "equation P2 = f(t) tanh(n/lambda)/(lambda kappa), which the study's "
-                        "code did not use)")
-    p.add_argument("--controller", default=None, metavar="FILE",
-                   help="controller file (TOML): behaviours, weights and parameters of each "
-                        "state's motor schema (default: the study's, see 'swarm-abm plugins')")
-
+    p.add_argument(
+        "--arena",
+        default=defaults.ARENA,
+        metavar="NAME|FILE",
+        help="built-in arena name (see 'swarm-abm arenas') or path to an arena "
+        "TOML file (default: side, the study's basic arena)",
+    )
+    p.add_argument(
+        "--robots",
+        type=_positive,
+        default=defaults.ROBOTS,
+        metavar="N",
+        help=f"swarm size (default: {defaults.ROBOTS})",
+    )
+    p.add_argument(
+        "--cluster-size",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="robots needed to explore a landmark (default: the controller "
+        f"file's, else {defaults.CLUSTER_SIZE})",
+    )
+    p.add_argument(
+        "--boxes",
+        type=_non_negative,
+        default=None,
+        metavar="N",
+        help="random 0.2 x 0.2 m boxes (default: the arena file's count, 10 in the study's arenas)",
+    )
+    p.add_argument(
+        "--ticks",
+        type=_positive,
+        default=defaults.TICKS,
+        metavar="T",
+        help=f"horizon in ticks of 0.1 s (default: {defaults.TICKS})",
+    )
+    p.add_argument(
+        "--join",
+        choices=defaults.JOIN_RULES,
+        default=None,
+        help="join rule: 'always' (the study's controller code: join at once "
+        "within 0.30 m of a landmark; the default) or 'formula' (the paper's "
+        "equation P2 = f(t) tanh(n/lambda)/(lambda kappa), which the study's "
+        "code did not use)",
+    )
+    p.add_argument(
+        "--controller",
+        default=None,
+        metavar="FILE",
+        help="controller file (TOML): behaviours, weights and parameters of each "
+        "state's motor schema (default: the study's, see 'swarm-abm plugins')",
+    )
 
 
 def _one_line_errors(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -88,11 +118,19 @@ def _one_line_errors(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def _add_walk_and_seed(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--walk", default=None, metavar="NAME[:k=v,...]",
-                   help="exploration walk of the exploring and biased-exploration states "
-                        "(default: the controller's, ballistic)")
-    p.add_argument("--seed", type=_non_negative, default=None,
-                   help="seed of the run (default: a fresh one, printed)")
+    p.add_argument(
+        "--walk",
+        default=None,
+        metavar="NAME[:k=v,...]",
+        help="exploration walk of the exploring and biased-exploration states "
+        "(default: the controller's, ballistic)",
+    )
+    p.add_argument(
+        "--seed",
+        type=_non_negative,
+        default=None,
+        help="seed of the run (default: a fresh one, printed)",
+    )
 
 
 def _add_picture_parsers(sub) -> None:
@@ -112,8 +150,12 @@ def _add_picture_parsers(sub) -> None:
     _add_walk_and_seed(viz)
     viz.add_argument("--host", default="127.0.0.1", help="address to listen on "
                      "(default: 127.0.0.1, this machine only)")  # fmt: skip
-    viz.add_argument("--port", type=_non_negative, default=8765,
-                     help="port to listen on; 0 picks a free one (default: 8765)")
+    viz.add_argument(
+        "--port",
+        type=_non_negative,
+        default=8765,
+        help="port to listen on; 0 picks a free one (default: 8765)",
+    )
 
     anim = _one_line_errors(sub.add_parser(
         "animate", help="record a run as an animated GIF or MP4",
@@ -127,16 +169,39 @@ def _add_picture_parsers(sub) -> None:
     ))  # fmt: skip
     _add_run_arguments(anim)
     _add_walk_and_seed(anim)
-    anim.add_argument("--every", type=_positive, default=10, metavar="K",
-                      help="draw every K-th tick (default: 10)")
-    anim.add_argument("--out", type=Path, required=True, metavar="FILE",
-                      help="the animation: FILE.gif or FILE.mp4")
-    anim.add_argument("--fps", type=_positive, default=20, metavar="N",
-                      help="frames per second of the animation (default: 20)")
-    anim.add_argument("--size", type=_whole_at_least(160), default=480, metavar="PIXELS",
-                      help="frame height in pixels (default: 480; the legend adds width)")
-    anim.add_argument("--ranges", action="store_true",
-                      help="also draw each robot's proximity and range-and-bearing ranges")
+    anim.add_argument(
+        "--every",
+        type=_positive,
+        default=10,
+        metavar="K",
+        help="draw every K-th tick (default: 10)",
+    )
+    anim.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="FILE",
+        help="the animation: FILE.gif or FILE.mp4",
+    )
+    anim.add_argument(
+        "--fps",
+        type=_positive,
+        default=20,
+        metavar="N",
+        help="frames per second of the animation (default: 20)",
+    )
+    anim.add_argument(
+        "--size",
+        type=_whole_at_least(160),
+        default=480,
+        metavar="PIXELS",
+        help="frame height in pixels (default: 480; the legend adds width)",
+    )
+    anim.add_argument(
+        "--ranges",
+        action="store_true",
+        help="also draw each robot's proximity and range-and-bearing ranges",
+    )
     anim.add_argument("--quiet", action="store_true", help="no progress bar")
 
     nfa = _one_line_errors(sub.add_parser(
@@ -148,17 +213,30 @@ def _add_picture_parsers(sub) -> None:
                "  swarm-abm nfa --controller my_controller.toml --join always --out nfa.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     ))  # fmt: skip
-    nfa.add_argument("--out", type=Path, required=True, metavar="FILE",
-                     help="the diagram: FILE.png or FILE.svg")
-    nfa.add_argument("--controller", default=None, metavar="FILE",
-                     help="controller file (TOML) whose state machine to draw (default: the "
-                          "study's)")
+    nfa.add_argument(
+        "--out", type=Path, required=True, metavar="FILE", help="the diagram: FILE.png or FILE.svg"
+    )
+    nfa.add_argument(
+        "--controller",
+        default=None,
+        metavar="FILE",
+        help="controller file (TOML) whose state machine to draw (default: the study's)",
+    )
     from swarm_abm.controller import JOIN_RULES
 
-    nfa.add_argument("--join", choices=JOIN_RULES, default=None,
-                     help="join rule to draw (default: the controller's, formula)")
-    nfa.add_argument("--cluster-size", type=_positive, default=None, metavar="N",
-                     help="cluster size N to draw (default: the controller's, 3)")
+    nfa.add_argument(
+        "--join",
+        choices=JOIN_RULES,
+        default=None,
+        help="join rule to draw (default: the controller's, formula)",
+    )
+    nfa.add_argument(
+        "--cluster-size",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="cluster size N to draw (default: the controller's, 3)",
+    )
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -176,34 +254,63 @@ def _build_parser() -> argparse.ArgumentParser:
                          epilog=EPILOG_RUN,
                          formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     _add_run_arguments(run)
-    run.add_argument("--walk", default=None, metavar="NAME[:k=v,...]",
-                     help="exploration walk of the exploring and biased-exploration states, "
-                          "e.g. levy or levy:alpha=1.2,step_scale=0.3 (default: ballistic)")
-    run.add_argument("--seed", type=_non_negative, default=None,
-                     help="seed of the run (default: a fresh one, printed)")
-    run.add_argument("--agent-every", type=_non_negative, default=0, metavar="K",
-                     help="also collect state, x, y, heading of every agent every K ticks "
-                          "(default: 0, off)")
-    run.add_argument("--out", type=Path, default=None, metavar="FILE",
-                     help="write the collected data to FILE (.parquet or .csv) and the run "
-                          "record (seed, parameters, metrics) to FILE.json; with "
-                          "--agent-every the agent data goes to FILE with '.agents' before "
-                          "the suffix")
+    run.add_argument(
+        "--walk",
+        default=None,
+        metavar="NAME[:k=v,...]",
+        help="exploration walk of the exploring and biased-exploration states, "
+        "e.g. levy or levy:alpha=1.2,step_scale=0.3 (default: ballistic)",
+    )
+    run.add_argument(
+        "--seed",
+        type=_non_negative,
+        default=None,
+        help="seed of the run (default: a fresh one, printed)",
+    )
+    run.add_argument(
+        "--agent-every",
+        type=_non_negative,
+        default=0,
+        metavar="K",
+        help="also collect state, x, y, heading of every agent every K ticks (default: 0, off)",
+    )
+    run.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the collected data to FILE (.parquet or .csv) and the run "
+        "record (seed, parameters, metrics) to FILE.json; with "
+        "--agent-every the agent data goes to FILE with '.agents' before "
+        "the suffix",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
     bench = sub.add_parser("bench", help="time the standard scenarios",
                            description="Time standard scenarios, each in a fresh process "
                                        "after a warm-up, and print ticks per second, "
                                        "milliseconds per tick and peak memory.")  # fmt: skip
-    bench.add_argument("--only", nargs="+", metavar="NAME", default=None,
-                       help="run only these scenarios (study-heaviest, swarm-200, swarm-1000)")
-    bench.add_argument("--repeats", type=_positive, default=None, metavar="N",
-                       help="runs per scenario (default: 5, 2 and 1)")
-    bench.add_argument("--json", type=Path, default=None, metavar="FILE",
-                       help="also write the results as JSON")
+    bench.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        default=None,
+        help="run only these scenarios (study-heaviest, swarm-200, swarm-1000)",
+    )
+    bench.add_argument(
+        "--repeats",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="runs per scenario (default: 5, 2 and 1)",
+    )
+    bench.add_argument(
+        "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
+    )
 
-    sub.add_parser("arenas", help="list the built-in arenas",
-                   description="List the built-in arena files.")
+    sub.add_parser(
+        "arenas", help="list the built-in arenas", description="List the built-in arena files."
+    )
 
     compare = sub.add_parser(
         "compare", help="compare exploration walks on paired seeds",
@@ -220,35 +327,98 @@ def _build_parser() -> argparse.ArgumentParser:
                "--seeds 10",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    compare.add_argument("--walk", nargs="+", required=True, metavar="NAME[:k=v,...]",
-                         help="two or more walks (see 'swarm-abm plugins')")
-    compare.add_argument("--arena", nargs="+", default=[defaults.ARENA], metavar="NAME|FILE",
-                         help="arenas / landmark layouts (default: side)")
-    compare.add_argument("--robots", nargs="+", type=_positive, default=[defaults.ROBOTS],
-                         metavar="N", help=f"swarm sizes (default: {defaults.ROBOTS})")
-    compare.add_argument("--cluster-size", nargs="+", type=_positive,
-                         default=[defaults.CLUSTER_SIZE], metavar="N",
-                         help=f"cluster sizes (default: {defaults.CLUSTER_SIZE})")
-    compare.add_argument("--boxes", nargs="+", type=_non_negative, default=[None], metavar="N",
-                         help="box counts (default: the arena file's, 10 in the study's "
-                              "arenas)")
-    compare.add_argument("--seeds", type=_positive, default=20, metavar="N",
-                         help="paired seeds per grid cell (default: 20)")
-    compare.add_argument("--root-seed", type=_non_negative, default=None, metavar="S",
-                         help="root of all seeds (default: a fresh one, printed and saved)")
-    compare.add_argument("--ticks", type=_positive, default=defaults.TICKS, metavar="T",
-                         help=f"horizon in ticks (default: {defaults.TICKS})")
-    compare.add_argument("--join", choices=defaults.JOIN_RULES, default=None,
-                         help="join rule (default: the controller's, 'always')")
-    compare.add_argument("--controller", default=None, metavar="FILE",
-                         help="controller file whose walk is replaced (default: the study's)")
-    compare.add_argument("--jobs", type=_positive, default=None, metavar="N",
-                         help="worker processes (default: all cores)")
-    compare.add_argument("--out-dir", type=Path, default=Path("compare-results"), metavar="DIR",
-                         help="where results.csv, summary.csv, tests.csv, et.png and "
-                              "compare.json go (default: ./compare-results)")
-    compare.add_argument("--format", choices=("csv", "parquet"), default="csv",
-                         help="per-run results file format (default: csv)")
+    compare.add_argument(
+        "--walk",
+        nargs="+",
+        required=True,
+        metavar="NAME[:k=v,...]",
+        help="two or more walks (see 'swarm-abm plugins')",
+    )
+    compare.add_argument(
+        "--arena",
+        nargs="+",
+        default=[defaults.ARENA],
+        metavar="NAME|FILE",
+        help="arenas / landmark layouts (default: side)",
+    )
+    compare.add_argument(
+        "--robots",
+        nargs="+",
+        type=_positive,
+        default=[defaults.ROBOTS],
+        metavar="N",
+        help=f"swarm sizes (default: {defaults.ROBOTS})",
+    )
+    compare.add_argument(
+        "--cluster-size",
+        nargs="+",
+        type=_positive,
+        default=[defaults.CLUSTER_SIZE],
+        metavar="N",
+        help=f"cluster sizes (default: {defaults.CLUSTER_SIZE})",
+    )
+    compare.add_argument(
+        "--boxes",
+        nargs="+",
+        type=_non_negative,
+        default=[None],
+        metavar="N",
+        help="box counts (default: the arena file's, 10 in the study's arenas)",
+    )
+    compare.add_argument(
+        "--seeds",
+        type=_positive,
+        default=20,
+        metavar="N",
+        help="paired seeds per grid cell (default: 20)",
+    )
+    compare.add_argument(
+        "--root-seed",
+        type=_non_negative,
+        default=None,
+        metavar="S",
+        help="root of all seeds (default: a fresh one, printed and saved)",
+    )
+    compare.add_argument(
+        "--ticks",
+        type=_positive,
+        default=defaults.TICKS,
+        metavar="T",
+        help=f"horizon in ticks (default: {defaults.TICKS})",
+    )
+    compare.add_argument(
+        "--join",
+        choices=defaults.JOIN_RULES,
+        default=None,
+        help="join rule (default: the controller's, 'always')",
+    )
+    compare.add_argument(
+        "--controller",
+        default=None,
+        metavar="FILE",
+        help="controller file whose walk is replaced (default: the study's)",
+    )
+    compare.add_argument(
+        "--jobs",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="worker processes (default: all cores)",
+    )
+    compare.add_argument(
+        "--out-dir",
+        type=Path,
+        default=Path("compare-results"),
+        metavar="DIR",
+        help="where results.csv, summary.csv, tests.csv, et.png and "
+        "compare.json go (default: ./compare-results)",
+    )
+    compare.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default="csv",
+        help="per-run results file format (default: csv)",
+    )
 
     validate = sub.add_parser(
         "validate", help="compare the model with runs of a reference simulator",
@@ -270,42 +440,92 @@ def _build_parser() -> argparse.ArgumentParser:
                "  swarm-abm validate --reference study",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    validate.add_argument("--reference", required=True, metavar="FILE|study",
-                          help="reference CSV, or 'study' for the shipped ARGoS runs")
-    validate.add_argument("--states", default=None, metavar="FILE|study",
-                          help="optional per-run state shares and transition counts of the "
-                               "reference ('study': the shipped file)")
-    validate.add_argument("--seeds", type=_positive, default=None, metavar="K",
-                          help="model runs per configuration (default: as many as the "
-                               "reference has)")
-    validate.add_argument("--root-seed", type=_non_negative, default=1, metavar="S",
-                          help="root of the model's seeds (default: 1, so the table is "
-                               "reproducible)")
-    validate.add_argument("--alpha", type=float, default=0.01,
-                          help="level of the Mann-Whitney test (default: 0.01)")
-    validate.add_argument("--ticks", type=_positive, default=defaults.TICKS, metavar="T",
-                          help="horizon of the reference runs in ticks (default: "
-                               f"{defaults.TICKS})")
-    validate.add_argument("--join", choices=defaults.JOIN_RULES, default=None,
-                          help="join rule of the model (default: the controller's)")
-    validate.add_argument("--controller", default=None, metavar="FILE",
-                          help="controller file of the model (default: the study's)")
-    validate.add_argument("--walk", default=None, metavar="NAME[:k=v,...]",
-                          help="exploration walk of the model (default: the controller's)")
-    validate.add_argument("--arena", default=None, metavar="NAME|FILE",
-                          help="arena for every configuration instead of the file's layout "
-                               "column (e.g. a variant of the basic arena)")
-    validate.add_argument("--jobs", type=_positive, default=None, metavar="N",
-                          help="worker processes (default: all cores)")
-    validate.add_argument("--out-dir", type=Path, default=Path("validation"), metavar="DIR",
-                          help="where the tables and the figure go (default: ./validation)")
+    validate.add_argument(
+        "--reference",
+        required=True,
+        metavar="FILE|study",
+        help="reference CSV, or 'study' for the shipped ARGoS runs",
+    )
+    validate.add_argument(
+        "--states",
+        default=None,
+        metavar="FILE|study",
+        help="optional per-run state shares and transition counts of the "
+        "reference ('study': the shipped file)",
+    )
+    validate.add_argument(
+        "--seeds",
+        type=_positive,
+        default=None,
+        metavar="K",
+        help="model runs per configuration (default: as many as the reference has)",
+    )
+    validate.add_argument(
+        "--root-seed",
+        type=_non_negative,
+        default=1,
+        metavar="S",
+        help="root of the model's seeds (default: 1, so the table is reproducible)",
+    )
+    validate.add_argument(
+        "--alpha", type=float, default=0.01, help="level of the Mann-Whitney test (default: 0.01)"
+    )
+    validate.add_argument(
+        "--ticks",
+        type=_positive,
+        default=defaults.TICKS,
+        metavar="T",
+        help=f"horizon of the reference runs in ticks (default: {defaults.TICKS})",
+    )
+    validate.add_argument(
+        "--join",
+        choices=defaults.JOIN_RULES,
+        default=None,
+        help="join rule of the model (default: the controller's)",
+    )
+    validate.add_argument(
+        "--controller",
+        default=None,
+        metavar="FILE",
+        help="controller file of the model (default: the study's)",
+    )
+    validate.add_argument(
+        "--walk",
+        default=None,
+        metavar="NAME[:k=v,...]",
+        help="exploration walk of the model (default: the controller's)",
+    )
+    validate.add_argument(
+        "--arena",
+        default=None,
+        metavar="NAME|FILE",
+        help="arena for every configuration instead of the file's layout "
+        "column (e.g. a variant of the basic arena)",
+    )
+    validate.add_argument(
+        "--jobs",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="worker processes (default: all cores)",
+    )
+    validate.add_argument(
+        "--out-dir",
+        type=Path,
+        default=Path("validation"),
+        metavar="DIR",
+        help="where the tables and the figure go (default: ./validation)",
+    )
 
     _add_picture_parsers(sub)
 
-    sub.add_parser("plugins", help="list every behaviour and where it comes from",
-                   description="List the registered behaviours: name, kind, parameters with "
-                               "defaults and allowed ranges, and the package or module that "
-                               "provides each; plugins that failed to load are reported.")
+    sub.add_parser(
+        "plugins",
+        help="list every behaviour and where it comes from",
+        description="List the registered behaviours: name, kind, parameters with "
+        "defaults and allowed ranges, and the package or module that "
+        "provides each; plugins that failed to load are reported.",
+    )
     return parser
 
 
@@ -383,8 +603,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"coverage   {rec.coverage:.3f} of the free floor")
     print(f"wall time  {rec.wall_seconds:.2f} s ({config.ticks / rec.wall_seconds:.0f} ticks/s)")
     if compile_seconds > 2.0:
-        print(f"           (plus {compile_seconds:.0f} s compiling the kernels once after this "
-              "install; they are cached on disk now)")
+        print(
+            f"           (plus {compile_seconds:.0f} s compiling the kernels once after this "
+            "install; they are cached on disk now)"
+        )
     if args.out is not None:
         return _save_run(model, rec, args.out)
     return 0
@@ -409,8 +631,11 @@ def _save_run(model, rec, out: Path) -> int:
         rescue = Path(tempfile.gettempdir()) / f"swarm-abm-run-{rec.seed}{out.suffix}"
         written = _write_all([(rescue.with_name(p.name.replace(out.stem, rescue.stem, 1)), f)
                               for p, f in frames], rescue, record_text)  # fmt: skip
-        print(f"swarm-abm: error: could not write {out}: {err.strerror or err}; saved the run "
-              f"to {', '.join(str(p) for p in written)} instead", file=sys.stderr)
+        print(
+            f"swarm-abm: error: could not write {out}: {err.strerror or err}; saved the run "
+            f"to {', '.join(str(p) for p in written)} instead",
+            file=sys.stderr,
+        )
         return 1
     print("wrote      " + ", ".join(str(p) for p in written))
     return 0
@@ -434,8 +659,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             raise SwarmConfigError("unknown benchmark scenario", key="--only", value=name,
                                    allowed=", ".join(known))  # fmt: skip
     if args.json is not None and not args.json.parent.exists():
-        raise SwarmConfigError("the output folder does not exist", key="--json",
-                               value=str(args.json.parent), allowed="an existing folder")
+        raise SwarmConfigError(
+            "the output folder does not exist",
+            key="--json",
+            value=str(args.json.parent),
+            allowed="an existing folder",
+        )
     rows = []
     for name in chosen:
         print(f"running {name}: {known[name].note} ...", file=sys.stderr, flush=True)
@@ -489,8 +718,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     uses = [parse_walk(w) for w in args.walk]
     walks = [use.label() for use in uses]
     if len(walks) < 2:
-        raise SwarmConfigError("compare needs at least two walks", key="--walk", value=args.walk,
-                               allowed="two or more walk names, e.g. --walk levy ballistic")
+        raise SwarmConfigError(
+            "compare needs at least two walks",
+            key="--walk",
+            value=args.walk,
+            allowed="two or more walk names, e.g. --walk levy ballistic",
+        )
     if len(set(walks)) < len(walks):
         raise SwarmConfigError("the same walk is given twice", key="--walk", value=args.walk,
                                allowed="distinct walks")  # fmt: skip
@@ -504,17 +737,25 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         load_arena(cell.arena)
         cell.config(base).build(0)
     _check_out_dir(args.out_dir)
-    root = args.root_seed if args.root_seed is not None else int(
-        np.random.SeedSequence().entropy % 2**32)
+    root = (
+        args.root_seed
+        if args.root_seed is not None
+        else int(np.random.SeedSequence().entropy % 2**32)
+    )
     jobs = cmp.make_jobs(walks, cells, args.seeds, root, base)
-    print(f"swarm-abm compare: {len(walks)} walks x {len(cells)} cell(s) x {args.seeds} seeds "
-          f"= {len(jobs)} runs, root seed {root}", file=sys.stderr, flush=True)
+    print(
+        f"swarm-abm compare: {len(walks)} walks x {len(cells)} cell(s) x {args.seeds} seeds "
+        f"= {len(jobs)} runs, root seed {root}",
+        file=sys.stderr,
+        flush=True,
+    )
     result = run_jobs(jobs, args.jobs)
     frame = cmp.results_frame(result, root)
     results_path = args.out_dir / f"results.{args.format}"
     if not frame.empty:
         frame.to_csv(results_path, index=False) if args.format == "csv" else frame.to_parquet(
-            results_path, index=False)
+            results_path, index=False
+        )
     if not result.complete:
         print(f"swarm-abm: error: {result.summary(len(jobs))}; the finished runs are in "
               f"{results_path}", file=sys.stderr)  # fmt: skip
@@ -531,11 +772,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         "cells": [c.__dict__ for c in cells],
         "summary": summary.to_dict(orient="records"), "tests": tests.to_dict(orient="records"),
     }, indent=2, default=float))  # fmt: skip
-    print(f"swarm-abm {__version__} compare  root seed {root}  ticks {args.ticks}  "
-          f"join {args.join}")
+    print(
+        f"swarm-abm {__version__} compare  root seed {root}  ticks {args.ticks}  join {args.join}"
+    )
     print(cmp.format_summary(summary, tests, cells))
-    print(f"\nwrote {results_path}, summary.csv, tests.csv, et.png, compare.json in "
-          f"{args.out_dir}")
+    print(f"\nwrote {results_path}, summary.csv, tests.csv, et.png, compare.json in {args.out_dir}")
     return 0
 
 
@@ -573,8 +814,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     table = val.add_mean_intervals(table, reference, model, args.ticks, rng)
     table.to_csv(args.out_dir / "validation.csv", index=False)
     val.plot(table, args.out_dir / "validation.png")
-    print(f"swarm-abm {__version__} validate  reference {reference.path}  root seed "
-          f"{args.root_seed}  ticks {args.ticks}")
+    print(
+        f"swarm-abm {__version__} validate  reference {reference.path}  root seed "
+        f"{args.root_seed}  ticks {args.ticks}"
+    )
     print(val.format_table(table, reference.times, args.alpha))
     written = ["validation.csv", "model_runs.csv", "validation.png"]
     if states is not None:
@@ -600,7 +843,6 @@ def _check_out_dir(path: Path) -> None:
                                key="--out-dir", value=str(path)) from None  # fmt: skip
 
 
-
 def _fresh_seed(seed: int | None) -> int:
     import numpy as np
 
@@ -618,10 +860,13 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     controls["seed"] = _fresh_seed(args.seed)
     model = make_model(**controls)
     total = n_frames(args.ticks, args.every)
-    print(f"swarm-abm {__version__} animate  arena={model.layout.spec.name}  "
-          f"robots={args.robots}  cluster size={model.params.cluster_size}  "
-          f"boxes={model.layout.n_boxes}  ticks={args.ticks}  join={model.params.join}  "
-          f"seed={controls['seed']}  every={args.every}  frames={total}", flush=True)
+    print(
+        f"swarm-abm {__version__} animate  arena={model.layout.spec.name}  "
+        f"robots={args.robots}  cluster size={model.params.cluster_size}  "
+        f"boxes={model.layout.n_boxes}  ticks={args.ticks}  join={model.params.join}  "
+        f"seed={controls['seed']}  every={args.every}  frames={total}",
+        flush=True,
+    )
     bar, progress = _progress(args.ticks, args.quiet)
     if bar is not None:
         bar.set_description("animating")
@@ -636,10 +881,14 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    print(f"explored   {model.n_explored} of {model.n_landmarks} landmarks, goodness "
-          f"{model.goodness:.3f}")
-    print(f"wrote      {args.out} ({frames} frames, {args.out.stat().st_size / 1e6:.1f} MB) "
-          f"in {time.perf_counter() - start:.1f} s")
+    print(
+        f"explored   {model.n_explored} of {model.n_landmarks} landmarks, goodness "
+        f"{model.goodness:.3f}"
+    )
+    print(
+        f"wrote      {args.out} ({frames} frames, {args.out.stat().st_size / 1e6:.1f} MB) "
+        f"in {time.perf_counter() - start:.1f} s"
+    )
     return 0
 
 
@@ -649,15 +898,25 @@ def _cmd_nfa(args: argparse.Namespace) -> int:
 
     check_out(args.out)
     # None: the controller file's own join rule and cluster size (the study's by default)
-    model = make_model(controller=args.controller, join=args.join,
-                       cluster_size=args.cluster_size, robots=1, boxes=0, ticks=1)
+    model = make_model(
+        controller=args.controller,
+        join=args.join,
+        cluster_size=args.cluster_size,
+        robots=1,
+        boxes=0,
+        ticks=1,
+    )
     p = model.params
     name = args.controller or "the study's controller"
-    title = (f"{name}: join = {p.join}, N = {p.cluster_size}  "
-             "(state colour = the robots' LED; rules tried in the order listed)")
+    title = (
+        f"{name}: join = {p.join}, N = {p.cluster_size}  "
+        "(state colour = the robots' LED; rules tried in the order listed)"
+    )
     draw_state_machine(model.machine.graph, args.out, title=title)
-    print(f"wrote {args.out}: {model.machine.graph.number_of_nodes()} states, "
-          f"{model.machine.graph.number_of_edges()} transitions")
+    print(
+        f"wrote {args.out}: {model.machine.graph.number_of_nodes()} states, "
+        f"{model.machine.graph.number_of_edges()} transitions"
+    )
     return 0
 
 

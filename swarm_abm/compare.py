@@ -187,7 +187,7 @@ def plot_curves(frame: pd.DataFrame, cells: Sequence[Cell], path) -> None:
         ax.set_ylabel("landmarks explored E(t)")
         ax.set_ylim(0, times.shape[1] + 0.2)
         ax.legend(fontsize=8, loc="upper left")
-    for ax in list(axes.flat)[len(used):]:
+    for ax in list(axes.flat)[len(used) :]:
         ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -81,8 +81,12 @@ class Composition:
         for state in WALK_STATES:
             old = schemas.get(state, StateSchema(()))
             kept = tuple(b for b in old.behaviours if registry.get(b.name).kind != "walk")
-            replaced = dataclasses.replace(walk, weight=next(
-                (b.weight for b in old.behaviours if registry.get(b.name).kind == "walk"), 1.0))
+            replaced = dataclasses.replace(
+                walk,
+                weight=next(
+                    (b.weight for b in old.behaviours if registry.get(b.name).kind == "walk"), 1.0
+                ),
+            )
             schemas[state] = StateSchema((replaced, *kept), old.gain)
         return dataclasses.replace(self, schemas=schemas)
 
@@ -150,8 +154,9 @@ def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") ->
         for i, use in enumerate(uses):
             ukey = f"{key}.behaviours[{i}]"
             if not isinstance(use, Mapping):
-                _fail(source, ukey, "expected a table like { name = \"ballistic\", weight = 1.0 }",
-                      use)
+                _fail(
+                    source, ukey, 'expected a table like { name = "ballistic", weight = 1.0 }', use
+                )
             _check_keys(source, f"{ukey}.", use, ("name", "weight", "params"))
             name = use.get("name")
             if not isinstance(name, str):
@@ -159,8 +164,9 @@ def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") ->
             params = use.get("params", {})
             if not isinstance(params, Mapping):
                 _fail(source, f"{ukey}.params", "expected a table of parameters", params)
-            item = BehaviourUse(name, _number(source, f"{ukey}.weight", use.get("weight", 1.0)),
-                                dict(params))
+            item = BehaviourUse(
+                name, _number(source, f"{ukey}.weight", use.get("weight", 1.0)), dict(params)
+            )
             try:
                 registry.make(item.name, **item.params)  # validates name and parameters
             except SwarmConfigError as err:
@@ -206,8 +212,13 @@ def parse_walk(text: str) -> BehaviourUse:
     for item in filter(None, rest.split(",")):
         key, eq, value = item.partition("=")
         if not eq:
-            _fail("--walk", text, "expected param=value after the name", item,
-                  "NAME[:param=value,...], e.g. levy:alpha=1.2,step_scale=0.3")
+            _fail(
+                "--walk",
+                text,
+                "expected param=value after the name",
+                item,
+                "NAME[:param=value,...], e.g. levy:alpha=1.2,step_scale=0.3",
+            )
         try:
             params[key.strip()] = float(value)
         except ValueError:
@@ -216,6 +227,7 @@ def parse_walk(text: str) -> BehaviourUse:
     try:
         registry.make(use.name, **use.params)
     except SwarmConfigError as err:
-        raise SwarmConfigError(err.problem, source="--walk", key=err.key, value=err.value,
-                               allowed=err.allowed) from None
+        raise SwarmConfigError(
+            err.problem, source="--walk", key=err.key, value=err.value, allowed=err.allowed
+        ) from None
     return use

@@ -126,15 +126,15 @@ def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> n
 
 def p_join(t, n, params: ControllerParams) -> np.ndarray:
     """P2 = f(t) · tanh(n/λ) / (λ·κ): an explorer near a landmark starts waiting."""
-    return f(t, params.shift, params.patience) * np.tanh(n / params.lam) / (
-        params.lam * params.kappa
+    return (
+        f(t, params.shift, params.patience) * np.tanh(n / params.lam) / (params.lam * params.kappa)
     )
 
 
 def p_leave(t, n, params: ControllerParams) -> np.ndarray:
     """P4 = f(t) / tanh(n/λ) / (λ·κ): a waiting robot gives up."""
-    return f(t, params.shift, params.patience) / np.tanh(n / params.lam) / (
-        params.lam * params.kappa
+    return (
+        f(t, params.shift, params.patience) / np.tanh(n / params.lam) / (params.lam * params.kappa)
     )
 
 
@@ -208,4 +208,3 @@ def study_controller(
     for order, (u, v, rule) in enumerate(edges):
         g.add_edge(u, v, rule=rule, order=order)
     return g
-

@@ -188,8 +188,15 @@ def proximity(
                         hi = int(math.ceil((rel + span) / step))
                     for aa in range(lo, hi + 1):
                         a = aa % na
-                        s = _ray_circle(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a],
-                                        pos[j, 0], pos[j, 1], radius[j])
+                        s = _ray_circle(
+                            px + ri * ux[a],
+                            py + ri * uy[a],
+                            ux[a],
+                            uy[a],
+                            pos[j, 0],
+                            pos[j, 1],
+                            radius[j],
+                        )
                         if s < best[a]:
                             best[a] = s
         # static segments listed for the robot's cell, if within reach of the robot
@@ -205,8 +212,16 @@ def proximity(
             if not ready:
                 ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
             for a in range(na):
-                s = _ray_segment(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a],
-                                 segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+                s = _ray_segment(
+                    px + ri * ux[a],
+                    py + ri * uy[a],
+                    ux[a],
+                    uy[a],
+                    segs[g, 0],
+                    segs[g, 1],
+                    segs[g, 2],
+                    segs[g, 3],
+                )
                 if s < best[a]:
                     best[a] = s
         if not ready:
@@ -230,8 +245,25 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
 
 
 @njit(cache=True, inline="always")
-def _segment_blocked_by_discs(ax, ay, bx, by, s_max_disc, skip1, skip2, pos, radius, rmax,
-                              d_start, d_items, gx0, gy0, gcell, gnx, gny):
+def _segment_blocked_by_discs(
+    ax,
+    ay,
+    bx,
+    by,
+    s_max_disc,
+    skip1,
+    skip2,
+    pos,
+    radius,
+    rmax,
+    d_start,
+    d_items,
+    gx0,
+    gy0,
+    gcell,
+    gnx,
+    gny,
+):
     """True if a disc (other than skip1, skip2) crosses segment a-b before s_max_disc."""
     mx = 0.5 * (ax + bx)
     my = 0.5 * (ay + by)
@@ -256,8 +288,9 @@ def _segment_blocked_by_discs(ax, ay, bx, by, s_max_disc, skip1, skip2, pos, rad
 
 
 @njit(cache=True, inline="always")
-def _segment_blocked_by_segments(ax, ay, bx, by, segs, seg_smax, s_start, s_items,
-                                 sx0, sy0, scell, snx, sny):
+def _segment_blocked_by_segments(
+    ax, ay, bx, by, segs, seg_smax, s_start, s_items, sx0, sy0, scell, snx, sny
+):
     """True if a static segment g crosses a-b at a fraction below seg_smax[g]."""
     length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
     if length < _EPS:
@@ -286,8 +319,29 @@ def _segment_blocked_by_segments(ax, ay, bx, by, segs, seg_smax, s_start, s_item
 
 
 @njit(cache=True, inline="always")
-def _hidden(i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-            segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
+def _hidden(
+    i,
+    j,
+    pos,
+    radius,
+    rmax,
+    d_start,
+    d_items,
+    gx0,
+    gy0,
+    gcell,
+    gnx,
+    gny,
+    segs,
+    ones,
+    s_start,
+    s_items,
+    sx0,
+    sy0,
+    scell,
+    snx,
+    sny,
+):
     """Whether another disc or a static segment crosses the segment between bodies i and j."""
     ax = pos[i, 0]
     ay = pos[i, 1]
@@ -328,8 +382,29 @@ def line_of_sight_summary(
             d2 = _squared_distance(pos, i, j)
             if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
                 continue
-            if _hidden(i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-                       segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
+            if _hidden(
+                i,
+                j,
+                pos,
+                radius,
+                rmax,
+                d_start,
+                d_items,
+                gx0,
+                gy0,
+                gcell,
+                gnx,
+                gny,
+                segs,
+                ones,
+                s_start,
+                s_items,
+                sx0,
+                sy0,
+                scell,
+                snx,
+                sny,
+            ):
                 continue
             count += 1
             nearest = min(nearest, math.sqrt(d2))
@@ -370,8 +445,29 @@ def line_of_sight_pairs(
             d2 = _squared_distance(pos, i, j)
             if j == i or d2 > r2:
                 continue
-            if _hidden(i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-                       segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny):
+            if _hidden(
+                i,
+                j,
+                pos,
+                radius,
+                rmax,
+                d_start,
+                d_items,
+                gx0,
+                gy0,
+                gcell,
+                gnx,
+                gny,
+                segs,
+                ones,
+                s_start,
+                s_items,
+                sx0,
+                sy0,
+                scell,
+                snx,
+                sny,
+            ):
                 continue
             ids[m, 0] = q
             ids[m, 1] = j
@@ -427,12 +523,29 @@ def light(
             cut = min(disc_smax, 1.0)
             ex = px + cut * (lx - px)
             ey = py + cut * (ly - py)
-            if cut > 0.0 and _segment_blocked_by_discs(px, py, ex, ey, 1.0, i, -1, pos, radius,
-                                                       rmax, d_start, d_items, gx0, gy0, gcell,
-                                                       gnx, gny):
+            if cut > 0.0 and _segment_blocked_by_discs(
+                px,
+                py,
+                ex,
+                ey,
+                1.0,
+                i,
+                -1,
+                pos,
+                radius,
+                rmax,
+                d_start,
+                d_items,
+                gx0,
+                gy0,
+                gcell,
+                gnx,
+                gny,
+            ):
                 continue
-            if _segment_blocked_by_segments(px, py, lx, ly, segs, seg_smax, s_start, s_items,
-                                            sx0, sy0, scell, snx, sny):
+            if _segment_blocked_by_segments(
+                px, py, lx, ly, segs, seg_smax, s_start, s_items, sx0, sy0, scell, snx, sny
+            ):
                 continue
             value = math.exp(-decay * d)
             bearing = math.atan2(dy, dx) - heading[i]
@@ -448,9 +561,29 @@ def light(
 
 
 @njit(cache=True, inline="always")
-def _overlaps(i, pos, radius, movable_end, tol,
-              d_start, d_items, gx0, gy0, gcell, gnx, gny,
-              segs, s_start, s_items, sx0, sy0, scell, snx, sny, pad):
+def _overlaps(
+    i,
+    pos,
+    radius,
+    movable_end,
+    tol,
+    d_start,
+    d_items,
+    gx0,
+    gy0,
+    gcell,
+    gnx,
+    gny,
+    segs,
+    s_start,
+    s_items,
+    sx0,
+    sy0,
+    scell,
+    snx,
+    sny,
+    pad,
+):
     """True if body i overlaps another disc or a static segment by more than tol."""
     px = pos[i, 0]
     py = pos[i, 1]
@@ -518,8 +651,9 @@ def move_and_collide(
             if not moving[i]:
                 continue
             ri = radius[i]
-            cx0, cx1, cy0, cy1 = _cell_range(pos[i, 0], pos[i, 1], 2.0 * ri + pad,
-                                             gx0, gy0, gcell, gnx, gny)
+            cx0, cx1, cy0, cy1 = _cell_range(
+                pos[i, 0], pos[i, 1], 2.0 * ri + pad, gx0, gy0, gcell, gnx, gny
+            )
             for cy in range(cy0, cy1 + 1):
                 for cx in range(cx0, cx1 + 1):
                     c = cy * gnx + cx
@@ -559,8 +693,7 @@ def move_and_collide(
             c = cy * snx + cx
             for t in range(s_start[c], s_start[c + 1]):
                 g = s_items[t]
-                qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1],
-                                             segs[g, 2], segs[g, 3])
+                qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
                 dx = px - qx
                 dy = py - qy
                 d2 = dx * dx + dy * dy
@@ -584,8 +717,29 @@ def move_and_collide(
         for i in range(n):
             if pos[i, 0] == old[i, 0] and pos[i, 1] == old[i, 1]:
                 continue
-            if _overlaps(i, pos, radius, n, tol, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-                         segs, s_start, s_items, sx0, sy0, scell, snx, sny, pad):
+            if _overlaps(
+                i,
+                pos,
+                radius,
+                n,
+                tol,
+                d_start,
+                d_items,
+                gx0,
+                gy0,
+                gcell,
+                gnx,
+                gny,
+                segs,
+                s_start,
+                s_items,
+                sx0,
+                sy0,
+                scell,
+                snx,
+                sny,
+                pad,
+            ):
                 pos[i, 0] = old[i, 0]
                 pos[i, 1] = old[i, 1]
                 changed = True

@@ -607,7 +607,11 @@ def transition_counts(transitions: Any, state_names: Sequence[str]) -> dict[str,
     names = list(state_names)
     counts = np.asarray(transitions)
     if counts.shape != (len(names), len(names)):
-        raise SwarmConfigError("transition counts must be an (S, S) array", key="transitions",
-                               value=counts.shape, allowed=f"({len(names)}, {len(names)})")
+        raise SwarmConfigError(
+            "transition counts must be an (S, S) array",
+            key="transitions",
+            value=counts.shape,
+            allowed=f"({len(names)}, {len(names)})",
+        )
     return {f"{u}_to_{v}": int(counts[i, j]) for i, u in enumerate(names)
             for j, v in enumerate(names) if i != j}  # fmt: skip

@@ -234,8 +234,9 @@ class SwarmModel(mesa.Model):
         changed = new != old
         if np.logical_or.reduce(changed):
             n_states = len(self.machine.names)
-            self.transitions += np.bincount(old[changed] * n_states + new[changed],
-                                            minlength=n_states * n_states).reshape(n_states, -1)
+            self.transitions += np.bincount(
+                old[changed] * n_states + new[changed], minlength=n_states * n_states
+            ).reshape(n_states, -1)
         self.state = new
         self._move(changed)
         self.t_in_state += 1
@@ -250,8 +251,7 @@ class SwarmModel(mesa.Model):
 
     def _hear_explored(self, tick: int) -> None:
         """Unexplored landmarks that hear an explored notification become explored."""
-        if not np.logical_or.reduce(self.sensors.broadcast[: self.n_robots,
-                                                            EXPLORED_NOTIFICATION]):
+        if not np.logical_or.reduce(self.sensors.broadcast[: self.n_robots, EXPLORED_NOTIFICATION]):
             return
         pending = np.flatnonzero(~self.landmark_explored)
         if pending.size == 0:

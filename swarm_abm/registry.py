@@ -182,8 +182,11 @@ class Registry:
             factory = _check_class(obj, name or obj.name, "register")
             key = name or obj.name
             if not key:
-                raise SwarmConfigError("a behaviour needs a name", key="name",
-                                       allowed="a name attribute or register(name=...)")
+                raise SwarmConfigError(
+                    "a behaviour needs a name",
+                    key="name",
+                    allowed="a name attribute or register(name=...)",
+                )
             if name and name != obj.name:
                 factory = type(obj.__name__, (obj,), {"name": name, "__module__": obj.__module__,
                                                       "__doc__": obj.__doc__})  # fmt: skip

@@ -103,17 +103,23 @@ def wheel_speeds(
     """
     length = np.ascontiguousarray(length, dtype=np.float64)
     angle = np.ascontiguousarray(angle, dtype=np.float64)
-    return kernels.wheel_speeds(np.broadcast_to(length, angle.shape).copy(), angle,
-                                0.5 * spec.wheel_separation, spec.max_wheel_speed)
+    return kernels.wheel_speeds(
+        np.broadcast_to(length, angle.shape).copy(),
+        angle,
+        0.5 * spec.wheel_separation,
+        spec.max_wheel_speed,
+    )
 
 
 def unicycle(
     v_left: np.ndarray, v_right: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
-    return kernels.unicycle(np.ascontiguousarray(v_left, dtype=np.float64),
-                            np.ascontiguousarray(v_right, dtype=np.float64),
-                            spec.wheel_separation)
+    return kernels.unicycle(
+        np.ascontiguousarray(v_left, dtype=np.float64),
+        np.ascontiguousarray(v_right, dtype=np.float64),
+        spec.wheel_separation,
+    )
 
 
 def forces_to_motion(force: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -128,5 +134,11 @@ def drive(
     force: np.ndarray, idx: np.ndarray, v: np.ndarray, omega: np.ndarray, spec: RobotSpec
 ) -> None:
     """Forces ``(k, 2)`` ``(length, angle)`` of robots ``idx`` to ``v[idx]``, ``omega[idx]``."""
-    kernels.drive(np.ascontiguousarray(force, dtype=np.float64), idx, v, omega,
-                  spec.wheel_separation, spec.max_wheel_speed)
+    kernels.drive(
+        np.ascontiguousarray(force, dtype=np.float64),
+        idx,
+        v,
+        omega,
+        spec.wheel_separation,
+        spec.max_wheel_speed,
+    )

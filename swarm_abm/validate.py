@@ -310,8 +310,10 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
         ])  # fmt: skip
     from swarm_abm.compare import format_rows
 
-    note = (f"DIFFERS: Mann-Whitney p < {alpha:g}; times: a mean exploration time off by more "
-            f"than {TIME_TOLERANCE[0]:.0%} and {TIME_TOLERANCE[1]:.0f} ticks")
+    note = (
+        f"DIFFERS: Mann-Whitney p < {alpha:g}; times: a mean exploration time off by more "
+        f"than {TIME_TOLERANCE[0]:.0%} and {TIME_TOLERANCE[1]:.0f} ticks"
+    )
     return format_rows(head, rows) + "\n" + note
 
 
@@ -340,8 +342,10 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
     """Mean goodness per configuration, reference vs model, with 95 % bootstrap intervals."""
     from matplotlib.figure import Figure
 
-    labels = [f"{r}/{n}/{b}" for r, n, b in
-              zip(table["robots"], table["cluster_size"], table["obstacles"], strict=True)]
+    labels = [
+        f"{r}/{n}/{b}"
+        for r, n, b in zip(table["robots"], table["cluster_size"], table["obstacles"], strict=True)
+    ]
     x = np.arange(len(table))
     fig = Figure(figsize=(max(6.0, 0.75 * len(table) + 2), 4.0))
     ax = fig.subplots()
@@ -372,8 +376,9 @@ def add_mean_intervals(table: pd.DataFrame, reference: Reference, model: pd.Data
     """Columns ``reference_lo/hi`` and ``model_lo/hi``: 95 % bootstrap intervals of each mean."""
     table = table.copy()
     times = list(reference.times)
-    bounds: dict[str, list[float]] = {k: [] for k in
-                                      ("reference_lo", "reference_hi", "model_lo", "model_hi")}
+    bounds: dict[str, list[float]] = {
+        k: [] for k in ("reference_lo", "reference_hi", "model_lo", "model_hi")
+    }
     for c, configuration in enumerate(reference.configurations()):
         mod = model[model["cell"] == c]
         if mod.empty:

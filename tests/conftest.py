@@ -34,16 +34,19 @@ def make_scene(
         **arena: extra top-level arena tables (e.g. lights=[...]).
     """
     data = {
-        "landmarks": {"layout": "explicit",
-                      "positions": [list(p) for p in (landmarks or [FAR_LANDMARK])]},
+        "landmarks": {
+            "layout": "explicit",
+            "positions": [list(p) for p in (landmarks or [FAR_LANDMARK])],
+        },
         "start": {"centre": [0.0, 0.0], "half_size": [0.5, 0.5]},
     }
     if obstacles:
         data["obstacles"] = obstacles
     data.update(arena)
     spec = arena_from_dict(data, source="<test scene>", name="scene")
-    model = SwarmModel(arena=spec, robots=len(robots), boxes=0, params=controller,
-                       ticks=horizon, rng=seed)
+    model = SwarmModel(
+        arena=spec, robots=len(robots), boxes=0, params=controller, ticks=horizon, rng=seed
+    )
     xy = np.array([[r[0], r[1]] for r in robots], dtype=float)
     model.place(xy, np.array([r[2] for r in robots]), [r[3] for r in robots])
     return model

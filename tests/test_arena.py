@@ -30,7 +30,14 @@ from swarm_abm.errors import SwarmConfigError
 ROBOT_R = 0.085
 BUILTINS = sorted(list_builtin_arenas())
 EXPECTED_BUILTINS = {
-    "side", "cardinal", "corners", "random", "side_6x6", "side_8x8", "open_10x10", "open_20x20",
+    "side",
+    "cardinal",
+    "corners",
+    "random",
+    "side_6x6",
+    "side_8x8",
+    "open_10x10",
+    "open_20x20",
 }
 
 
@@ -125,8 +132,17 @@ def test_an_empty_file_is_the_basic_arena_with_a_centred_disc_base_and_no_boxes(
     spec = load_arena(write(tmp_path, "", "minimal.toml"))
     basic = load_arena("side")
     assert spec.name == "minimal"
-    for field in ("size", "wall_centre", "wall_height", "lights", "landmark_positions",
-                  "start_centre", "start_half_size", "box_size", "obstacle_height"):
+    for field in (
+        "size",
+        "wall_centre",
+        "wall_height",
+        "lights",
+        "landmark_positions",
+        "start_centre",
+        "start_half_size",
+        "box_size",
+        "obstacle_height",
+    ):
         assert getattr(spec, field) == getattr(basic, field), field
     assert spec.interior.equals(basic.interior)
     assert (spec.base_centre, spec.base_radius, spec.boxes) == ((0.0, 0.0), 0.65, 0)
@@ -134,19 +150,28 @@ def test_an_empty_file_is_the_basic_arena_with_a_centred_disc_base_and_no_boxes(
 
 def test_side_landmarks_are_a_line_at_y_1_5():
     assert load_arena("side").landmark_positions == (
-        (-1.5, 1.5), (-0.5, 1.5), (0.5, 1.5), (1.5, 1.5),
+        (-1.5, 1.5),
+        (-0.5, 1.5),
+        (0.5, 1.5),
+        (1.5, 1.5),
     )
 
 
 def test_cardinal_landmarks_are_the_compass_points_1_5_m_from_the_centre():
     assert set(load_arena("cardinal").landmark_positions) == {
-        (0.0, 1.5), (1.5, 0.0), (0.0, -1.5), (-1.5, 0.0),
+        (0.0, 1.5),
+        (1.5, 0.0),
+        (0.0, -1.5),
+        (-1.5, 0.0),
     }
 
 
 def test_corners_landmarks_are_at_plus_minus_1_5():
     assert set(load_arena("corners").landmark_positions) == {
-        (-1.5, 1.5), (1.5, 1.5), (1.5, -1.5), (-1.5, -1.5),
+        (-1.5, 1.5),
+        (1.5, 1.5),
+        (1.5, -1.5),
+        (-1.5, -1.5),
     }
 
 
@@ -220,7 +245,10 @@ def test_benchmark_arenas_have_their_documented_settings(
 
 
 def test_polygon_base_obstacles_lights_and_explicit_landmarks_load(tmp_path):
-    spec = load_arena(write(tmp_path, """
+    spec = load_arena(
+        write(
+            tmp_path,
+            """
 name = "custom"
 description = "test"
 [base]
@@ -239,7 +267,10 @@ vertices = [[1.0, -1.0], [1.4, -1.0], [1.2, -0.6]]
 [[obstacles]]
 centre = [-1.0, -1.0]
 size = [0.4, 0.2]
-""", "custom.toml"))
+""",
+            "custom.toml",
+        )
+    )
     assert spec.name == "custom"
     assert spec.base_radius is None
     assert spec.base.area == pytest.approx(1.0)
@@ -274,7 +305,7 @@ BAD = [
     ("sise = 1", "sise", "arena, base"),
     ("[arena]\nsise = [4, 4]", "arena.sise", "did you mean 'size'"),
     ("arena = 3", "arena", "3"),
-    ('name = 3', "name", "3"),
+    ("name = 3", "name", "3"),
     ('[arena]\nwall_thickness = "thin"', "arena.wall_thickness", "'thin'"),
     ("[arena]\nwall_thickness = nan", "arena.wall_thickness", "nan"),
     ("[arena]\nsize = [4]", "arena.size", "[4]"),
@@ -293,37 +324,61 @@ BAD = [
     ("[[lights]]\nposition = [3.0, 0.0]", "lights[0].position", "[3.0, 0.0]"),
     ("[[lights]]\nintensity = -1", "lights[0].intensity", "-1"),
     ("[[lights]]\ncolour = 'red'", "lights[0].colour", "height, intensity"),
-    ("[[obstacles]]\nvertices = [[1.8, 0], [2.5, 0], [2.5, 0.5]]", "obstacles[0].vertices",
-     "[[1.8, 0], [2.5, 0], [2.5, 0.5]]"),
-    ("[[obstacles]]\nvertices = [[0, 0], [1, 1], [1, 0], [0, 1]]", "obstacles[0].vertices",
-     "[[0, 0], [1, 1], [1, 0], [0, 1]]"),
+    (
+        "[[obstacles]]\nvertices = [[1.8, 0], [2.5, 0], [2.5, 0.5]]",
+        "obstacles[0].vertices",
+        "[[1.8, 0], [2.5, 0], [2.5, 0.5]]",
+    ),
+    (
+        "[[obstacles]]\nvertices = [[0, 0], [1, 1], [1, 0], [0, 1]]",
+        "obstacles[0].vertices",
+        "[[0, 0], [1, 1], [1, 0], [0, 1]]",
+    ),
     ("[[obstacles]]\nvertices = [[0, 0], [1, 1]]", "obstacles[0].vertices", "[[0, 0], [1, 1]]"),
     ("[[obstacles]]\ncentre = [0, 0]", "obstacles[0]", "{'centre': [0, 0]}"),
     ("[[obstacles]]\ncentre = [0, 0]\nsize = [0.2, 0]", "obstacles[0].size", "[0.2, 0]"),
     ('[landmarks]\nlayout = "line"', "landmarks.layout", "'line'"),
     ('[landmarks]\nlayout = "randm"', "landmarks.layout", "did you mean 'random'"),
     ('[landmarks]\nlayout = "explicit"', "landmarks.positions", "positions = [[x, y], ...]"),
-    ('[landmarks]\nlayout = "explicit"\npositions = [[0.0, 1.9]]', "landmarks.positions[0]",
-     "[0.0, 1.9]"),
-    ('[landmarks]\nlayout = "explicit"\npositions = [[1.8, 0.0]]', "landmarks.positions[0]",
-     "[1.8, 0.0]"),
-    ('[landmarks]\nlayout = "explicit"\npositions = [[1, 1], [1.1, 1]]',
-     "landmarks.positions[1]", "[1.1, 1]"),
-    ('[landmarks]\nlayout = "explicit"\npositions = [[1, 1]]\n'
-     "[[obstacles]]\ncentre = [1.1, 1]\nsize = [0.2, 0.2]", "landmarks.positions[0]", "[1, 1]"),
-    ('[landmarks]\nlayout = "explicit"\npositions = [[1, 1], "x"]', "landmarks.positions[1]",
-     "'x'"),
+    (
+        '[landmarks]\nlayout = "explicit"\npositions = [[0.0, 1.9]]',
+        "landmarks.positions[0]",
+        "[0.0, 1.9]",
+    ),
+    (
+        '[landmarks]\nlayout = "explicit"\npositions = [[1.8, 0.0]]',
+        "landmarks.positions[0]",
+        "[1.8, 0.0]",
+    ),
+    (
+        '[landmarks]\nlayout = "explicit"\npositions = [[1, 1], [1.1, 1]]',
+        "landmarks.positions[1]",
+        "[1.1, 1]",
+    ),
+    (
+        '[landmarks]\nlayout = "explicit"\npositions = [[1, 1]]\n'
+        "[[obstacles]]\ncentre = [1.1, 1]\nsize = [0.2, 0.2]",
+        "landmarks.positions[0]",
+        "[1, 1]",
+    ),
+    (
+        '[landmarks]\nlayout = "explicit"\npositions = [[1, 1], "x"]',
+        "landmarks.positions[1]",
+        "'x'",
+    ),
     ("[landmarks]\ndistance = 1.9", "landmarks.distance", "1.9"),
     ('[landmarks]\nlayout = "random"\ndistance = 1.0', "landmarks.distance", "1.0"),
     ('[landmarks]\nlayout = "side"\nmin_separation = 0.5', "landmarks.min_separation", "0.5"),
     ('[landmarks]\nlayout = "cardinal"\ncount = 3', "landmarks.count", "3"),
     ('[landmarks]\nlayout = "random"\ncount = 0', "landmarks.count", "0"),
-    ('[landmarks]\nlayout = "random"\nmin_separation = -0.1', "landmarks.min_separation",
-     "-0.1"),
+    ('[landmarks]\nlayout = "random"\nmin_separation = -0.1', "landmarks.min_separation", "-0.1"),
     ("[landmarks]\nradius = -0.085", "landmarks.radius", "-0.085"),
     ('[landmarks]\nlayout = "random"\ncount = 1000', "landmarks.count", "1000"),
-    ("[arena]\nsize = [1.0, 1.0]\n[base]\nradius = 0.1\n[start]\nhalf_size = [0.2, 0.2]",
-     "landmarks.layout", "'side'"),
+    (
+        "[arena]\nsize = [1.0, 1.0]\n[base]\nradius = 0.1\n[start]\nhalf_size = [0.2, 0.2]",
+        "landmarks.layout",
+        "'side'",
+    ),
     ("[boxes]\ncount = -3", "boxes.count", "-3"),
     ("[boxes]\ncount = 2.5", "boxes.count", "2.5"),
     ("[boxes]\nsize = [0.2]", "boxes.size", "[0.2]"),
@@ -420,24 +475,31 @@ def test_random_landmarks_stay_out_of_the_base_inside_the_interior_and_apart(nam
 
 
 def test_random_landmarks_avoid_a_polygon_base(tmp_path):
-    spec = load_arena(write(tmp_path, """
+    spec = load_arena(
+        write(
+            tmp_path,
+            """
 [base]
 vertices = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
 [landmarks]
 layout = "random"
 count = 5
-"""))
+""",
+        )
+    )
     for seed in range(10):
         lay = build_layout(spec, n_robots=3, rng=np.random.default_rng(seed))
         assert np.all(shapely.distance(shapely.points(lay.landmarks), spec.base) >= 0.085)
 
 
 def test_many_random_landmarks_keep_their_separation():
-    spec = arena_from_dict({
-        "arena": {"size": [20.0, 20.0]},
-        "base": {"radius": 0.5},
-        "landmarks": {"layout": "random", "count": 100, "min_separation": 0.2},
-    })
+    spec = arena_from_dict(
+        {
+            "arena": {"size": [20.0, 20.0]},
+            "base": {"radius": 0.5},
+            "landmarks": {"layout": "random", "count": 100, "min_separation": 0.2},
+        }
+    )
     pts = build_layout(spec, n_robots=3, rng=np.random.default_rng(0)).landmarks
     gaps = np.hypot(*(pts[:, None] - pts[None, :]).transpose(2, 0, 1))
     assert pts.shape == (100, 2)
@@ -445,7 +507,10 @@ def test_many_random_landmarks_keep_their_separation():
 
 
 def test_random_landmarks_avoid_fixed_obstacles(tmp_path):
-    spec = load_arena(write(tmp_path, """
+    spec = load_arena(
+        write(
+            tmp_path,
+            """
 [landmarks]
 layout = "random"
 count = 6
@@ -459,7 +524,10 @@ half_size = [0.5, 0.5]
 [base]
 centre = [-1.0, 0.0]
 radius = 0.3
-""", "obstacle_room.toml"))
+""",
+            "obstacle_room.toml",
+        )
+    )
     for seed in range(10):
         lay = build_layout(spec, n_robots=3, rng=np.random.default_rng(seed))
         dist = shapely.distance(shapely.points(lay.landmarks), spec.obstacles[0])
@@ -470,7 +538,7 @@ radius = 0.3
 def test_boxes_never_overlap_walls_each_other_landmarks_or_robots(seed):
     spec = load_arena("side")
     lay = build_layout(spec, n_robots=30, n_boxes=20, rng=np.random.default_rng(seed))
-    boxes = lay.obstacles[len(spec.obstacles):]
+    boxes = lay.obstacles[len(spec.obstacles) :]
     assert lay.n_boxes == len(boxes) == 20
     interior = spec.interior.buffer(1e-9)
     discs = [Point(p).buffer(spec.landmark_radius, quad_segs=32) for p in lay.landmarks]
@@ -481,7 +549,7 @@ def test_boxes_never_overlap_walls_each_other_landmarks_or_robots(seed):
         assert not any(b.intersects(w) and b.intersection(w).area > 1e-12 for w in spec.walls)
         assert not any(b.intersects(d) for d in discs)
         assert not any(b.intersects(r) for r in robots)
-        assert not any(b.intersects(o) for o in boxes[i + 1:])
+        assert not any(b.intersects(o) for o in boxes[i + 1 :])
 
 
 def test_boxes_may_stand_in_the_start_square_as_in_the_study():
@@ -561,7 +629,10 @@ def test_forty_robots_start_apart_inside_the_start_square_and_the_interior(seed)
 
 
 def test_robots_keep_clear_of_obstacles_and_landmarks_in_the_start_area(tmp_path):
-    spec = load_arena(write(tmp_path, """
+    spec = load_arena(
+        write(
+            tmp_path,
+            """
 [landmarks]
 layout = "explicit"
 positions = [[0.3, 0.3], [1.5, 1.5]]
@@ -569,7 +640,9 @@ positions = [[0.3, 0.3], [1.5, 1.5]]
 vertices = [[-0.5, -0.5], [-0.1, -0.5], [-0.3, 0.0]]
 [start]
 half_size = [1.0, 1.0]
-"""))
+""",
+        )
+    )
     for seed in range(5):
         assert_robots_placed_validly(
             build_layout(spec, n_robots=30, n_boxes=5, rng=np.random.default_rng(seed)), 30
@@ -582,8 +655,12 @@ def test_robots_next_to_walls_stay_inside_the_interior(tmp_path):
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 40), boxes=st.integers(0, 20),
-       name=st.sampled_from(["side", "cardinal", "corners", "random"]))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 40),
+    boxes=st.integers(0, 20),
+    name=st.sampled_from(["side", "cardinal", "corners", "random"]),
+)
 def test_any_seed_gives_a_valid_layout(seed, n, boxes, name):
     lay = layout(name, seed=seed, n_robots=n, n_boxes=boxes)
     assert_robots_placed_validly(lay, n)
@@ -723,6 +800,7 @@ def test_bad_build_arguments_raise_swarm_config_error(kwargs, key, value):
 
 
 def test_numpy_integer_counts_are_accepted():
-    lay = build_layout(load_arena("side"), n_robots=np.int64(5), n_boxes=np.int32(2),
-                       rng=np.random.default_rng(0))
+    lay = build_layout(
+        load_arena("side"), n_robots=np.int64(5), n_boxes=np.int32(2), rng=np.random.default_rng(0)
+    )
     assert lay.robot_positions.shape == (5, 2) and lay.n_boxes == 2

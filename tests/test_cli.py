@@ -19,14 +19,38 @@ def test_run_prints_times_goodness_seed_and_wall_time(capsys):
 
 def test_run_writes_parquet_data_and_a_json_record_with_the_seed(tmp_path, capsys):
     out = tmp_path / "run.parquet"
-    assert main(["run", "--ticks", "100", "--seed", "5", "--robots", "8", "--quiet",
-                 "--out", str(out), "--agent-every", "50"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--ticks",
+                "100",
+                "--seed",
+                "5",
+                "--robots",
+                "8",
+                "--quiet",
+                "--out",
+                str(out),
+                "--agent-every",
+                "50",
+            ]
+        )
+        == 0
+    )
     frame = pd.read_parquet(out)
     assert len(frame) == 101 and (frame["seed"] == 5).all()
     agents = pd.read_parquet(tmp_path / "run.agents.parquet")
-    assert set(agents["state"]) <= {"resting", "exploring", "returning", "waiting",
-                                    "biased_exploration", "reconnaissance", "unexplored",
-                                    "explored"}
+    assert set(agents["state"]) <= {
+        "resting",
+        "exploring",
+        "returning",
+        "waiting",
+        "biased_exploration",
+        "reconnaissance",
+        "unexplored",
+        "explored",
+    }
     record = json.loads((tmp_path / "run.parquet.json").read_text())
     assert record["seed"] == 5 and record["config"]["robots"] == 8
     assert len(record["exploration_times"]) == 4
@@ -34,14 +58,17 @@ def test_run_writes_parquet_data_and_a_json_record_with_the_seed(tmp_path, capsy
 
 def test_run_writes_csv(tmp_path):
     out = tmp_path / "run.csv"
-    assert main(["run", "--ticks", "20", "--seed", "1", "--robots", "4", "--quiet",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["run", "--ticks", "20", "--seed", "1", "--robots", "4", "--quiet", "--out", str(out)])
+        == 0
+    )
     assert len(pd.read_csv(out)) == 21
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True,
-                          text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True, text=True
+    )
 
 
 @pytest.mark.parametrize(
@@ -88,13 +115,23 @@ def test_help_explains_every_run_flag(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     out = capsys.readouterr().out
-    for flag in ("--arena", "--robots", "--cluster-size", "--boxes", "--ticks", "--seed",
-                 "--join", "--out", "--agent-every"):
+    for flag in (
+        "--arena",
+        "--robots",
+        "--cluster-size",
+        "--boxes",
+        "--ticks",
+        "--seed",
+        "--join",
+        "--out",
+        "--agent-every",
+    ):
         assert flag in out
 
 
-def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(tmp_path,
-                                                                            monkeypatch, capsys):
+def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(
+    tmp_path, monkeypatch, capsys
+):
     monkeypatch.setenv("TMPDIR", str(tmp_path / "rescue"))
     (tmp_path / "rescue").mkdir()
     import tempfile
@@ -102,8 +139,23 @@ def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(tmp_
     monkeypatch.setattr(tempfile, "tempdir", None)
     blocked = tmp_path / "out.csv"
     blocked.mkdir()  # a folder where the file should go: writing fails
-    assert main(["run", "--ticks", "30", "--seed", "9", "--robots", "4", "--quiet",
-                 "--out", str(blocked)]) == 1
+    assert (
+        main(
+            [
+                "run",
+                "--ticks",
+                "30",
+                "--seed",
+                "9",
+                "--robots",
+                "4",
+                "--quiet",
+                "--out",
+                str(blocked),
+            ]
+        )
+        == 1
+    )
     err = capsys.readouterr().err
     assert "could not write" in err and "saved the run" in err
     saved = tmp_path / "rescue" / "swarm-abm-run-9.csv"

@@ -28,9 +28,14 @@ def test_every_walk_gets_the_same_seeds_in_a_cell():
 
 
 def test_paired_test_of_identical_walks_is_not_significant_and_holm_adjusts():
-    frame = pd.DataFrame({"cell": 0, "replicate": list(range(6)) * 3,
-                          "variant": ["a"] * 6 + ["b"] * 6 + ["c"] * 6,
-                          "goodness": [.1, .2, .3, .4, .5, .6] * 2 + [.9, .8, .95, .85, .99, .7]})
+    frame = pd.DataFrame(
+        {
+            "cell": 0,
+            "replicate": list(range(6)) * 3,
+            "variant": ["a"] * 6 + ["b"] * 6 + ["c"] * 6,
+            "goodness": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6] * 2 + [0.9, 0.8, 0.95, 0.85, 0.99, 0.7],
+        }
+    )
     tests = paired_tests(frame)
     ab = tests[(tests.walk_a == "a") & (tests.walk_b == "b")].iloc[0]
     assert ab.p_value == 1.0
@@ -38,15 +43,33 @@ def test_paired_test_of_identical_walks_is_not_significant_and_holm_adjusts():
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True,
-                          text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True, text=True
+    )
 
 
 def test_compare_runs_paired_walks_and_writes_results_tables_and_figure(tmp_path):
     out = tmp_path / "cmp"
-    res = run_cli("compare", "--walk", "levy", "ballistic", "--seeds", "3", "--ticks", "200",
-                  "--robots", "12", "--boxes", "2", "--root-seed", "5", "--jobs", "2",
-                  "--out-dir", str(out))
+    res = run_cli(
+        "compare",
+        "--walk",
+        "levy",
+        "ballistic",
+        "--seeds",
+        "3",
+        "--ticks",
+        "200",
+        "--robots",
+        "12",
+        "--boxes",
+        "2",
+        "--root-seed",
+        "5",
+        "--jobs",
+        "2",
+        "--out-dir",
+        str(out),
+    )
     assert res.returncode == 0, res.stderr
     assert "mean goodness [95% CI]" in res.stdout and "levy vs ballistic" in res.stdout
     frame = pd.read_csv(out / "results.csv")
@@ -59,13 +82,16 @@ def test_compare_runs_paired_walks_and_writes_results_tables_and_figure(tmp_path
     assert (out / "et.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize(("args", "text"), [
-    (["--walk", "levvy", "ballistic"], "did you mean 'levy'"),
-    (["--walk", "levy"], "at least two walks"),
-    (["--walk", "levy", "levy"], "twice"),
-    (["--walk", "levy", "ballistic", "--robots", "500"], "robots"),
-    (["--walk", "levy", "phototaxis"], "not a walk"),
-])
+@pytest.mark.parametrize(
+    ("args", "text"),
+    [
+        (["--walk", "levvy", "ballistic"], "did you mean 'levy'"),
+        (["--walk", "levy"], "at least two walks"),
+        (["--walk", "levy", "levy"], "twice"),
+        (["--walk", "levy", "ballistic", "--robots", "500"], "robots"),
+        (["--walk", "levy", "phototaxis"], "not a walk"),
+    ],
+)
 def test_compare_bad_input_is_a_clear_error_before_anything_runs(tmp_path, args, text):
     res = run_cli("compare", *args, "--out-dir", str(tmp_path / "x"))
     assert res.returncode == 2 and text in res.stderr and "Traceback" not in res.stderr

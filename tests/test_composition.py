@@ -34,9 +34,11 @@ def test_a_model_built_with_a_walk_uses_it_with_fresh_instances():
 
 def test_controller_file_sets_schemas_and_parameters(tmp_path):
     f = tmp_path / "ctl.toml"
-    f.write_text('[states.exploring]\nbehaviours = [{ name = "brownian", params = '
-                 '{ step_scale = 0.5 } }, { name = "tangential_avoidance", weight = 0.2 }]\n'
-                 "[parameters]\ncluster_size = 4\njoin_distance = [0.25, 0.3]\n")
+    f.write_text(
+        '[states.exploring]\nbehaviours = [{ name = "brownian", params = '
+        '{ step_scale = 0.5 } }, { name = "tangential_avoidance", weight = 0.2 }]\n'
+        "[parameters]\ncluster_size = 4\njoin_distance = [0.25, 0.3]\n"
+    )
     m = SwarmModel(robots=4, boxes=0, ticks=3, controller=str(f), rng=0)
     assert m.params.cluster_size == 4 and m.params.join_distance == (0.25, 0.3)
     names = [b.name for b, _ in m.machine.schemas[m.machine.code["exploring"]].behaviours]
@@ -48,12 +50,14 @@ def test_controller_file_sets_schemas_and_parameters(tmp_path):
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        ('[states.flying]\nbehaviours = []', "states.flying: unknown state"),
+        ("[states.flying]\nbehaviours = []", "states.flying: unknown state"),
         ('[states.exploring]\nbehaviours = [{ name = "levvy" }]', "did you mean 'levy'"),
-        ('[states.exploring]\nbehaviours = [{ name = "levy", params = { alpha = 9 } }]',
-         "states.exploring.behaviours[0]"),
+        (
+            '[states.exploring]\nbehaviours = [{ name = "levy", params = { alpha = 9 } }]',
+            "states.exploring.behaviours[0]",
+        ),
         ('[states.exploring]\ngain = "fast"', "states.exploring.gain: expected a number"),
-        ('[states.exploring]\nspeed = 1', "states.exploring.speed: unknown key"),
+        ("[states.exploring]\nspeed = 1", "states.exploring.speed: unknown key"),
         ("[parameters]\ncluster_size = 0", "parameters.cluster_size"),
         ("[parameters]\nclustersize = 3", "parameters.clustersize: unknown key"),
         ("[states.exploring\n", "not valid TOML"),

@@ -48,10 +48,15 @@ class BadDefault(Behaviour):
         return np.zeros((view.size, 2))
 
 
-@pytest.mark.parametrize(("cls", "text"), [(GlobalRandom, "global random state"),
-                                           (WrongShape, "shape"),
-                                           (Forgetful, "reset"),
-                                           (BadDefault, "default of parameter 'x'")])
+@pytest.mark.parametrize(
+    ("cls", "text"),
+    [
+        (GlobalRandom, "global random state"),
+        (WrongShape, "shape"),
+        (Forgetful, "reset"),
+        (BadDefault, "default of parameter 'x'"),
+    ],
+)
 def test_the_checker_catches_contract_breaches(cls, text):
     with pytest.raises(ConformanceError, match=text):
         check_behaviour(cls)

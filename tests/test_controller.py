@@ -35,8 +35,15 @@ def test_leave_probability_formula_and_more_neighbours_make_leaving_less_likely(
 
 @pytest.mark.parametrize(
     ("key", "value"),
-    [("cluster_size", 0), ("join", "sometimes"), ("p_return", 1.5), ("patience", -1.0),
-     ("join_distance", (0.3, 0.2)), ("p_return_rule", "never"), ("biased_ticks", -1)],
+    [
+        ("cluster_size", 0),
+        ("join", "sometimes"),
+        ("p_return", 1.5),
+        ("patience", -1.0),
+        ("join_distance", (0.3, 0.2)),
+        ("p_return_rule", "never"),
+        ("biased_ticks", -1),
+    ],
 )
 def test_bad_controller_parameters_name_the_key_and_value(key, value):
     with pytest.raises(SwarmConfigError) as err:
@@ -62,35 +69,49 @@ def test_resting_robots_stay_when_f_is_tiny(scene):
 
 
 def test_explorer_near_a_landmark_starts_waiting_with_join_always(scene):
-    m = scene([(0.0, 1.25, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
-              controller=ControllerParams(join="always"))
+    m = scene(
+        [(0.0, 1.25, -math.pi / 2, "exploring")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(join="always"),
+    )
     m.step()
     assert states(m) == ["waiting"]
 
 
 def test_explorer_beyond_its_join_distance_keeps_exploring(scene):
-    m = scene([(0.0, 1.1, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
-              controller=ControllerParams(join="always", p_return=0.0))
+    m = scene(
+        [(0.0, 1.1, -math.pi / 2, "exploring")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(join="always", p_return=0.0),
+    )
     m.step()
     assert states(m) == ["exploring"]
 
 
 def test_the_studys_join_rule_is_the_default_and_joins_at_once(scene):
     assert ControllerParams().join == "always"
-    m = scene([(0.0, 1.25, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
-              controller=ControllerParams(p_return=0.0))
+    m = scene(
+        [(0.0, 1.25, -math.pi / 2, "exploring")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(p_return=0.0),
+    )
     m.step()
     assert states(m) == ["waiting"]
 
 
 def test_the_join_formula_is_a_small_probability_at_first(scene):
-    m = scene([(0.0, 1.25, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
-              controller=ControllerParams(p_return=0.0, join="formula"))
+    m = scene(
+        [(0.0, 1.25, -math.pi / 2, "exploring")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(p_return=0.0, join="formula"),
+    )
     m.step()  # P2 = f(0) tanh(1/5)/50 ~ 5e-5
     assert states(m) == ["exploring"]
-    m2 = scene([(0.0, 1.31, -math.pi / 2, "exploring")], landmarks=[(0.0, 1.5)],
-               controller=ControllerParams(p_return=0.0, lam=0.2, kappa=1e-3,
-                                           join="formula"))
+    m2 = scene(
+        [(0.0, 1.31, -math.pi / 2, "exploring")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(p_return=0.0, lam=0.2, kappa=1e-3, join="formula"),
+    )
     m2.t_in_state[:] = 10_000  # P2 = 2 tanh(5)/(2e-4): certain
     m2.step()
     assert states(m2) == ["waiting"]
@@ -157,8 +178,11 @@ def test_reconnaissance_lasts_t1_ticks_then_returns(scene):
 
 
 def test_biased_exploration_lasts_t2_ticks_and_ignores_landmarks(scene):
-    m = scene([(0.0, 1.25, 0.0, "biased_exploration")], landmarks=[(0.0, 1.5)],
-              controller=ControllerParams(join="always", p_return=0.0))
+    m = scene(
+        [(0.0, 1.25, 0.0, "biased_exploration")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(join="always", p_return=0.0),
+    )
     for _ in range(100):
         m.step()
         assert states(m) == ["biased_exploration"]
@@ -179,9 +203,13 @@ def test_every_state_machine_edge_is_covered_by_a_test():
     g = study_controller(ControllerParams(), load_composition().build())
     edges = {(u, v) for u, v in g.edges}
     assert edges == {
-        ("resting", "exploring"), ("exploring", "waiting"), ("exploring", "returning"),
-        ("waiting", "reconnaissance"), ("waiting", "biased_exploration"),
-        ("reconnaissance", "returning"), ("biased_exploration", "exploring"),
+        ("resting", "exploring"),
+        ("exploring", "waiting"),
+        ("exploring", "returning"),
+        ("waiting", "reconnaissance"),
+        ("waiting", "biased_exploration"),
+        ("reconnaissance", "returning"),
+        ("biased_exploration", "exploring"),
         ("returning", "resting"),
     }
 
@@ -206,12 +234,15 @@ def test_a_landmark_is_explored_once_and_keeps_its_first_time(scene):
     for _ in range(5):
         m.step()
     assert m.landmark_time.tolist() == [1]
-    assert m.sensors.broadcast[m.n_robots:, 0].tolist() == [0]  # no more landmark signal
+    assert m.sensors.broadcast[m.n_robots :, 0].tolist() == [0]  # no more landmark signal
 
 
 def test_explored_landmark_no_longer_attracts_explorers(scene):
-    m = scene([(0.0, 1.25, 0.0, "reconnaissance"), (0.3, 1.3, 0.0, "exploring")],
-              landmarks=[(0.0, 1.5)], controller=ControllerParams(join="always", p_return=0.0))
+    m = scene(
+        [(0.0, 1.25, 0.0, "reconnaissance"), (0.3, 1.3, 0.0, "exploring")],
+        landmarks=[(0.0, 1.5)],
+        controller=ControllerParams(join="always", p_return=0.0),
+    )
     m.step()  # landmark explored at tick 1; its signal was still heard at tick 1
     m.place(m.positions.copy(), states=["returning", "exploring"])
     m.step()
@@ -220,8 +251,10 @@ def test_explored_landmark_no_longer_attracts_explorers(scene):
 
 
 def test_join_distance_is_drawn_per_robot_from_the_interval_under_the_formula(scene):
-    m = scene([(x, -0.3, 0.0, "resting") for x in (-0.4, -0.2, 0.0, 0.2, 0.4)],
-              controller=ControllerParams(join="formula"))
+    m = scene(
+        [(x, -0.3, 0.0, "resting") for x in (-0.4, -0.2, 0.0, 0.2, 0.4)],
+        controller=ControllerParams(join="formula"),
+    )
     assert np.all((m.join_distance >= 0.20) & (m.join_distance <= 0.30))
     assert len(set(m.join_distance)) == 5
     always = scene([(0.0, 0.0, 0.0, "resting")], controller=ControllerParams(join="always"))
@@ -233,8 +266,9 @@ def test_the_study_machine_describes_its_transitions_in_spec_order():
     from swarm_abm.controller import study_controller
     from swarm_abm.statemachine import StateMachine
 
-    machine = StateMachine(study_controller(ControllerParams(), load_composition().build()),
-                           initial="resting")
+    machine = StateMachine(
+        study_controller(ControllerParams(), load_composition().build()), initial="resting"
+    )
     assert machine.describe().splitlines() == [
         "resting -> exploring: P1 = f(t)",
         "exploring -> waiting: near landmark",

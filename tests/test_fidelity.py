@@ -66,8 +66,9 @@ def test_one_behaviour_keeps_its_angle_several_add_as_vectors():
     # (0, -0.1) + (0.1, 0) = (0.1, -0.1): length 0.1 sqrt 2 at -45 degrees
     np.testing.assert_allclose(summed, [[0.1 * math.sqrt(2), -math.pi / 4]], atol=1e-12)
     # a negative weight reverses the vector, it does not drive backwards
-    np.testing.assert_allclose(resultant([(polar(0.1, np.array([0.0])), -1.0)], 1),
-                               [[0.1, math.pi]])
+    np.testing.assert_allclose(
+        resultant([(polar(0.1, np.array([0.0])), -1.0)], 1), [[0.1, math.pi]]
+    )
 
 
 def test_motor_schema_of_the_study_returns_home_with_the_summed_vectors(scene):
@@ -109,8 +110,11 @@ def test_with_cluster_size_one_a_landmark_is_explored_three_ticks_after_a_robot_
 def test_a_robot_that_starts_waiting_is_counted_by_its_neighbour_on_the_next_tick(scene):
     params = ControllerParams(cluster_size=2)
     # robot 0 waits; robot 1 explores towards a landmark and joins the cluster
-    model = scene([(0.0, 0.3, 0.0, "waiting"), (0.0, 0.0, 0.0, "exploring")],
-                  landmarks=[(0.40, 0.0)], controller=params)
+    model = scene(
+        [(0.0, 0.3, 0.0, "waiting"), (0.0, 0.0, 0.0, "exploring")],
+        landmarks=[(0.40, 0.0)],
+        controller=params,
+    )
     code = model.machine.code
     while model.state[1] == code["exploring"]:
         model.step()

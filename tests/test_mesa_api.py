@@ -84,8 +84,18 @@ def test_adding_an_agent_is_caught_instead_of_moving_a_stale_array():
 
 
 def test_the_package_root_exports_the_public_api():
-    for name in ("SwarmModel", "Behaviour", "Param", "polar", "register", "goodness",
-                 "worst_case", "SwarmConfigError", "UnknownNameError", "LayoutError"):
+    for name in (
+        "SwarmModel",
+        "Behaviour",
+        "Param",
+        "polar",
+        "register",
+        "goodness",
+        "worst_case",
+        "SwarmConfigError",
+        "UnknownNameError",
+        "LayoutError",
+    ):
         assert getattr(swarm_abm, name) is not None
     assert swarm_abm.goodness([500, 1500, 2000, 2300], 3000) == pytest.approx(0.475)
     with pytest.raises(AttributeError):

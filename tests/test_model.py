@@ -24,13 +24,15 @@ print(json.dumps({"t": m.exploration_times.tolist(), "xy": m.positions.round(12)
 
 
 def fingerprint(m):
-    return {"t": m.exploration_times.tolist(), "xy": m.positions.round(12).tolist(),
-            "h": m.heading.round(12).tolist()}
+    return {
+        "t": m.exploration_times.tolist(),
+        "xy": m.positions.round(12).tolist(),
+        "h": m.heading.round(12).tolist(),
+    }
 
 
 def run(seed, **kw):
-    m = SwarmModel(robots=30, cluster_size=1, boxes=10, ticks=600, join="always",
-                   rng=seed, **kw)
+    m = SwarmModel(robots=30, cluster_size=1, boxes=10, ticks=600, join="always", rng=seed, **kw)
     m.run()
     return m
 
@@ -39,12 +41,14 @@ def test_same_seed_gives_identical_runs_in_this_process():
     a, b = run(1234), run(1234)
     assert fingerprint(a) == fingerprint(b)
     assert a.datacollector.get_model_vars_dataframe().equals(
-        b.datacollector.get_model_vars_dataframe())
+        b.datacollector.get_model_vars_dataframe()
+    )
 
 
 def test_same_seed_gives_identical_runs_in_another_process():
-    out = subprocess.run([sys.executable, "-c", SNIPPET], capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", SNIPPET], capture_output=True, text=True, check=True
+    )
     assert json.loads(out.stdout) == fingerprint(run(1234))
 
 
@@ -124,10 +128,17 @@ def test_reporters_are_picklable():
     pickle.dumps(m.datacollector.agent_reporters)
 
 
-@pytest.mark.parametrize(("kw", "key"), [({"robots": 0}, "robots"), ({"robots": -3}, "robots"),
-                                          ({"ticks": 0}, "ticks"), ({"boxes": -1}, "boxes"),
-                                          ({"cluster_size": 0}, "cluster_size"),
-                                          ({"join": "maybe"}, "join")])
+@pytest.mark.parametrize(
+    ("kw", "key"),
+    [
+        ({"robots": 0}, "robots"),
+        ({"robots": -3}, "robots"),
+        ({"ticks": 0}, "ticks"),
+        ({"boxes": -1}, "boxes"),
+        ({"cluster_size": 0}, "cluster_size"),
+        ({"join": "maybe"}, "join"),
+    ],
+)
 def test_bad_model_parameters_raise_a_clear_error(kw, key):
     with pytest.raises(SwarmConfigError) as err:
         SwarmModel(**kw)

@@ -51,8 +51,10 @@ def run_notebook(path, cwd, monkeypatch):
                 try:
                     exec(code, namespace)
                 except Exception as err:  # noqa: BLE001 - report which cell failed
-                    pytest.fail(f"{name}: cell {number} raised {type(err).__name__}: {err}\n"
-                                f"{traceback.format_exc()}")
+                    pytest.fail(
+                        f"{name}: cell {number} raised {type(err).__name__}: {err}\n"
+                        f"{traceback.format_exc()}"
+                    )
     finally:
         plt.close("all")
     return namespace
@@ -76,7 +78,7 @@ def test_plugin_notebook_runs_top_to_bottom_and_leaves_the_registry_as_it_was(
         ns = run_notebook(NOTEBOOKS / "plugin_authoring.ipynb", tmp_path, monkeypatch)
     finally:
         # whatever the notebook registered, even if a cell failed before it cleaned up
-        for name in ({*REGISTRY.names(), "notebook_spiral", "notebook_weave"} - before):
+        for name in {*REGISTRY.names(), "notebook_spiral", "notebook_weave"} - before:
             REGISTRY.unregister(name)
     assert set(REGISTRY.names()) == before
     assert ns["NotebookSpiral"].name == "notebook_spiral"  # "spiral" is the example plugin's

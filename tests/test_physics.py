@@ -30,8 +30,9 @@ def assert_no_overlap(m: SwarmModel) -> None:
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31 - 1), robots=st.integers(2, 40),
-       boxes=st.sampled_from([0, 10, 20]))
+@given(
+    seed=st.integers(0, 2**31 - 1), robots=st.integers(2, 40), boxes=st.sampled_from([0, 10, 20])
+)
 def test_no_interpenetration_and_nobody_outside_the_walls_over_long_random_runs(
     seed, robots, boxes
 ):

@@ -14,8 +14,16 @@ from swarm_abm.behaviour import Behaviour, Param, polar
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.registry import PluginWarning, Registry
 
-BUILTINS = {"ballistic", "brownian", "levy", "correlated", "levy_correlated",
-            "tangential_avoidance", "wall_field", "phototaxis"}
+BUILTINS = {
+    "ballistic",
+    "brownian",
+    "levy",
+    "correlated",
+    "levy_correlated",
+    "tangential_avoidance",
+    "wall_field",
+    "phototaxis",
+}
 
 
 def ep(name, value):
@@ -23,8 +31,11 @@ def ep(name, value):
 
 
 def test_builtins_are_registered_through_our_own_entry_points():
-    ours = {e.name: e.value for e in md.entry_points(group=registry.GROUP)
-            if e.value.startswith("swarm_abm.behaviours.")}
+    ours = {
+        e.name: e.value
+        for e in md.entry_points(group=registry.GROUP)
+        if e.value.startswith("swarm_abm.behaviours.")
+    }
     assert BUILTINS <= set(ours)
     for name in BUILTINS:
         spec = registry.get(name)
@@ -39,11 +50,13 @@ def test_unknown_name_answers_with_the_close_matches():
 
 
 def test_a_plugin_that_fails_to_import_is_a_warning_and_the_others_keep_working():
-    reg = Registry(entry_points=lambda: [
-        ep("ballistic", "swarm_abm.behaviours.ballistic:Ballistic"),
-        ep("broken", "no_such_module_xyz:Walk"),
-        ep("notaclass", "math:pi"),
-    ])
+    reg = Registry(
+        entry_points=lambda: [
+            ep("ballistic", "swarm_abm.behaviours.ballistic:Ballistic"),
+            ep("broken", "no_such_module_xyz:Walk"),
+            ep("notaclass", "math:pi"),
+        ]
+    )
     with pytest.warns(PluginWarning) as record:
         names = reg.names()
     assert names == ["ballistic"]
@@ -72,18 +85,21 @@ def test_discovery_is_lazy_and_happens_once_until_refreshed():
 
 
 def test_two_packages_claiming_one_name_is_an_error_naming_both():
-    reg = Registry(entry_points=lambda: [
-        ep("walk", "swarm_abm.behaviours.ballistic:Ballistic"),
-        ep("walk", "swarm_abm.behaviours.walks:LevyWalk"),
-    ])
+    reg = Registry(
+        entry_points=lambda: [
+            ep("walk", "swarm_abm.behaviours.ballistic:Ballistic"),
+            ep("walk", "swarm_abm.behaviours.walks:LevyWalk"),
+        ]
+    )
     with pytest.raises(SwarmConfigError, match="several packages"):
         reg.get("walk")
     assert "walk" not in [s.name for s in reg.available()]
 
 
 def test_decorator_registers_a_class_and_a_duplicate_name_is_an_error():
-    reg = Registry(entry_points=lambda: [ep("ballistic",
-                                            "swarm_abm.behaviours.ballistic:Ballistic")])
+    reg = Registry(
+        entry_points=lambda: [ep("ballistic", "swarm_abm.behaviours.ballistic:Ballistic")]
+    )
 
     @reg.register
     class Circle(Behaviour):
@@ -107,6 +123,7 @@ def test_decorator_registers_a_class_and_a_duplicate_name_is_an_error():
 def test_re_running_a_notebook_cell_may_register_the_same_definition_again():
     reg = Registry(entry_points=list)
     for _ in range(2):
+
         class Again(Behaviour):
             name = "again"
 
@@ -131,9 +148,14 @@ def test_a_per_robot_function_becomes_a_behaviour():
     check_behaviour(wiggle)
 
 
-@pytest.mark.parametrize(("params", "text"), [({"alpha": 2.5}, "(0, 2]"),
-                                               ({"alpha": "x"}, "must be a number"),
-                                               ({"beta": 1.0}, "no parameter 'beta'")])
+@pytest.mark.parametrize(
+    ("params", "text"),
+    [
+        ({"alpha": 2.5}, "(0, 2]"),
+        ({"alpha": "x"}, "must be a number"),
+        ({"beta": 1.0}, "no parameter 'beta'"),
+    ],
+)
 def test_bad_parameters_name_the_behaviour_and_the_allowed_values(params, text):
     with pytest.raises(SwarmConfigError) as err:
         registry.make("levy", **params)
@@ -146,8 +168,12 @@ def test_the_example_plugin_package_is_discovered_when_installed():
         if os.environ.get("CI"):
             pytest.fail("tests/plugin_example is not installed: the test command must install it")
         pytest.skip("install tests/plugin_example to run this test (the README command does)")
-    out = subprocess.run([sys.executable, "-m", "swarm_abm.cli", "plugins"], capture_output=True,
-                         text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "swarm_abm.cli", "plugins"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert "spiral  [walk]  from swarm-abm-example-plugin 0.1.0" in out
     assert "zigzag  [walk]  from swarm-abm-example-plugin 0.1.0" in out
     with warnings.catch_warnings():

@@ -80,8 +80,10 @@ def test_light_reading_never_exceeds_about_0_42_under_the_light(scene):
 
 
 def test_light_out_of_range_reads_zero(scene):
-    m = scene([(1.0, 0.0, math.pi - RAY0, "resting")],
-              lights=[{"position": [0.0, 0.0], "height": 0.5, "intensity": 0.3}])
+    m = scene(
+        [(1.0, 0.0, math.pi - RAY0, "resting")],
+        lights=[{"position": [0.0, 0.0], "height": 0.5, "intensity": 0.3}],
+    )
     assert np.all(read_light(m) == 0.0)
 
 
@@ -128,8 +130,11 @@ def test_ground_in_base_needs_all_four_points_on_black(scene):
 def test_rab_is_received_one_tick_after_it_is_sent(scene):
     # A explores next to a landmark (joins at tick 1); B waits for one neighbour (N = 2)
     ctl = ControllerParams(cluster_size=2, join="always", p_return=0.0, kappa=1e9)
-    m = scene([(0.0, 1.25, 0.0, "exploring"), (0.3, 1.1, 0.0, "waiting")],
-              landmarks=[(0.0, 1.5)], controller=ctl)
+    m = scene(
+        [(0.0, 1.25, 0.0, "exploring"), (0.3, 1.1, 0.0, "waiting")],
+        landmarks=[(0.0, 1.5)],
+        controller=ctl,
+    )
     m.step()
     names = [m.machine.names[s] for s in m.state]
     assert names == ["waiting", "waiting"]  # B did not hear A's signal sent this tick
@@ -152,8 +157,9 @@ def test_rab_is_blocked_by_a_box_between_the_centres(scene):
 
 
 def test_rab_is_blocked_by_a_robot_or_a_landmark_in_between(scene):
-    m = scene([(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting"),
-               (0.0, 0.0, 0.0, "resting")])
+    m = scene(
+        [(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting"), (0.0, 0.0, 0.0, "resting")]
+    )
     assert neighbour_count(m) == 0
     m = scene([(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting")], landmarks=[(0.0, 0.0)])
     assert neighbour_count(m) == 0
@@ -173,14 +179,19 @@ def test_rab_does_not_reach_beyond_three_metres(scene):
 
 
 def test_rab_summaries_agree_with_the_full_link_list(scene):
-    robots = [(-0.3, 0.0, 0.0, "exploring"), (0.3, 0.0, 0.0, "waiting"),
-              (0.0, 0.45, 0.0, "waiting"), (0.0, -0.2, 0.0, "reconnaissance"),
-              (0.6, 0.5, 0.0, "exploring")]
+    robots = [
+        (-0.3, 0.0, 0.0, "exploring"),
+        (0.3, 0.0, 0.0, "waiting"),
+        (0.0, 0.45, 0.0, "waiting"),
+        (0.0, -0.2, 0.0, "reconnaissance"),
+        (0.6, 0.5, 0.0, "exploring"),
+    ]
     m = scene(robots)
     m.sensors.begin_tick()
     idx = np.arange(5)
     for rng in (0.3, 0.65, None):
         links = m.sensors.rab(idx, NEIGHBOUR_SIGNAL, rng)
         assert m.sensors.rab_count(idx, NEIGHBOUR_SIGNAL, rng).tolist() == links.count().tolist()
-        np.testing.assert_allclose(m.sensors.rab_nearest(idx, NEIGHBOUR_SIGNAL, rng),
-                                   links.nearest_range())
+        np.testing.assert_allclose(
+            m.sensors.rab_nearest(idx, NEIGHBOUR_SIGNAL, rng), links.nearest_range()
+        )

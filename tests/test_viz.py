@@ -253,8 +253,9 @@ def test_flags_not_given_keep_the_apps_defaults(monkeypatch):
 
     from swarm_abm.app import CONTROLS_ENV, DEFAULTS, initial_controls
 
-    monkeypatch.setenv(CONTROLS_ENV, json.dumps({"robots": 12, "cluster_size": None,
-                                                 "boxes": None, "join": None}))
+    monkeypatch.setenv(
+        CONTROLS_ENV, json.dumps({"robots": 12, "cluster_size": None, "boxes": None, "join": None})
+    )
     controls = initial_controls()
     assert controls["robots"] == 12
     assert [controls[k] for k in ("cluster_size", "boxes", "join")] == [3, 10, "always"]

@@ -44,7 +44,11 @@ def zigzag(robot, rng, memory, period, speed):
 
 
 Zigzag = function_behaviour(
-    zigzag, name="zigzag", kind="walk",
-    params={"period": Param(30, 1, None, "ticks per leg"),
-            "speed": Param(0.10, 0.0, 0.15, "forward speed, m/s", low_open=True)},
+    zigzag,
+    name="zigzag",
+    kind="walk",
+    params={
+        "period": Param(30, 1, None, "ticks per leg"),
+        "speed": Param(0.10, 0.0, 0.15, "forward speed, m/s", low_open=True),
+    },
 )
