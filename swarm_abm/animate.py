@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swarm_abm.drawing import arena_figure
+from swarm_abm.drawing import arena_figure, check_output_path
 from swarm_abm.errors import SwarmConfigError
 
 FORMATS = (".gif", ".mp4")
@@ -31,14 +31,7 @@ VIDEO_HINT = 'pip install "swarm-abm[video]" (installs imageio-ffmpeg, which shi
 
 def check_out(out: Path) -> None:
     """Raise a :class:`SwarmConfigError` if ``out`` cannot take an animation."""
-    suffix = out.suffix.lower()
-    if suffix not in FORMATS:
-        raise SwarmConfigError("unsupported animation format", key="--out", value=str(out),
-                               allowed="a file name ending in .gif or .mp4")  # fmt: skip
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise SwarmConfigError("the output folder does not exist", key="--out",
-                               value=str(parent), allowed="an existing folder")  # fmt: skip
+    suffix = check_output_path(out, FORMATS, "animation")
     if suffix == ".mp4":
         _ffmpeg_writer()  # fails early, before any simulation, when the extra is missing
     existed = out.exists()

@@ -20,8 +20,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyArrowPatch
 
-from swarm_abm.drawing import OUTLINE, led_colour, state_label
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.drawing import OUTLINE, check_output_path, led_colour, state_label
 
 FORMATS = (".png", ".svg")
 NODE_RADIUS = 0.72
@@ -39,13 +38,7 @@ STUDY_LAYOUT = {
 
 def check_out(out: Path) -> None:
     """Raise a :class:`SwarmConfigError` if ``out`` cannot take a diagram."""
-    if out.suffix.lower() not in FORMATS:
-        raise SwarmConfigError("unsupported diagram format", key="--out", value=str(out),
-                               allowed="a file name ending in .png or .svg")  # fmt: skip
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise SwarmConfigError("the output folder does not exist", key="--out",
-                               value=str(parent), allowed="an existing folder")  # fmt: skip
+    check_output_path(out, FORMATS, "diagram")
 
 
 def layout(graph: nx.DiGraph) -> dict[str, np.ndarray]:

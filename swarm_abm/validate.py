@@ -97,6 +97,17 @@ def _time_columns(columns: Sequence[str]) -> tuple[str, ...]:
     return tuple(sorted(times, key=lambda c: int(c[1:])))
 
 
+def _read_csv(path: str | Path, flag: str, allowed: str) -> pd.DataFrame:
+    """A CSV file as a frame; a missing or unreadable file is one clear error."""
+    try:
+        return pd.read_csv(path)
+    except FileNotFoundError:
+        raise InvalidFileError("no such file", key=flag, value=str(path),
+                               allowed=allowed) from None  # fmt: skip
+    except (OSError, ValueError, pd.errors.ParserError) as err:
+        raise InvalidFileError(f"cannot read it as CSV ({err})", source=str(path)) from None
+
+
 def read_reference(path: str | Path) -> Reference:
     """Read a reference CSV; every problem names the file, the column and the row.
 
@@ -107,13 +118,7 @@ def read_reference(path: str | Path) -> Reference:
 
     """
     source = str(path)
-    try:
-        frame = pd.read_csv(path)
-    except FileNotFoundError:
-        raise SwarmConfigError("no such file", key="--reference", value=source,
-                               allowed="a reference CSV file") from None  # fmt: skip
-    except (OSError, ValueError, pd.errors.ParserError) as err:
-        raise InvalidFileError(f"cannot read it as CSV ({err})", source=source) from None
+    frame = _read_csv(path, "--reference", "a reference CSV file")
     times = _time_columns(frame.columns)
     needed = [*CONFIG_COLUMNS, "seed"]
     missing = [c for c in needed if c not in frame.columns]
@@ -265,13 +270,7 @@ def compare_states(states: pd.DataFrame, model: pd.DataFrame,
 def read_states(path: str | Path) -> pd.DataFrame:
     """Read a states CSV (configuration columns, ``frac_<state>``, transition counts)."""
     source = str(path)
-    try:
-        frame = pd.read_csv(path)
-    except FileNotFoundError:
-        raise SwarmConfigError("no such file", key="--states", value=source,
-                               allowed="a states CSV file") from None  # fmt: skip
-    except (OSError, ValueError, pd.errors.ParserError) as err:
-        raise InvalidFileError(f"cannot read it as CSV ({err})", source=source) from None
+    frame = _read_csv(path, "--states", "a states CSV file")
     needed = ["robots", "cluster_size", "obstacles"]
     missing = [c for c in needed if c not in frame.columns]
     known = [c for c in frame.columns if c.startswith("frac_") or c in TRANSITIONS]
