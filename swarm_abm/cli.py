@@ -529,9 +529,27 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Seconds between progress lines when stderr is not a terminal (a log file, CI).
+PROGRESS_EVERY = 5.0
+
+
 def _progress(total: int, quiet: bool):
-    if quiet or not sys.stderr.isatty():
+    """A tqdm bar on a terminal; elsewhere a short line every few seconds (nothing looks hung)."""
+    if quiet:
         return None, None
+    if not sys.stderr.isatty():
+        import time
+
+        last = [time.monotonic()]
+
+        def report(tick: int) -> None:
+            now = time.monotonic()
+            if now - last[0] >= PROGRESS_EVERY and tick < total:
+                last[0] = now
+                print(f"swarm-abm: tick {tick} of {total} ({100 * tick / total:.0f} %)",
+                      file=sys.stderr, flush=True)  # fmt: skip
+
+        return None, report
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit="tick", desc="simulating", leave=False, file=sys.stderr)

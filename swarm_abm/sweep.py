@@ -17,6 +17,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -24,6 +25,9 @@ import numpy as np
 
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.runner import RunConfig, RunRecord, run_one
+
+#: Seconds between progress lines when stderr is not a terminal.
+PROGRESS_EVERY = 5.0
 
 
 def paired_seeds(root: int, cells: int, replicates: int) -> np.ndarray:
@@ -123,7 +127,12 @@ def run_jobs(
             done[position] = record
         if bar is not None:
             bar.update(1)
+        elif progress and time.monotonic() - last[0] >= PROGRESS_EVERY:
+            last[0] = time.monotonic()
+            finished = len(done) + len(failed)
+            print(f"swarm-abm: {finished} of {len(jobs)} runs done", file=sys.stderr, flush=True)
 
+    last = [time.monotonic()]
     try:
         if processes == 1 or len(jobs) == 1:
             for outcome in map(_run, items):

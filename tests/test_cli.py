@@ -161,3 +161,20 @@ def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(
     saved = tmp_path / "rescue" / "swarm-abm-run-9.csv"
     assert len(pd.read_csv(saved)) == 31
     assert json.loads((tmp_path / "rescue" / "swarm-abm-run-9.csv.json").read_text())["seed"] == 9
+
+
+def test_a_long_run_shows_progress_lines_when_stderr_is_not_a_terminal(monkeypatch, capsys):
+    from swarm_abm import cli
+
+    monkeypatch.setattr(cli, "PROGRESS_EVERY", 0.0)
+    assert cli.main(["run", "--robots", "3", "--ticks", "40", "--seed", "1"]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("swarm-abm: tick")]
+    assert lines and lines[0].startswith("swarm-abm: tick 1 of 40")
+    assert main_quiet_prints_nothing(capsys)
+
+
+def main_quiet_prints_nothing(capsys):
+    from swarm_abm import cli
+
+    cli.main(["run", "--robots", "3", "--ticks", "20", "--seed", "1", "--quiet"])
+    return "swarm-abm: tick" not in capsys.readouterr().err
