@@ -21,6 +21,7 @@ randomness from ``view.rng`` (the model's generator) and nowhere else.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -132,7 +133,9 @@ class Param:
         )
 
     def check(self, value: float) -> bool:
-        """Whether ``value`` is allowed."""
+        """Whether ``value`` is allowed (never NaN or infinite)."""
+        if not math.isfinite(value):
+            return False
         if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
             return False
         return not (

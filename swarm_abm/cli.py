@@ -31,6 +31,14 @@ and saved with every output, so any run can be repeated exactly.
 """
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """Argument errors as one line (``swarm-abm: error: ...``) and exit 2, no usage block."""
+
+    def error(self, message: str):
+        """Print the problem and where to read more, then exit with status 2."""
+        self.exit(2, f"swarm-abm: error: {message} (see '{self.prog} --help')\n")
+
+
 def _whole_at_least(minimum: int):
     """An argparse type: a whole number >= ``minimum``."""
 
@@ -240,13 +248,13 @@ def _add_picture_parsers(sub) -> None:
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="swarm-abm",
         description="Agent-based simulator of foot-bot swarms that explore landmarks by "
                     "probabilistic clustering and return home by phototaxis.",
     )  # fmt: skip
     parser.add_argument("--version", action="version", version=f"swarm-abm {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
 
     run = sub.add_parser("run", help="run one simulation and print its results",
                          description="Run one simulation; print the landmarks' exploration "
@@ -994,6 +1002,12 @@ COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``swarm-abm`` command."""
+    import warnings
+
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        print(f"swarm-abm: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = one_line
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

@@ -9,7 +9,8 @@ A controller file is TOML::
     [parameters]                       # optional: numbers of the state machine
     cluster_size = 3                   # (swarm_abm.controller.ControllerParams)
 
-States not listed stand still. The built-in file ``study.toml`` (in
+Each moving state (exploring, biased_exploration, returning) needs at least one
+behaviour, and the states that stand still take none. The built-in file ``study.toml`` (in
 ``swarm_abm.behaviours``) is the study's composition and the default.
 :meth:`Composition.with_walk` swaps the exploration walk (the behaviours of
 kind "walk" in the exploring and biased-exploration states), which is what
@@ -22,6 +23,7 @@ behaviour instances for one model (behaviours keep per-robot memory).
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,11 +33,13 @@ from typing import Any
 
 from swarm_abm import registry
 from swarm_abm.behaviour import MotorSchema
-from swarm_abm.controller import BIASED, EXPLORING, STATES, ControllerParams
+from swarm_abm.controller import BIASED, EXPLORING, RETURNING, STATES, ControllerParams
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
 
 BUILTIN = "study"
 WALK_STATES = (EXPLORING, BIASED)
+#: The states whose robots move (the others stand still: their motor schema is unused).
+MOVING_STATES = (EXPLORING, BIASED, RETURNING)
 
 
 @dataclass(frozen=True)
@@ -119,8 +123,8 @@ def _fail(source: str, key: str, problem: str, value: Any = None, allowed: str |
 
 
 def _number(source: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        _fail(source, key, "expected a number", value)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        _fail(source, key, "expected a finite number", value)
     return float(value)
 
 
@@ -172,6 +176,10 @@ def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") ->
             except SwarmConfigError as err:
                 _fail(source, ukey, err.problem, err.value, err.allowed)
             parsed.append(item)
+        if parsed and state not in MOVING_STATES:
+            _fail(source, f"{key}.behaviours", f"robots in {state!r} stand still, so its "
+                  "behaviours would never run", allowed="behaviours for "
+                  + ", ".join(MOVING_STATES))  # fmt: skip
         schemas[state] = StateSchema(tuple(parsed), gain)
     parameters = data.get("parameters", {})
     if not isinstance(parameters, Mapping):
@@ -183,6 +191,11 @@ def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") ->
         ControllerParams(**params)
     except SwarmConfigError as err:
         _fail(source, f"parameters.{err.key}", err.problem, err.value, err.allowed)
+    still = [s for s in MOVING_STATES if not (s in schemas and schemas[s].behaviours)]
+    if still:
+        _fail(source, "states", f"no behaviour moves the robots in {', '.join(still)}: they "
+              "would stand still for good", allowed="at least one behaviour in each of "
+              + ", ".join(MOVING_STATES))  # fmt: skip
     return Composition(source, schemas, params)
 
 

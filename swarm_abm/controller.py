@@ -8,6 +8,7 @@ are the study's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import networkx as nx
@@ -83,29 +84,36 @@ class ControllerParams:
                 "invalid controller parameter", key=key, value=getattr(self, key), allowed=allowed
             )
 
-        if not isinstance(self.cluster_size, int | np.integer) or self.cluster_size < 1:
+        if (
+            isinstance(self.cluster_size, bool)
+            or not isinstance(self.cluster_size, int | np.integer)
+            or self.cluster_size < 1
+        ):
             raise bad("cluster_size", "a whole number >= 1")
+        if not _finite(self.shift):
+            raise bad("shift", "a finite number (ticks)")
         for key in ("patience", "lam", "kappa", "landmark_range", "neighbour_range",
                     "explored_range"):  # fmt: skip
-            if not self._positive(getattr(self, key)):
-                raise bad(key, "a number > 0")
-        if not 0.0 <= self.p_return <= 1.0:
+            if not (_finite(getattr(self, key)) and getattr(self, key) > 0):
+                raise bad(key, "a finite number > 0")
+        if not (_finite(self.p_return) and 0.0 <= self.p_return <= 1.0):
             raise bad("p_return", "a probability in [0, 1]")
         if self.p_return_rule not in P3_RULES:
             raise bad("p_return_rule", ", ".join(P3_RULES))
         if self.join not in JOIN_RULES:
             raise bad("join", ", ".join(JOIN_RULES))
-        lo, hi = self.join_distance
-        if not (0.0 < lo <= hi):
-            raise bad("join_distance", "an interval [low, high] with 0 < low <= high")
+        interval = self.join_distance
+        if (
+            not isinstance(interval, tuple | list)
+            or len(interval) != 2
+            or not all(_finite(v) for v in interval)
+            or not 0.0 < interval[0] <= interval[1]
+        ):
+            raise bad("join_distance", "an interval [low, high] with 0 < low <= high (m)")
         for key in ("reconnaissance_ticks", "biased_ticks"):
             v = getattr(self, key)
-            if not isinstance(v, int | np.integer) or v < 0:
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
                 raise bad(key, "a whole number >= 0")
-
-    @staticmethod
-    def _positive(value: float) -> bool:
-        return isinstance(value, int | float) and value > 0
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -117,6 +125,15 @@ class ControllerParams:
         if self.join == "always":
             return self.landmark_range, self.landmark_range
         return self.join_distance
+
+
+def _finite(value: object) -> bool:
+    """A real number (not a bool, not a string), neither NaN nor infinite."""
+    return (
+        not isinstance(value, bool)
+        and isinstance(value, int | float | np.integer | np.floating)
+        and math.isfinite(value)
+    )
 
 
 def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> np.ndarray:

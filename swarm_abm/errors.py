@@ -41,6 +41,10 @@ class SwarmConfigError(ValueError):
         return text
 
 
+class SwarmWarning(UserWarning):
+    """Input that is valid but will not do what one would want (e.g. N > robots)."""
+
+
 class UnknownNameError(SwarmConfigError):
     """A name that is not known: a behaviour, a built-in arena, a state, a scenario."""
 
@@ -53,4 +57,10 @@ class LayoutError(SwarmConfigError):
     """A layout that cannot be drawn: landmarks, boxes or robots do not fit."""
 
 
-__all__ = ["InvalidFileError", "LayoutError", "SwarmConfigError", "UnknownNameError"]
+__all__ = [
+    "InvalidFileError",
+    "LayoutError",
+    "SwarmConfigError",
+    "SwarmWarning",
+    "UnknownNameError",
+]

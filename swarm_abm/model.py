@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import warnings
 
 import mesa
 import numpy as np
@@ -26,7 +27,7 @@ from swarm_abm.behaviour import RobotView
 from swarm_abm.composition import Composition, load_composition, parse_walk
 from swarm_abm.controller import ControllerParams, study_controller
 from swarm_abm.datacollection import make_datacollector
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import CoverageGrid
 from swarm_abm.robot import RobotSpec, drive
@@ -150,6 +151,13 @@ class SwarmModel(mesa.Model):
                      if v is not None}  # fmt: skip
         base = params if params is not None else composition.controller_params()
         self.params = dataclasses.replace(base, **overrides)
+        if self.params.cluster_size > n_robots:
+            warnings.warn(
+                f"cluster size {self.params.cluster_size} is larger than the swarm "
+                f"({n_robots} robots): no landmark can be explored",
+                SwarmWarning,
+                stacklevel=2,
+            )
         self.robot = robot or RobotSpec()
         spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
         self.layout = build_layout(spec, n_robots=n_robots, n_boxes=boxes, rng=self.rng,

@@ -37,13 +37,16 @@ def test_controller_file_sets_schemas_and_parameters(tmp_path):
     f.write_text(
         '[states.exploring]\nbehaviours = [{ name = "brownian", params = '
         '{ step_scale = 0.5 } }, { name = "tangential_avoidance", weight = 0.2 }]\n'
+        '[states.biased_exploration]\nbehaviours = [{ name = "ballistic" }]\n'
+        '[states.returning]\nbehaviours = [{ name = "phototaxis" }]\n'
         "[parameters]\ncluster_size = 4\njoin_distance = [0.25, 0.3]\n"
     )
     m = SwarmModel(robots=4, boxes=0, ticks=3, controller=str(f), rng=0)
     assert m.params.cluster_size == 4 and m.params.join_distance == (0.25, 0.3)
     names = [b.name for b, _ in m.machine.schemas[m.machine.code["exploring"]].behaviours]
     assert names == ["brownian", "tangential_avoidance"]
-    assert m.machine.schemas[m.machine.code["returning"]] is None  # not listed: stands still
+    returning = m.machine.schemas[m.machine.code["returning"]].behaviours
+    assert [b.name for b, _ in returning] == ["phototaxis"]
     m.run()
 
 
@@ -56,7 +59,7 @@ def test_controller_file_sets_schemas_and_parameters(tmp_path):
             '[states.exploring]\nbehaviours = [{ name = "levy", params = { alpha = 9 } }]',
             "states.exploring.behaviours[0]",
         ),
-        ('[states.exploring]\ngain = "fast"', "states.exploring.gain: expected a number"),
+        ('[states.exploring]\ngain = "fast"', "states.exploring.gain: expected a finite number"),
         ("[states.exploring]\nspeed = 1", "states.exploring.speed: unknown key"),
         ("[parameters]\ncluster_size = 0", "parameters.cluster_size"),
         ("[parameters]\nclustersize = 3", "parameters.clustersize: unknown key"),

@@ -1,0 +1,94 @@
+"""Malformed input, table-driven: one line on stderr naming the key, exit 2, no traceback."""
+
+import pytest
+
+from swarm_abm.cli import main
+
+STUDY_STATES = """
+[states.exploring]
+behaviours = [{ name = "ballistic" }]
+[states.biased_exploration]
+behaviours = [{ name = "ballistic" }]
+[states.returning]
+gain = 0.1
+behaviours = [{ name = "phototaxis", weight = 0.5 },
+              { name = "tangential_avoidance", weight = 0.5 }]
+"""
+
+# (controller file text, words the message must contain)
+CONTROLLERS = [
+    (STUDY_STATES + "[parameters]\njoin_distance = [0.3]\n", ["join_distance"]),
+    (STUDY_STATES + '[parameters]\nshift = "500"\n', ["shift", "'500'"]),
+    (STUDY_STATES + "[parameters]\nshift = nan\n", ["shift"]),
+    (STUDY_STATES + "[parameters]\nkappa = inf\n", ["kappa"]),
+    (STUDY_STATES + "[parameters]\nlam = -1\n", ["lam"]),
+    (STUDY_STATES + "[parameters]\npatience = 0\n", ["patience"]),
+    (STUDY_STATES + "[parameters]\np_return = 1.5\n", ["p_return"]),
+    (STUDY_STATES + "[parameters]\ncluster_size = 0\n", ["cluster_size"]),
+    (STUDY_STATES + "[parameters]\ncluster_size = true\n", ["cluster_size"]),
+    (STUDY_STATES + "[parameters]\nbiased_ticks = -5\n", ["biased_ticks"]),
+    (STUDY_STATES + '[parameters]\njoin = "sometimes"\n', ["join", "always"]),
+    (STUDY_STATES + "[parameters]\nclustersize = 3\n", ["clustersize"]),
+    (STUDY_STATES.replace('name = "phototaxis", weight = 0.5', 'name = "phototaxis", weight = nan'),
+     ["weight"]),
+    (STUDY_STATES.replace("gain = 0.1", "gain = nan"), ["gain"]),
+    (STUDY_STATES.replace("gain = 0.1", "gain = inf"), ["gain"]),
+    (STUDY_STATES.replace('{ name = "ballistic" }]\n[states.biased',
+                          '{ name = "levy", params = { alpha = nan } }]\n[states.biased', 1),
+     ["alpha"]),
+    ("", ["exploring", "stand still"]),
+    ("[states.exploring]\nbehaviours = []\n", ["exploring"]),
+    (STUDY_STATES + '[states.resting]\nbehaviours = [{ name = "ballistic" }]\n',
+     ["resting", "stand still"]),
+    (STUDY_STATES.replace('name = "ballistic"', 'name = "balistic"', 1), ["balistic"]),
+    ("[states\n", ["TOML"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("text", "words"), CONTROLLERS)
+def test_a_malformed_controller_file_is_one_line_naming_the_key(tmp_path, capsys, text, words):
+    path = tmp_path / "controller.toml"
+    path.write_text(text)
+    assert main(["run", "--controller", str(path), "--ticks", "5", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swarm-abm: error:") and "\n" not in err and "Traceback" not in err
+    assert str(path) in err
+    for word in words:
+        assert word in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["run", "--walk", "levy:alpha=nan"], ["alpha"]),
+        (["run", "--walk", "levy:alpha=inf"], ["alpha"]),
+        (["run", "--walk", "levvy"], ["levvy", "levy"]),
+        (["run", "--robots", "-3"], ["--robots"]),
+        (["run", "--boxes", "-1"], ["--boxes"]),
+        (["run", "--ticks", "0"], ["--ticks"]),
+        (["run", "--arena", "sidee"], ["sidee", "side"]),
+        (["validate", "--reference", "study", "--alpha", "2"], ["--alpha"]),
+    ],
+)
+def test_bad_flags_are_one_line_naming_the_flag(capsys, argv, words):
+    with pytest.raises(SystemExit) if argv[1] in ("--robots", "--boxes", "--ticks") else _ok():
+        code = main([*argv, "--quiet"] if argv[0] == "run" else argv)
+        assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("swarm-abm: error:"), err
+    for word in words:
+        assert word in err[0]
+
+
+class _ok:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def test_a_cluster_larger_than_the_swarm_is_a_one_line_warning(capsys):
+    assert main(["run", "--robots", "3", "--cluster-size", "5", "--ticks", "5", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "swarm-abm: warning: cluster size 5 is larger than the swarm (3 robots)" in err
