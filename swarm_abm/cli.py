@@ -729,6 +729,10 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
             print(f"    {key} = {p.default:g}  in {p.allowed()}{doc}")
     for message in failures:
         print(f"swarm-abm: warning: {message}", file=sys.stderr)
+    for name, origins in registry.REGISTRY.conflicts().items():
+        print(f"swarm-abm: warning: behaviour {name!r} is claimed by several packages "
+              f"({', '.join(origins)}) and cannot be used; uninstall all but one",
+              file=sys.stderr)  # fmt: skip
     return 0
 
 

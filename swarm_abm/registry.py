@@ -247,6 +247,11 @@ class Registry:
         """A new instance of behaviour ``name`` with ``params`` over its defaults."""
         return self.get(name).factory(**params)
 
+    def conflicts(self) -> dict[str, list[str]]:
+        """Names claimed by several packages, with the packages (such names are unusable)."""
+        return {name: [s.origin for s in specs]
+                for name, specs in sorted(self._discover().conflicts.items())}  # fmt: skip
+
     def available(self) -> list[BehaviourSpec]:
         """Every usable behaviour, sorted by name (conflicting names left out)."""
         found = self._discover()

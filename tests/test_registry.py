@@ -189,3 +189,21 @@ def test_plugins_lists_name_kind_parameters_and_package(capsys):
     assert "levy  [walk]  from swarm-abm 0.1.0 (entry point)" in out
     assert "alpha = 1.5  in (0, 2]" in out
     assert "tangential_avoidance  [avoidance]" in out
+
+
+def test_swarm_abm_plugins_warns_about_a_name_claimed_twice(monkeypatch, capsys):
+    from swarm_abm.cli import main
+
+    reg = Registry(
+        entry_points=lambda: [
+            ep("ballistic", "swarm_abm.behaviours.ballistic:Ballistic"),
+            ep("ballistic", "swarm_abm.behaviours.walks:LevyWalk"),
+            ep("levy", "swarm_abm.behaviours.walks:LevyWalk"),
+        ]
+    )
+    monkeypatch.setattr(registry, "REGISTRY", reg)
+    monkeypatch.setattr(registry, "available", reg.available)
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr()
+    assert "levy" in out.out and "ballistic  [" not in out.out
+    assert "swarm-abm: warning: behaviour 'ballistic' is claimed by several packages" in out.err
