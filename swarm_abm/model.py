@@ -55,6 +55,30 @@ def seed_of(rng: int | np.random.SeedSequence | np.random.Generator | None) -> i
     return _whole(rng, "seed", 0)
 
 
+#: Bytes a run keeps per tick of model data, per agent row of agent data, per m² of
+#: floor (coverage and lookup grids): generous estimates, for the check below.
+_BYTES_PER_TICK, _BYTES_PER_AGENT_ROW, _BYTES_PER_SQUARE_METRE = 600, 400, 1200
+
+
+def _check_memory(spec: ArenaSpec, robots: int, ticks: int, agent_every: int) -> None:
+    """Refuse, before allocating anything, a run whose data or grids exceed the machine's memory."""
+    xmin, xmax, ymin, ymax = spec.bounds
+    need = _BYTES_PER_SQUARE_METRE * (xmax - xmin) * (ymax - ymin) + _BYTES_PER_TICK * ticks
+    if agent_every:
+        need += _BYTES_PER_AGENT_ROW * (robots + spec.landmark_count) * (ticks // agent_every)
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not a POSIX system
+        return
+    if need > have:
+        raise SwarmConfigError(
+            f"this run would need about {need / 2**30:.0f} GiB of memory for its arena grids "
+            f"and collected data, more than this machine has ({have / 2**30:.0f} GiB)",
+            key="ticks", value=ticks,
+            allowed="fewer ticks, a larger --agent-every, or a smaller arena",
+        )  # fmt: skip
+
+
 def _whole(value, key: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
         raise SwarmConfigError("invalid model parameter", key=key, value=value,
@@ -160,6 +184,7 @@ class SwarmModel(mesa.Model):
             )
         self.robot = robot or RobotSpec()
         spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
+        _check_memory(spec, n_robots, self.horizon, self.agent_every)
         self.layout = build_layout(spec, n_robots=n_robots, n_boxes=boxes, rng=self.rng,
                                    robot_radius=self.robot.radius)  # fmt: skip
         self.n_robots = n_robots

@@ -92,3 +92,16 @@ def test_a_cluster_larger_than_the_swarm_is_a_one_line_warning(capsys):
     assert main(["run", "--robots", "3", "--cluster-size", "5", "--ticks", "5", "--quiet"]) == 0
     err = capsys.readouterr().err
     assert "swarm-abm: warning: cluster size 5 is larger than the swarm (3 robots)" in err
+
+
+def test_a_run_too_large_for_the_machine_is_refused_before_anything_is_allocated(capsys):
+    assert main(["run", "--ticks", "100000000000000", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "GiB of memory" in err and "ticks" in err
+
+
+def test_an_arena_too_large_for_the_machine_is_refused(tmp_path, capsys):
+    path = tmp_path / "huge.toml"
+    path.write_text("[arena]\nsize = [100000.0, 100000.0]\n")
+    assert main(["run", "--arena", str(path), "--quiet"]) == 2
+    assert "GiB of memory" in capsys.readouterr().err
