@@ -404,7 +404,7 @@ def warm_up() -> float:
     import time
 
     start = time.perf_counter()
-    model = SwarmModel(robots=2, boxes=1, ticks=2, rng=0)
+    model = SwarmModel(robots=2, cluster_size=1, boxes=1, ticks=2, rng=0)
     model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
     model.run()
     model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)

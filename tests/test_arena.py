@@ -704,7 +704,7 @@ def test_layout_carries_the_arena_geometry():
 
 
 def test_the_spatial_grid_only_speeds_placement_up(monkeypatch):
-    import swarm_abm.arena as arena_module
+    import swarm_abm.arena.placement as arena_module
 
     with_grid = layout("random", seed=11, n_robots=40, n_boxes=20)
     monkeypatch.setattr(arena_module, "_MAX_CELLS", 0)  # force the all-pairs fallback
