@@ -247,6 +247,26 @@ def _add_picture_parsers(sub) -> None:
     )
 
 
+def _add_many_runs_arguments(p: argparse.ArgumentParser, *, controller_help: str) -> None:
+    """The flags of commands that run many simulations on all cores (compare, validate)."""
+    p.add_argument(
+        "--ticks",
+        type=_positive,
+        default=defaults.TICKS,
+        metavar="T",
+        help=f"horizon of every run in ticks (default: {defaults.TICKS})",
+    )
+    p.add_argument(
+        "--join",
+        choices=defaults.JOIN_RULES,
+        default=None,
+        help="join rule (default: the controller's, 'always')",
+    )
+    p.add_argument("--controller", default=None, metavar="FILE", help=controller_help)
+    p.add_argument("--jobs", type=_positive, default=None, metavar="N",
+                   help="worker processes (default: all cores)")  # fmt: skip
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(
         prog="swarm-abm",
@@ -387,31 +407,8 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="root of all seeds (default: a fresh one, printed and saved)",
     )
-    compare.add_argument(
-        "--ticks",
-        type=_positive,
-        default=defaults.TICKS,
-        metavar="T",
-        help=f"horizon in ticks (default: {defaults.TICKS})",
-    )
-    compare.add_argument(
-        "--join",
-        choices=defaults.JOIN_RULES,
-        default=None,
-        help="join rule (default: the controller's, 'always')",
-    )
-    compare.add_argument(
-        "--controller",
-        default=None,
-        metavar="FILE",
-        help="controller file whose walk is replaced (default: the study's)",
-    )
-    compare.add_argument(
-        "--jobs",
-        type=_positive,
-        default=None,
-        metavar="N",
-        help="worker processes (default: all cores)",
+    _add_many_runs_arguments(
+        compare, controller_help="controller file whose walk is replaced (default: the study's)"
     )
     compare.add_argument(
         "--out-dir",
@@ -478,24 +475,8 @@ def _build_parser() -> argparse.ArgumentParser:
     validate.add_argument(
         "--alpha", type=float, default=0.01, help="level of the Mann-Whitney test (default: 0.01)"
     )
-    validate.add_argument(
-        "--ticks",
-        type=_positive,
-        default=defaults.TICKS,
-        metavar="T",
-        help=f"horizon of the reference runs in ticks (default: {defaults.TICKS})",
-    )
-    validate.add_argument(
-        "--join",
-        choices=defaults.JOIN_RULES,
-        default=None,
-        help="join rule of the model (default: the controller's)",
-    )
-    validate.add_argument(
-        "--controller",
-        default=None,
-        metavar="FILE",
-        help="controller file of the model (default: the study's)",
+    _add_many_runs_arguments(
+        validate, controller_help="controller file of the model (default: the study's)"
     )
     validate.add_argument(
         "--walk",
@@ -509,13 +490,6 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="NAME|FILE",
         help="arena for every configuration instead of the file's layout "
         "column (e.g. a variant of the basic arena)",
-    )
-    validate.add_argument(
-        "--jobs",
-        type=_positive,
-        default=None,
-        metavar="N",
-        help="worker processes (default: all cores)",
     )
     validate.add_argument(
         "--out-dir",
