@@ -94,10 +94,69 @@ def run_scenario(scenario: Scenario, repeats: int | None = None) -> dict:
     }
 
 
+def machine_speed(repeats: int = 5) -> dict:
+    """A fixed reference workload (sorting and a matrix product in NumPy), timed.
+
+    Its median time is printed beside every bench, so figures measured on
+    different machines or days can be put side by side (divide by it).
+    """
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    a = rng.random(400_000)
+    m = rng.random((300, 300))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        np.sort(a)
+        m @ m
+        times.append(time.perf_counter() - t0)
+    return {"reference_ms": 1000.0 * statistics.median(times),
+            "spread_ms": 1000.0 * (max(times) - min(times))}  # fmt: skip
+
+
+def read_results(path) -> dict:
+    """A bench JSON file: ``{"machine": ..., "scenarios": [...]}`` (a bare list is accepted)."""
+    import json
+
+    from swarm_abm.errors import InvalidFileError
+
+    try:
+        data = json.loads(open(path, encoding="utf-8").read())
+    except (OSError, ValueError) as err:
+        raise InvalidFileError(f"cannot read it as a bench JSON file ({err})",
+                               source=str(path)) from None  # fmt: skip
+    if isinstance(data, list):
+        data = {"machine": None, "scenarios": data}
+    if not isinstance(data, dict) or not isinstance(data.get("scenarios"), list):
+        raise InvalidFileError("not a bench results file", source=str(path),
+                               allowed="the JSON written by swarm-abm bench --json")  # fmt: skip
+    return data
+
+
+def format_comparison(rows: list[dict], machine: dict, reference: dict) -> str:
+    """Per scenario: this bench's median, the reference's, and the speed-up ratio."""
+    theirs = {r.get("scenario"): r for r in reference["scenarios"]}
+    ref_machine = (reference.get("machine") or {}).get("reference_ms")
+    lines = ["scenario         now s    ref s    speed-up" +
+             ("    speed-up per machine speed" if ref_machine else "")]  # fmt: skip
+    for r in rows:
+        other = theirs.get(r["scenario"])
+        if other is None:
+            lines.append(f"{r['scenario']:<15}  {r['median_s']:7.3f}  (not in the reference)")
+            continue
+        ratio = other["median_s"] / r["median_s"]
+        text = f"{r['scenario']:<15}  {r['median_s']:7.3f}  {other['median_s']:7.3f}  {ratio:7.2f}x"
+        if ref_machine:
+            text += f"    {ratio * machine['reference_ms'] / ref_machine:7.2f}x"
+        lines.append(text)
+    return "\n".join(lines)
+
+
 def format_table(rows: list[dict]) -> str:
     """The bench results as an aligned text table."""
-    head = ("scenario", "robots", "boxes", "ticks", "runs", "median s", "ticks/s", "ms/tick",
-            "build ms", "peak MiB", "target")  # fmt: skip
+    head = ("scenario", "robots", "boxes", "ticks", "runs", "median s", "spread", "ticks/s",
+            "ms/tick", "build ms", "peak MiB", "target")  # fmt: skip
     lines = []
     for r in rows:
         target = ""
@@ -105,7 +164,8 @@ def format_table(rows: list[dict]) -> str:
             ok = "met" if r["median_s"] <= r["target_s"] else "MISSED"
             target = f"<= {r['target_s']:g} s {ok} ({r['median_s'] / r['target_s']:.2f}x)"
         lines.append((r["scenario"], str(r["robots"]), str(r["boxes"]), str(r["ticks"]),
-                      str(r["runs"]), f"{r['median_s']:.3f}", f"{r['ticks_per_s']:.0f}",
+                      str(r["runs"]), f"{r['median_s']:.3f}",
+                      f"{r['min_s']:.2f}-{r['max_s']:.2f}", f"{r['ticks_per_s']:.0f}",
                       f"{r['ms_per_tick']:.3f}", f"{r['build_ms']:.0f}", f"{r['peak_mib']:.0f}",
                       target))  # fmt: skip
     widths = [max(len(h), *(len(row[i]) for row in lines)) for i, h in enumerate(head)]

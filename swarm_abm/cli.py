@@ -335,6 +335,11 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
     )
+    bench.add_argument(
+        "--compare", type=Path, default=None, metavar="REF",
+        help="an earlier bench JSON (another commit, another machine): print the speed-up of "
+        "each scenario, also divided by the two machines' reference-workload times",
+    )  # fmt: skip
 
     sub.add_parser(
         "arenas", help="list the built-in arenas", description="List the built-in arena files."
@@ -650,7 +655,14 @@ def _write_all(frames, out: Path, record_text: str) -> list[Path]:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from swarm_abm.bench import SCENARIOS, format_table, run_scenario
+    from swarm_abm.bench import (
+        SCENARIOS,
+        format_comparison,
+        format_table,
+        machine_speed,
+        read_results,
+        run_scenario,
+    )
 
     known = {s.name: s for s in SCENARIOS}
     chosen = args.only or list(known)
@@ -665,13 +677,21 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             value=str(args.json.parent),
             allowed="an existing folder",
         )
+    reference = read_results(args.compare) if args.compare is not None else None
+    machine = machine_speed()
     rows = []
     for name in chosen:
         print(f"running {name}: {known[name].note} ...", file=sys.stderr, flush=True)
         rows.append(run_scenario(known[name], args.repeats))
     print(format_table(rows))
+    print(f"machine speed: reference workload {machine['reference_ms']:.1f} ms "
+          f"(spread {machine['spread_ms']:.1f} ms); lower is a faster machine")  # fmt: skip
+    if reference is not None:
+        print(f"\ncompared with {args.compare}:")
+        print(format_comparison(rows, machine, reference))
     if args.json is not None:
-        args.json.write_text(json.dumps(rows, indent=2))
+        args.json.write_text(json.dumps({"version": __version__, "machine": machine,
+                                         "scenarios": rows}, indent=2))  # fmt: skip
     return 0
 
 

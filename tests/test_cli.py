@@ -178,3 +178,36 @@ def main_quiet_prints_nothing(capsys):
 
     cli.main(["run", "--robots", "3", "--ticks", "20", "--seed", "1", "--quiet"])
     return "swarm-abm: tick" not in capsys.readouterr().err
+
+
+def test_bench_compare_prints_the_speed_up_and_the_machine_normalised_one(tmp_path):
+    import json
+
+    from swarm_abm.bench import format_comparison, read_results
+
+    ref = tmp_path / "ref.json"
+    ref.write_text(
+        json.dumps(
+            {
+                "machine": {"reference_ms": 20.0},
+                "scenarios": [{"scenario": "study-heaviest", "median_s": 4.0}],
+            }
+        )
+    )
+    rows = [{"scenario": "study-heaviest", "median_s": 1.0}, {"scenario": "new", "median_s": 2.0}]
+    text = format_comparison(rows, {"reference_ms": 10.0}, read_results(ref))
+    line = [ln for ln in text.splitlines() if ln.startswith("study-heaviest")][0]
+    # 4x faster in seconds; this machine is twice as fast, so 2x per machine speed
+    assert "4.00x" in line and line.rstrip().endswith("2.00x")
+    assert "not in the reference" in text
+    old = tmp_path / "old.json"  # the earlier format: a bare list of rows
+    old.write_text(json.dumps([{"scenario": "study-heaviest", "median_s": 2.0}]))
+    assert "2.00x" in format_comparison(rows[:1], {"reference_ms": 10.0}, read_results(old))
+
+
+def test_bench_compare_with_a_bad_file_is_one_line_before_anything_runs(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["bench", "--compare", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and str(bad) in err
