@@ -48,8 +48,14 @@ def exploration_times(model: SwarmModel) -> tuple[int, ...]:
     return tuple(model.exploration_times.tolist())
 
 
+def seed(model: SwarmModel) -> int:
+    """The seed the run can be repeated with (so mesa.batch_run's rows carry it)."""
+    return model.seed
+
+
 #: The model reporters every run records, every tick.
 BUILTIN_REPORTERS = {
+    "seed": seed,
     "landmarks_explored": landmarks_explored,
     "goodness": goodness_so_far,
     "exploration_times": exploration_times,
@@ -81,6 +87,10 @@ class SwarmDataCollector(DataCollector):
         """Record model variables; agent variables too on every ``agent_every``-th tick."""
         for name, reporter in self._builtin.items():
             self.model_vars[name].append(reporter(model))
+        # Mesa >= 3.5 stamps each collection (mesa.batch_run reads the stamps)
+        stamps = getattr(self, "_collection_steps", None)
+        if stamps is not None:
+            stamps.append(getattr(model, "time", model.steps))
         agents_due = bool(self.agent_reporters) and model.steps % self.agent_every == 0
         if not self._extra and not agents_due:
             return
@@ -88,10 +98,13 @@ class SwarmDataCollector(DataCollector):
         self.model_reporters = self._extra
         if not agents_due:
             self.agent_reporters = {}
+        stamped = len(stamps) if stamps is not None else 0
         try:
             super().collect(model)
         finally:
             self.model_reporters, self.agent_reporters = model_reporters, agent_reporters
+            if stamps is not None:
+                del stamps[stamped:]  # Mesa's own stamp of this collection: one is enough
 
 
 def make_datacollector(

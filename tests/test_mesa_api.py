@@ -47,12 +47,12 @@ def test_extra_reporters_in_mesas_own_forms():
 
     model = SwarmModel(
         robots=6, ticks=20, rng=1, agent_every=10,
-        model_reporters={"explorers": explorers, "seed": "seed",
+        model_reporters={"explorers": explorers, "the_seed": "seed",
                          "scaled": [lambda a, b: a * b, [2, 3]]},
         agent_reporters={"double_x": lambda a: 2 * a.x},
     ).run()  # fmt: skip
     frame = model.datacollector.get_model_vars_dataframe()
-    assert len(frame) == 21 and frame["seed"].eq(1).all() and frame["scaled"].eq(6).all()
+    assert len(frame) == 21 and frame["the_seed"].eq(1).all() and frame["scaled"].eq(6).all()
     assert frame["explorers"].tolist() == model.datacollector.model_vars["exploring"]
     agents = model.datacollector.get_agent_vars_dataframe()
     assert sorted(set(agents.index.get_level_values(0))) == [0, 10, 20]
@@ -72,6 +72,8 @@ def test_mesa_batch_run_gives_goodness_per_run():
     assert len(results) == 4
     for row in results:
         assert 0.0 <= row["goodness"] <= 1.0 and len(row["exploration_times"]) == 4
+        again = SwarmModel(robots=row["robots"], cluster_size=1, ticks=300, rng=row["seed"])
+        assert again.run().goodness == pytest.approx(row["goodness"], abs=0.01)
         assert row["Step"] >= 299  # Mesa reports the last or second-to-last collected tick
 
 
