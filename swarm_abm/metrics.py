@@ -125,8 +125,11 @@ def _prepare_times(
     return t, mask
 
 
-def _goodness_rows(t: np.ndarray, horizon: int) -> np.ndarray:
-    """Goodness along the last axis of prepared (clipped) times."""
+def goodness_rows(t: np.ndarray, horizon: int) -> np.ndarray:
+    """Goodness along the last axis of times already in [0, T] (no checks: the fast path).
+
+    Σ (T − t_i) / (T · M) for each row; a landmark never explored has t = T.
+    """
     return np.sum(horizon - t, axis=-1) / (horizon * t.shape[-1])
 
 
@@ -160,7 +163,7 @@ def goodness(times: Any, horizon: int, explored: Any = None) -> float:
     """
     horizon = _check_horizon(horizon)
     t, _ = _prepare_times(times, horizon, explored)
-    return float(_goodness_rows(t, horizon))
+    return float(goodness_rows(t, horizon))
 
 
 def explored_curve(times: Any, horizon: int, explored: Any = None) -> np.ndarray:
@@ -327,7 +330,7 @@ def worst_case(times_runs: Any, horizon: int) -> WorstCase:
     """
     horizon = _check_horizon(horizon)
     worst = _sorted_runs(times_runs, horizon).max(axis=0)
-    return WorstCase(times=_readonly(worst), goodness=float(_goodness_rows(worst, horizon)))
+    return WorstCase(times=_readonly(worst), goodness=float(goodness_rows(worst, horizon)))
 
 
 def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
@@ -349,12 +352,12 @@ def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
     ranked = _sorted_runs(times_runs, horizon)
     n_runs, n_landmarks = ranked.shape
     worst = ranked.max(axis=0)
-    per_run = _goodness_rows(ranked, horizon)
+    per_run = goodness_rows(ranked, horizon)
     return RunSummary(
         n_runs=n_runs,
         n_landmarks=n_landmarks,
         horizon=horizon,
-        worst=WorstCase(_readonly(worst), float(_goodness_rows(worst, horizon))),
+        worst=WorstCase(_readonly(worst), float(goodness_rows(worst, horizon))),
         goodness=_readonly(per_run),
         mean_goodness=float(per_run.mean()),
         std_goodness=float(_sample_std(per_run)),

@@ -29,7 +29,7 @@ from swarm_abm.controller import ControllerParams, study_controller
 from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
-from swarm_abm.metrics import CoverageGrid
+from swarm_abm.metrics import CoverageGrid, goodness_rows
 from swarm_abm.robot import RobotSpec, drive
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
@@ -386,8 +386,9 @@ class SwarmModel(mesa.Model):
     @property
     def goodness(self) -> float:
         """Goodness of the run so far (final once the horizon is reached; docs/model.md §7)."""
-        done = self.landmark_time[self.landmark_explored]
-        return float((self.horizon - done).sum() / (self.horizon * max(1, self.n_landmarks)))
+        if not self.n_landmarks:
+            return 0.0
+        return float(goodness_rows(self.exploration_times, self.horizon))
 
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
-from swarm_abm.metrics import bootstrap_ci
+from swarm_abm.metrics import bootstrap_ci, goodness_rows
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, SweepResult, paired_seeds
 
@@ -166,10 +166,6 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
     return jobs
 
 
-def _goodness(times: np.ndarray, horizon: int) -> np.ndarray:
-    return (horizon - np.minimum(times, horizon)).sum(axis=1) / (horizon * times.shape[1])
-
-
 def _mean_difference_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
                         n_boot: int = 10_000) -> tuple[float, float]:  # fmt: skip
     """95 % percentile bootstrap interval of mean(a) − mean(b), each sample resampled."""
@@ -221,7 +217,7 @@ def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: floa
         if mod.empty:
             continue
         mod_t = mod[times].to_numpy(dtype=float)
-        g_ref, g_mod = _goodness(ref_t, horizon), _goodness(mod_t, horizon)
+        g_ref, g_mod = goodness_rows(ref_t, horizon), goodness_rows(mod_t, horizon)
         lo, hi = _mean_difference_ci(g_mod, g_ref, rng)
         p = _mann_whitney(g_mod, g_ref)
         row = dict(zip(CONFIG_COLUMNS, configuration, strict=True))
@@ -383,7 +379,7 @@ def add_mean_intervals(table: pd.DataFrame, reference: Reference, model: pd.Data
         if mod.empty:
             continue
         for side, t in (("reference", reference.runs(configuration)[times]), ("model", mod[times])):
-            g = _goodness(t.to_numpy(dtype=float), horizon)
+            g = goodness_rows(t.to_numpy(dtype=float), horizon)
             lo, hi = bootstrap_ci(g, rng) if len(g) > 1 else (float(g.mean()),) * 2
             bounds[f"{side}_lo"].append(lo)
             bounds[f"{side}_hi"].append(hi)

@@ -8,6 +8,7 @@ from scipy.stats import mannwhitneyu
 from swarm_abm import validate as val
 from swarm_abm.cli import main
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.metrics import goodness_rows
 
 HEADER = "robots,cluster_size,obstacles,layout,seed,t1,t2,t3,t4\n"
 
@@ -57,8 +58,8 @@ def test_two_clearly_different_samples_are_flagged_with_the_mann_whitney_p_value
     ref = val.read_reference(reference_file(tmp_path, rows))
     model = ref.frame.assign(cell=0, t1=100 + ref.frame["seed"], t2=200, t3=300, t4=400)
     table = val.compare(ref, model, 3000, 0.01, np.random.default_rng(0))
-    g_ref = val._goodness(ref.frame[["t1", "t2", "t3", "t4"]].to_numpy(float), 3000)
-    g_mod = val._goodness(model[["t1", "t2", "t3", "t4"]].to_numpy(float), 3000)
+    g_ref = goodness_rows(ref.frame[["t1", "t2", "t3", "t4"]].to_numpy(float), 3000)
+    g_mod = goodness_rows(model[["t1", "t2", "t3", "t4"]].to_numpy(float), 3000)
     assert table["p_value"][0] == pytest.approx(mannwhitneyu(g_mod, g_ref).pvalue)
     assert table["flagged"][0] and not table["times_ok"][0]
     assert table["difference_lo"][0] <= table["difference"][0] <= table["difference_hi"][0]
