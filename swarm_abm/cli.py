@@ -835,7 +835,6 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         return 130 if result.interrupted else 1
     rng = np.random.default_rng(args.root_seed)
     table = val.compare(reference, model, args.ticks, args.alpha, rng)
-    table = val.add_mean_intervals(table, reference, model, args.ticks, rng)
     table.to_csv(args.out_dir / "validation.csv", index=False)
     val.plot(table, args.out_dir / "validation.png")
     print(

@@ -208,9 +208,15 @@ def model_frame(result: SweepResult, times: Sequence[str]) -> pd.DataFrame:
 
 def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: float,
             rng: np.random.Generator) -> pd.DataFrame:  # fmt: skip
-    """One row per configuration: both samples' means, the difference, its interval, the test."""
+    """One row per configuration: both samples' means, the difference, its interval, the test.
+
+    The difference's bootstrap draws come from ``rng``; the intervals of each mean
+    (``reference_lo/hi``, ``model_lo/hi``, for the figure) from a child of it, so
+    adding them leaves the difference's interval as it was.
+    """
     rows = []
     times = list(reference.times)
+    means_rng = rng.spawn(1)[0]
     for c, configuration in enumerate(reference.configurations()):
         ref_t = reference.runs(configuration)[times].to_numpy(dtype=float)
         mod = model[model["cell"] == c]
@@ -225,6 +231,9 @@ def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: floa
                    goodness_reference=float(g_ref.mean()), goodness_model=float(g_mod.mean()),
                    difference=float(g_mod.mean() - g_ref.mean()), difference_lo=lo,
                    difference_hi=hi, p_value=p, flagged=bool(p < alpha))  # fmt: skip
+        for side, g in (("reference", g_ref), ("model", g_mod)):
+            bounds = bootstrap_ci(g, means_rng) if len(g) > 1 else (float(g.mean()),) * 2
+            row[f"{side}_lo"], row[f"{side}_hi"] = bounds
         rel, absolute = TIME_TOLERANCE
         ok = True
         for k, name in enumerate(times):
@@ -364,28 +373,6 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
                  fontsize=7)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-
-
-def add_mean_intervals(table: pd.DataFrame, reference: Reference, model: pd.DataFrame,
-                       horizon: int, rng: np.random.Generator) -> pd.DataFrame:  # fmt: skip
-    """Columns ``reference_lo/hi`` and ``model_lo/hi``: 95 % bootstrap intervals of each mean."""
-    table = table.copy()
-    times = list(reference.times)
-    bounds: dict[str, list[float]] = {
-        k: [] for k in ("reference_lo", "reference_hi", "model_lo", "model_hi")
-    }
-    for c, configuration in enumerate(reference.configurations()):
-        mod = model[model["cell"] == c]
-        if mod.empty:
-            continue
-        for side, t in (("reference", reference.runs(configuration)[times]), ("model", mod[times])):
-            g = goodness_rows(t.to_numpy(dtype=float), horizon)
-            lo, hi = bootstrap_ci(g, rng) if len(g) > 1 else (float(g.mean()),) * 2
-            bounds[f"{side}_lo"].append(lo)
-            bounds[f"{side}_hi"].append(hi)
-    for key, values in bounds.items():
-        table[key] = values
-    return table
 
 
 #: The reference runs shipped with the package (``--reference study``).
