@@ -33,13 +33,11 @@ from typing import Any
 
 from swarm_abm import registry
 from swarm_abm.behaviour import MotorSchema
-from swarm_abm.controller import BIASED, EXPLORING, RETURNING, STATES, ControllerParams
+from swarm_abm.controller import BIASED, EXPLORING, MOVING_STATES, STATES, ControllerParams
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
 
 BUILTIN = "study"
 WALK_STATES = (EXPLORING, BIASED)
-#: The states whose robots move (the others stand still: their motor schema is unused).
-MOVING_STATES = (EXPLORING, BIASED, RETURNING)
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,8 @@ WAITING = "waiting"
 RECONNAISSANCE = "reconnaissance"
 RETURNING = "returning"
 STATES = (RESTING, EXPLORING, BIASED, WAITING, RECONNAISSANCE, RETURNING)
+#: The states whose robots move; the others stand still and take no motor schema.
+MOVING_STATES = (EXPLORING, BIASED, RETURNING)
 
 JOIN_RULES = defaults.JOIN_RULES
 P3_RULES = ("constant", "time")
