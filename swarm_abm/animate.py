@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from swarm_abm.drawing import arena_figure, check_output_path
+from swarm_abm.drawing import arena_figure
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.outputs import check_output_file
 
 FORMATS = (".gif", ".mp4")
 TRANSPARENT = 255  # GIF palette index of "unchanged since the previous frame"
@@ -31,7 +32,7 @@ VIDEO_HINT = 'pip install "swarm-abm[video]" (installs imageio-ffmpeg, which shi
 
 def check_out(out: Path) -> None:
     """Raise a :class:`SwarmConfigError` if ``out`` cannot take an animation."""
-    suffix = check_output_path(out, FORMATS, "animation")
+    suffix = check_output_file(out, FORMATS, "animation")
     if suffix == ".mp4":
         _ffmpeg_writer()  # fails early, before any simulation, when the extra is missing
     existed = out.exists()

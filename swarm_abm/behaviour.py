@@ -21,14 +21,15 @@ randomness from ``view.rng`` (the model's generator) and nowhere else.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+from pydantic import Field, TypeAdapter, ValidationError, create_model
 
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.schema import Table, number
 from swarm_abm.sensors import Links
 
 if TYPE_CHECKING:
@@ -132,15 +133,22 @@ class Param:
             ")" if self.high_open or self.high is None else "]"
         )
 
+    def annotation(self) -> Any:
+        """The declared type: a finite number within the range (for the behaviour's schema)."""
+        bounds = {}
+        if self.low is not None:
+            bounds["gt" if self.low_open else "ge"] = self.low
+        if self.high is not None:
+            bounds["lt" if self.high_open else "le"] = self.high
+        return number(**bounds)
+
     def check(self, value: float) -> bool:
-        """Whether ``value`` is allowed (never NaN or infinite)."""
-        if not math.isfinite(value):
+        """Whether ``value`` is allowed (a finite number in range; never NaN or infinite)."""
+        try:
+            TypeAdapter(self.annotation()).validate_python(value)
+        except ValidationError:
             return False
-        if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
-            return False
-        return not (
-            self.high is not None and (value > self.high or (self.high_open and value == self.high))
-        )
+        return True
 
 
 class Behaviour:
@@ -163,29 +171,35 @@ class Behaviour:
     params: ClassVar[dict[str, Param]] = {}
 
     def __init__(self, **values: Any) -> None:
-        unknown = sorted(set(values) - set(self.params))
-        if unknown:
-            raise SwarmConfigError(
-                f"behaviour {self.name!r} has no parameter {unknown[0]!r}",
-                key=unknown[0],
-                allowed=", ".join(sorted(self.params)) or "no parameters",
-            )
-        self.values: dict[str, float] = {}
-        for key, spec in self.params.items():
-            value = values.get(key, spec.default)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
+        try:
+            checked = self.params_model()(**values)
+        except ValidationError as exc:
+            first = exc.errors(include_url=False)[0]
+            key = str(first["loc"][0])
+            if first["type"] == "extra_forbidden":
                 raise SwarmConfigError(
-                    f"parameter {key!r} of behaviour {self.name!r} must be a number",
-                    key=key, value=value, allowed=spec.allowed(),
+                    f"behaviour {self.name!r} has no parameter {key!r}",
+                    key=key, allowed=", ".join(sorted(self.params)) or "no parameters",
                 ) from None  # fmt: skip
-            if not spec.check(value):
-                raise SwarmConfigError(
-                    f"parameter {key!r} of behaviour {self.name!r} is out of range",
-                    key=key, value=value, allowed=spec.allowed(),
-                )  # fmt: skip
-            self.values[key] = value
+            number = first["type"] not in ("float_type", "float_parsing")
+            raise SwarmConfigError(
+                f"parameter {key!r} of behaviour {self.name!r} "
+                + ("is out of range" if number else "must be a number"),
+                key=key, value=first.get("input"), allowed=self.params[key].allowed(),
+            ) from None  # fmt: skip
+        self.values: dict[str, float] = checked.model_dump()
+
+    @classmethod
+    def params_model(cls) -> type[Table]:
+        """The declared schema of this behaviour's parameters (a pydantic model)."""
+        model = cls.__dict__.get("_params_model")
+        if model is None or model.__params__ is not cls.params:
+            fields = {k: (p.annotation(), Field(p.default, description=p.doc))
+                      for k, p in cls.params.items()}  # fmt: skip
+            model = create_model(f"{cls.__name__}Params", __base__=Table, **fields)
+            model.__params__ = cls.params
+            cls._params_model = model
+        return model
 
     def bind(self, n_robots: int) -> None:
         """Allocate per-robot memory for a model of ``n_robots`` robots."""

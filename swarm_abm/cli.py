@@ -13,6 +13,7 @@ from pathlib import Path
 
 from swarm_abm import __version__, defaults
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.outputs import check_output_file, make_output_dir
 
 EPILOG_RUN = """\
 examples:
@@ -506,6 +507,19 @@ def _build_parser() -> argparse.ArgumentParser:
 
     _add_picture_parsers(sub)
 
+    schema = sub.add_parser(
+        "schema",
+        help="print the JSON Schema of arena or controller files",
+        description="Print the JSON Schema (draft 2020-12) of a file format, so editors can "
+        "complete and check the files: e.g. with the Even Better TOML extension, put "
+        "'#:schema ./arena.schema.json' on the first line of an arena file. The controller "
+        "schema lists every installed behaviour with its parameters and ranges.",
+    )
+    schema.add_argument("kind", choices=("arena", "controller"),
+                        help="which file format: arena or controller")  # fmt: skip
+    schema.add_argument("--out", type=Path, metavar="FILE",
+                        help="write the schema to FILE instead of printing it")  # fmt: skip
+
     sub.add_parser(
         "plugins",
         help="list every behaviour and where it comes from",
@@ -543,17 +557,6 @@ def _progress(total: int, quiet: bool):
     return bar, lambda tick: bar.update(1)
 
 
-def _check_out(out: Path | None) -> None:
-    if out is None:
-        return
-    if out.suffix not in (".parquet", ".csv"):
-        raise SwarmConfigError("unsupported output format", key="--out", value=str(out),
-                               allowed="a file name ending in .parquet or .csv")  # fmt: skip
-    if not out.parent.exists():
-        raise SwarmConfigError("the output folder does not exist", key="--out",
-                               value=str(out.parent), allowed="an existing folder")  # fmt: skip
-
-
 def _write_frame(frame, path: Path) -> None:
     if path.suffix == ".parquet":
         frame.to_parquet(path)
@@ -569,7 +572,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from swarm_abm.model import warm_up
     from swarm_abm.runner import RunConfig, record
 
-    _check_out(args.out)
+    if args.out is not None:
+        check_output_file(args.out, (".parquet", ".csv"), "results table")
     seed = args.seed if args.seed is not None else int(np.random.SeedSequence().entropy % 2**32)
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
@@ -730,6 +734,23 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    import json
+
+    if args.kind == "arena":
+        from swarm_abm.arena.fileformat import arena_json_schema as make
+    else:
+        from swarm_abm.composition import controller_json_schema as make
+    text = json.dumps(make(), indent=2, ensure_ascii=False) + "\n"
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    check_output_file(args.out, (".json",), "JSON Schema")
+    args.out.write_text(text, encoding="utf-8")
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -760,7 +781,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for cell in cells:  # every layout must be placeable before anything runs
         load_arena(cell.arena)
         cell.config(base).build(0)
-    _check_out_dir(args.out_dir)
+    make_output_dir(args.out_dir)
     root = (
         args.root_seed
         if args.root_seed is not None
@@ -821,7 +842,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     jobs = val.make_jobs(reference, args.seeds, args.root_seed, base, arena=args.arena)
     for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
         job.config.build(0)
-    _check_out_dir(args.out_dir)
+    make_output_dir(args.out_dir)
     print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
           f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "
           f"root seed {args.root_seed}", file=sys.stderr, flush=True)  # fmt: skip
@@ -852,18 +873,6 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     print("\n" + val.summary_line(table))
     print(f"wrote {', '.join(written)} in {args.out_dir}")
     return 0
-
-
-def _check_out_dir(path: Path) -> None:
-    """Create an output folder, or say in one line why it cannot be."""
-    if path.exists() and not path.is_dir():
-        raise SwarmConfigError("exists and is not a folder", key="--out-dir", value=str(path),
-                               allowed="a folder path")  # fmt: skip
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise SwarmConfigError(f"cannot create the folder ({err.strerror or err})",
-                               key="--out-dir", value=str(path)) from None  # fmt: skip
 
 
 def _fresh_seed(seed: int | None) -> int:
@@ -994,7 +1003,8 @@ def _cmd_viz(args: argparse.Namespace) -> int:
 
 COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
             "arenas": _cmd_arenas, "compare": _cmd_compare, "plugins": _cmd_plugins,
-            "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa}  # fmt: skip
+            "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa,
+            "schema": _cmd_schema}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

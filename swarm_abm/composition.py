@@ -23,7 +23,6 @@ behaviour instances for one model (behaviours keep per-robot memory).
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,10 +30,20 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from pydantic import Field, create_model
+
 from swarm_abm import registry
 from swarm_abm.behaviour import MotorSchema
-from swarm_abm.controller import BIASED, EXPLORING, MOVING_STATES, STATES, ControllerParams
+from swarm_abm.controller import (
+    BIASED,
+    EXPLORING,
+    MOVING_STATES,
+    STATES,
+    ControllerParams,
+    StateMachineNumbers,
+)
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
+from swarm_abm.schema import Finite, Table, Text, json_schema, validate
 
 BUILTIN = "study"
 WALK_STATES = (EXPLORING, BIASED)
@@ -120,81 +129,99 @@ def _fail(source: str, key: str, problem: str, value: Any = None, allowed: str |
     raise InvalidFileError(problem, source=source, key=key, value=value, allowed=allowed)
 
 
-def _number(source: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        _fail(source, key, "expected a finite number", value)
-    return float(value)
+# ------------------------------------------------------------------------ schema
 
 
-def _check_keys(source: str, prefix: str, table: Mapping, allowed: tuple[str, ...]) -> None:
-    for key in table:
-        if key not in allowed:
-            _fail(source, f"{prefix}{key}", "unknown key", key, ", ".join(allowed))
+class BehaviourEntry(Table):
+    """One behaviour of a state's motor schema."""
+
+    name: Text = Field(description="a behaviour name (swarm-abm plugins)")
+    weight: Finite = Field(1.0, description="weight of its force in the sum")
+    params: dict[str, Any] = Field(
+        {}, description="its parameters over their defaults (checked by the behaviour)"
+    )
+
+
+class StateEntry(Table):
+    """The motor schema of one state."""
+
+    gain: Finite = Field(1.0, description="m/s per unit of the weighted sum of forces")
+    behaviours: list[BehaviourEntry] = Field([], description="the behaviours whose forces add")
+
+
+#: ``[states]``: one optional table per state of the controller (names from the controller).
+StatesTable = create_model(
+    "StatesTable",
+    __base__=Table,
+    __doc__="The motor schema of each state; the moving states need at least one behaviour.",
+    **{state: (StateEntry | None, None) for state in STATES},
+)
+
+
+class ControllerFile(Table):
+    """A controller file: motor schema per state and the state machine's numbers."""
+
+    states: StatesTable = Field(StatesTable(), description="motor schema per state")
+    parameters: StateMachineNumbers = Field(
+        StateMachineNumbers(), description="the state machine's numbers (defaults: the study's)"
+    )
+
+
+def controller_json_schema() -> dict:
+    """The JSON Schema of controller files (``swarm-abm schema controller``).
+
+    Each behaviour entry is one of the registered behaviours, with its own
+    parameters, so an editor completes names and parameter names and checks ranges.
+    """
+    about = "A controller for swarm-abm (TOML): motor schemas per state, state-machine numbers."
+    schema = json_schema(ControllerFile, "swarm-abm controller file", about)
+    entry = schema["$defs"]["BehaviourEntry"]
+    options = []
+    for spec in registry.available():
+        params = spec.factory.params_model().model_json_schema()
+        params.pop("title", None)
+        options.append({
+            "type": "object",
+            "title": spec.name,
+            "description": f"{spec.kind}: {spec.summary}",
+            "additionalProperties": False,
+            "required": ["name"],
+            "properties": {**entry["properties"], "name": {"const": spec.name},
+                           "params": params},
+        })  # fmt: skip
+    schema["$defs"]["BehaviourEntry"] = {"description": entry.get("description", ""),
+                                         "oneOf": options}  # fmt: skip
+    return schema
 
 
 def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Composition:
     """Validate a controller given as a mapping with the file's structure."""
-    if not isinstance(data, Mapping):
-        _fail(source, "", "expected a table", data)
-    _check_keys(source, "", data, ("states", "parameters"))
-    states = data.get("states", {})
-    if not isinstance(states, Mapping):
-        _fail(source, "states", "expected a table of states", states)
+    f: ControllerFile = validate(ControllerFile, data, source=source)
     schemas: dict[str, StateSchema] = {}
-    for state, table in states.items():
+    for state in STATES:
+        entry = getattr(f.states, state)
+        if entry is None:
+            continue
         key = f"states.{state}"
-        if state not in STATES:
-            _fail(source, key, "unknown state", state, ", ".join(STATES))
-        if not isinstance(table, Mapping):
-            _fail(source, key, "expected a table with 'behaviours' and 'gain'", table)
-        _check_keys(source, f"{key}.", table, ("behaviours", "gain"))
-        gain = _number(source, f"{key}.gain", table.get("gain", 1.0))
-        uses = table.get("behaviours", [])
-        if not isinstance(uses, list):
-            _fail(source, f"{key}.behaviours", "expected a list of behaviour tables", uses)
-        parsed = []
-        for i, use in enumerate(uses):
-            ukey = f"{key}.behaviours[{i}]"
-            if not isinstance(use, Mapping):
-                _fail(
-                    source, ukey, 'expected a table like { name = "ballistic", weight = 1.0 }', use
-                )
-            _check_keys(source, f"{ukey}.", use, ("name", "weight", "params"))
-            name = use.get("name")
-            if not isinstance(name, str):
-                _fail(source, f"{ukey}.name", "expected a behaviour name", name)
-            params = use.get("params", {})
-            if not isinstance(params, Mapping):
-                _fail(source, f"{ukey}.params", "expected a table of parameters", params)
-            item = BehaviourUse(
-                name, _number(source, f"{ukey}.weight", use.get("weight", 1.0)), dict(params)
-            )
+        uses = []
+        for i, use in enumerate(entry.behaviours):
             try:
-                registry.make(item.name, **item.params)  # validates name and parameters
+                registry.make(use.name, **use.params)  # the behaviour checks its parameters
             except SwarmConfigError as err:
-                _fail(source, ukey, err.problem, err.value, err.allowed)
-            parsed.append(item)
-        if parsed and state not in MOVING_STATES:
+                _fail(source, f"{key}.behaviours[{i}]", err.problem, err.value, err.allowed)
+            uses.append(BehaviourUse(use.name, use.weight, dict(use.params)))
+        if uses and state not in MOVING_STATES:
             _fail(source, f"{key}.behaviours", f"robots in {state!r} stand still, so its "
                   "behaviours would never run", allowed="behaviours for "
                   + ", ".join(MOVING_STATES))  # fmt: skip
-        schemas[state] = StateSchema(tuple(parsed), gain)
-    parameters = data.get("parameters", {})
-    if not isinstance(parameters, Mapping):
-        _fail(source, "parameters", "expected a table", parameters)
-    names = ControllerParams.field_names()
-    _check_keys(source, "parameters.", parameters, names)
-    params = {k: tuple(v) if isinstance(v, list) else v for k, v in parameters.items()}
-    try:
-        ControllerParams(**params)
-    except SwarmConfigError as err:
-        _fail(source, f"parameters.{err.key}", err.problem, err.value, err.allowed)
+        schemas[state] = StateSchema(tuple(uses), entry.gain)
     still = [s for s in MOVING_STATES if not (s in schemas and schemas[s].behaviours)]
     if still:
         _fail(source, "states", f"no behaviour moves the robots in {', '.join(still)}: they "
               "would stand still for good", allowed="at least one behaviour in each of "
               + ", ".join(MOVING_STATES))  # fmt: skip
-    return Composition(source, schemas, params)
+    parameters = f.parameters.model_dump(include=f.parameters.model_fields_set)
+    return Composition(source, schemas, parameters)
 
 
 def load_composition(path: str | Path | None = None) -> Composition:

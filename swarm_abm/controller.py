@@ -8,15 +8,27 @@ are the study's.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from typing import Annotated, Any
 
 import networkx as nx
 import numpy as np
+from pydantic import AfterValidator, Field, ValidationError
+from pydantic_core import PydanticCustomError
 
 from swarm_abm import defaults
 from swarm_abm.behaviour import MotorSchema, RobotView
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.schema import (
+    Count,
+    Finite,
+    Pair,
+    Positive,
+    Table,
+    config_error,
+    integer,
+    literal,
+    number,
+)
 from swarm_abm.sensors import (
     EXPLORED_NOTIFICATION,
     LANDMARK_SIGNAL,
@@ -38,9 +50,18 @@ JOIN_RULES = defaults.JOIN_RULES
 P3_RULES = ("constant", "time")
 
 
-@dataclass(frozen=True)
-class ControllerParams:
-    """Every number of the state machine (docs/model.md §5), with the study's defaults.
+def _interval(value: tuple[float, float]) -> tuple[float, float]:
+    if not 0.0 < value[0] <= value[1]:
+        raise PydanticCustomError(
+            "interval", "expected an interval [low, high] with 0 < low <= high (m)"
+        )
+    return value
+
+
+class StateMachineNumbers(Table):
+    """The schema of the state machine's numbers (a controller file's ``[parameters]``).
+
+    :class:`ControllerParams` is this schema as the model takes it.
 
     Attributes:
         cluster_size: expected cluster size N.
@@ -65,77 +86,62 @@ class ControllerParams:
 
     """
 
-    cluster_size: int = defaults.CLUSTER_SIZE
-    shift: float = 500.0
-    patience: float = 200.0
-    lam: float = 5.0
-    kappa: float = 10.0
-    p_return: float = 0.001
-    p_return_rule: str = "constant"
-    join: str = defaults.JOIN
-    join_distance: tuple[float, float] = (0.20, 0.30)
-    landmark_range: float = 0.30
-    neighbour_range: float = 0.65
-    explored_range: float = 0.30
-    reconnaissance_ticks: int = 20
-    biased_ticks: int = 100
+    cluster_size: integer(ge=1) = Field(
+        defaults.CLUSTER_SIZE, description="expected cluster size N"
+    )
+    shift: Finite = Field(500.0, description="f(t) = tanh((t - shift)/patience) + 1 (ticks)")
+    patience: Positive = Field(200.0, description="see shift (ticks)")
+    lam: Positive = Field(5.0, description="neighbour influence limiter lambda")
+    kappa: Positive = Field(10.0, description="patience enhancer kappa")
+    p_return: number(ge=0.0, le=1.0) = Field(
+        0.001, description="P3: per-tick probability that an explorer goes home"
+    )
+    p_return_rule: literal(P3_RULES) = Field("constant", description="constant: P3; time: P3 f(t)")
+    join: literal(JOIN_RULES) = Field(
+        defaults.JOIN, description="always: the study's code; formula: the paper's P2"
+    )
+    join_distance: Annotated[Pair, AfterValidator(_interval)] = Field(
+        (0.20, 0.30), description="interval of per-robot join distances under formula (m)"
+    )
+    landmark_range: Positive = Field(0.30, description="range of the landmark signal (m)")
+    neighbour_range: Positive = Field(0.65, description="range neighbours are counted in (m)")
+    explored_range: Positive = Field(
+        0.30, description="a landmark hearing an explored notification this close is explored"
+    )
+    reconnaissance_ticks: Count = Field(20, description="t1: ticks in reconnaissance")
+    biased_ticks: Count = Field(100, description="t2: ticks of biased exploration")
 
-    def __post_init__(self) -> None:
-        def bad(key: str, allowed: str) -> SwarmConfigError:
-            return SwarmConfigError(
-                "invalid controller parameter", key=key, value=getattr(self, key), allowed=allowed
-            )
 
-        if (
-            isinstance(self.cluster_size, bool)
-            or not isinstance(self.cluster_size, int | np.integer)
-            or self.cluster_size < 1
-        ):
-            raise bad("cluster_size", "a whole number >= 1")
-        if not _finite(self.shift):
-            raise bad("shift", "a finite number (ticks)")
-        for key in ("patience", "lam", "kappa", "landmark_range", "neighbour_range",
-                    "explored_range"):  # fmt: skip
-            if not (_finite(getattr(self, key)) and getattr(self, key) > 0):
-                raise bad(key, "a finite number > 0")
-        if not (_finite(self.p_return) and 0.0 <= self.p_return <= 1.0):
-            raise bad("p_return", "a probability in [0, 1]")
-        if self.p_return_rule not in P3_RULES:
-            raise bad("p_return_rule", ", ".join(P3_RULES))
-        if self.join not in JOIN_RULES:
-            raise bad("join", ", ".join(JOIN_RULES))
-        interval = self.join_distance
-        if (
-            not isinstance(interval, tuple | list)
-            or len(interval) != 2
-            or not all(_finite(v) for v in interval)
-            or not 0.0 < interval[0] <= interval[1]
-        ):
-            raise bad("join_distance", "an interval [low, high] with 0 < low <= high (m)")
-        for key in ("reconnaissance_ticks", "biased_ticks"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
-                raise bad(key, "a whole number >= 0")
+class ControllerParams(StateMachineNumbers):
+    """Every number of the state machine (docs/model.md §5), with the study's defaults.
+
+    A pydantic model: the declaration of :class:`StateMachineNumbers` validates
+    keyword arguments, a controller file's ``[parameters]`` table and the command
+    line's values, and gives the JSON Schema. Invalid values raise
+    :class:`~swarm_abm.errors.SwarmConfigError` naming the parameter. The fields
+    are listed in :class:`StateMachineNumbers`.
+    """
+
+    def __init__(self, **values: Any) -> None:
+        try:
+            super().__init__(**values)
+        except ValidationError as exc:
+            raise config_error(exc, model=ControllerParams, error=SwarmConfigError) from None
+
+    def replace(self, **changes: Any) -> ControllerParams:
+        """A copy with ``changes`` (validated like the constructor's arguments)."""
+        return ControllerParams(**{**self.model_dump(), **changes})
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         """Names of all parameters."""
-        return tuple(f.name for f in fields(cls))
+        return tuple(cls.model_fields)
 
     def join_interval(self) -> tuple[float, float]:
         """The interval join distances are drawn from under the chosen join rule."""
         if self.join == "always":
             return self.landmark_range, self.landmark_range
         return self.join_distance
-
-
-def _finite(value: object) -> bool:
-    """A real number (not a bool, not a string), neither NaN nor infinite."""
-    return (
-        not isinstance(value, bool)
-        and isinstance(value, int | float | np.integer | np.floating)
-        and math.isfinite(value)
-    )
 
 
 def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> np.ndarray:

@@ -17,7 +17,6 @@ drawn from any thread.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -311,33 +310,3 @@ def controls_from_args(args) -> dict:
             "boxes": args.boxes, "ticks": args.ticks, "join": args.join,
             "walk": getattr(args, "walk", None), "controller": args.controller,
             "seed": getattr(args, "seed", None)}  # fmt: skip
-
-
-def check_output_path(out: Path, formats, what: str) -> str:
-    """The lower-case suffix of ``out``; raise if it is not one of ``formats`` or has no folder.
-
-    Args:
-        out: the ``--out`` path of a picture (an animation, a diagram).
-        formats: the allowed suffixes, e.g. ``(".gif", ".mp4")``.
-        what: what the file holds, for the message.
-
-    """
-    from swarm_abm.errors import SwarmConfigError
-
-    suffix = out.suffix.lower()
-    if suffix not in formats:
-        raise SwarmConfigError(
-            f"unsupported {what} format",
-            key="--out",
-            value=str(out),
-            allowed="a file name ending in " + " or ".join(formats),
-        )
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise SwarmConfigError(
-            "the output folder does not exist",
-            key="--out",
-            value=str(parent),
-            allowed="an existing folder",
-        )
-    return suffix

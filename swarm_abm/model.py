@@ -13,7 +13,6 @@ One tick (0.1 s), in order:
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import warnings
 
@@ -26,11 +25,13 @@ from swarm_abm.arena import ArenaSpec, build_layout, load_arena
 from swarm_abm.behaviour import RobotView
 from swarm_abm.composition import Composition, load_composition, parse_walk
 from swarm_abm.controller import ControllerParams, study_controller
+from swarm_abm.coverage import CoverageGrid
 from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
-from swarm_abm.metrics import CoverageGrid, goodness_rows
+from swarm_abm.metrics import goodness_rows
 from swarm_abm.robot import RobotSpec, drive
+from swarm_abm.schema import whole
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
 from swarm_abm.statemachine import StateMachine, group_by_state
@@ -52,7 +53,7 @@ def seed_of(rng: int | np.random.SeedSequence | np.random.Generator | None) -> i
     if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
         raise TypeError("rng must be an int, a numpy SeedSequence or Generator, or None; "
                         f"got {type(rng).__name__}")  # fmt: skip
-    return _whole(rng, "seed", 0)
+    return whole(rng, "seed", 0)
 
 
 #: Bytes a run keeps per tick of model data, per agent row of agent data, per m² of
@@ -77,13 +78,6 @@ def _check_memory(spec: ArenaSpec, robots: int, ticks: int, agent_every: int) ->
             key="ticks", value=ticks,
             allowed="fewer ticks, a larger --agent-every, or a smaller arena",
         )  # fmt: skip
-
-
-def _whole(value, key: str, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-        raise SwarmConfigError("invalid model parameter", key=key, value=value,
-                               allowed=f"a whole number >= {low}")  # fmt: skip
-    return int(value)
 
 
 class SwarmModel(mesa.Model):
@@ -160,9 +154,9 @@ class SwarmModel(mesa.Model):
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
         self.dt = TICK_SECONDS
-        self.horizon = _whole(ticks, "ticks", 1)
-        self.agent_every = _whole(agent_every, "agent_every", 0)
-        n_robots = _whole(robots, "robots", 1)
+        self.horizon = whole(ticks, "ticks", 1)
+        self.agent_every = whole(agent_every, "agent_every", 0)
+        n_robots = whole(robots, "robots", 1)
         if params is not None and not isinstance(params, ControllerParams):
             raise TypeError(f"params must be a ControllerParams, not {type(params).__name__}")
         composition = controller
@@ -174,7 +168,7 @@ class SwarmModel(mesa.Model):
         overrides = {k: v for k, v in (("cluster_size", cluster_size), ("join", join))
                      if v is not None}  # fmt: skip
         base = params if params is not None else composition.controller_params()
-        self.params = dataclasses.replace(base, **overrides)
+        self.params = base.replace(**overrides)
         if self.params.cluster_size > n_robots:
             warnings.warn(
                 f"cluster size {self.params.cluster_size} is larger than the swarm "

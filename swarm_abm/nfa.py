@@ -20,7 +20,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyArrowPatch
 
-from swarm_abm.drawing import OUTLINE, check_output_path, led_colour, state_label
+from swarm_abm.drawing import OUTLINE, led_colour, state_label
+from swarm_abm.outputs import check_output_file
 
 FORMATS = (".png", ".svg")
 NODE_RADIUS = 0.72
@@ -38,7 +39,7 @@ STUDY_LAYOUT = {
 
 def check_out(out: Path) -> None:
     """Raise a :class:`SwarmConfigError` if ``out`` cannot take a diagram."""
-    check_output_path(out, FORMATS, "diagram")
+    check_output_file(out, FORMATS, "diagram")
 
 
 def layout(graph: nx.DiGraph) -> dict[str, np.ndarray]:

@@ -1,6 +1,7 @@
 """Malformed input, table-driven: one line on stderr naming the key, exit 2, no traceback."""
 
 import pytest
+from malformed import ARENA_FILES
 
 from swarm_abm.cli import main
 
@@ -42,6 +43,30 @@ CONTROLLERS = [
      ["resting", "stand still"]),
     (STUDY_STATES.replace('name = "ballistic"', 'name = "balistic"', 1), ["balistic"]),
     ("[states\n", ["TOML"]),
+    (STUDY_STATES + "[parameters]\njoin_distance = [0.3, 0.2]\n", ["join_distance", "low <= high"]),
+    (STUDY_STATES + '[parameters]\np_return_rule = "sometimes"\n', ["p_return_rule", "constant"]),
+    (STUDY_STATES + "[parameters]\nreconnaissance_ticks = 2.5\n", ["reconnaissance_ticks"]),
+    ("parameters = 3\n" + STUDY_STATES, ["parameters", "table"]),
+    (STUDY_STATES + "[parameters]\nlandmark_range = 0\n", ["landmark_range", "> 0"]),
+    ("states = 3\n", ["states", "table"]),
+    ("[states.exploring]\nbehaviours = 3\n", ["states.exploring.behaviours", "list"]),
+    ("[states.exploring]\nbehaviours = [3]\n", ["states.exploring.behaviours[0]"]),
+    ("[states.exploring]\nbehaviours = [{ weight = 1.0 }]\n",
+     ["states.exploring.behaviours[0].name", "missing"]),
+    ('[states.exploring]\nbehaviours = [{ name = "levy", params = 3 }]\n',
+     ["states.exploring.behaviours[0].params"]),
+    ('[states.exploring]\nbehaviours = [{ name = "levy", weight = "heavy" }]\n',
+     ["states.exploring.behaviours[0].weight", "'heavy'"]),
+    (STUDY_STATES.replace('{ name = "ballistic" }]\n[states.biased',
+                          '{ name = "levy", params = { beta = 1 } }]\n[states.biased', 1),
+     ["beta", "alpha"]),
+    (STUDY_STATES.replace('{ name = "ballistic" }]\n[states.biased',
+                          '{ name = "ballistic", params = { speed = 1 } }]\n[states.biased', 1),
+     ["speed", "0.15"]),
+    ('[states.flying]\nbehaviours = [{ name = "levy" }]\n', ["states.flying", "exploring"]),
+    (STUDY_STATES + '[states.waiting]\nbehaviours = [{ name = "ballistic" }]\n',
+     ["waiting", "stand still"]),
+    (STUDY_STATES + "[extras]\nx = 1\n", ["extras", "states, parameters"]),
 ]  # fmt: skip
 
 
@@ -68,24 +93,56 @@ def test_a_malformed_controller_file_is_one_line_naming_the_key(tmp_path, capsys
         (["run", "--ticks", "0"], ["--ticks"]),
         (["run", "--arena", "sidee"], ["sidee", "side"]),
         (["validate", "--reference", "study", "--alpha", "2"], ["--alpha"]),
+        (["run", "--walk", "levy:alpha"], ["alpha", "param=value"]),
+        (["run", "--walk", "levy:alpha=x"], ["alpha", "'x'"]),
+        (["run", "--walk", "levy:beta=1"], ["beta", "alpha"]),
+        (["run", "--walk", "levy:alpha=3"], ["alpha", "(0, 2]"]),
+        (["run", "--walk", "ballistic:speed=-1"], ["speed"]),
+        (["run", "--walk", "brownian:sigma=1e999"], ["sigma"]),
+        (["run", "--walk", "phototaxis"], ["phototaxis", "walk"]),
+        (["run", "--walk", "tangential_avoidance"], ["tangential_avoidance", "walk"]),
+        (["run", "--walk", ""], ["--walk"]),
+        (["run", "--robots", "many"], ["--robots", "'many'"]),
+        (["run", "--cluster-size", "0"], ["--cluster-size"]),
+        (["run", "--ticks", "1e13"], ["--ticks", "1e13"]),
+        (["run", "--join", "sometimes"], ["--join", "always"]),
+        (["run", "--arena", "/no/such/arena.toml"], ["/no/such/arena.toml", "no such arena"]),
+        (["run", "--controller", "/no/such/ctl.toml"], ["/no/such/ctl.toml", "no such"]),
+        (["run", "--seed", "-1"], ["--seed"]),
+        (["run", "--agent-every", "-2"], ["--agent-every"]),
+        (["compare", "--walk", "levy"], ["--walk", "two or more"]),
+        (["compare", "--walk", "levy", "levvy"], ["levvy"]),
+        (["schema", "arenas"], ["arena", "controller"]),
+        (["nope"], ["nope"]),
     ],
 )
 def test_bad_flags_are_one_line_naming_the_flag(capsys, argv, words):
-    with pytest.raises(SystemExit) if argv[1] in ("--robots", "--boxes", "--ticks") else _ok():
+    try:
         code = main([*argv, "--quiet"] if argv[0] == "run" else argv)
-        assert code == 2
+    except SystemExit as exit:  # argparse's own checks
+        code = exit.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("swarm-abm: error:"), err
     for word in words:
         assert word in err[0]
 
 
-class _ok:
-    def __enter__(self):
-        return self
+@pytest.mark.parametrize(("text", "key", "value"), ARENA_FILES, ids=[k for _, k, _ in ARENA_FILES])
+def test_a_malformed_arena_file_is_one_line_naming_the_file_and_key(
+    tmp_path, capsys, text, key, value
+):
+    path = tmp_path / "arena.toml"
+    path.write_text(text)
+    assert main(["run", "--arena", str(path), "--ticks", "5", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swarm-abm: error:") and "\n" not in err and "Traceback" not in err
+    assert f"{path}: {key}: " in err and value in err
 
-    def __exit__(self, *exc):
-        return False
+
+def test_the_tables_cover_at_least_sixty_malformed_inputs():
+    flags = test_bad_flags_are_one_line_naming_the_flag.pytestmark[0].args[1]
+    assert len(CONTROLLERS) + len(flags) + len(ARENA_FILES) >= 60
 
 
 def test_a_cluster_larger_than_the_swarm_is_a_one_line_warning(capsys):

@@ -137,8 +137,19 @@ def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(
     import tempfile
 
     monkeypatch.setattr(tempfile, "tempdir", None)
-    blocked = tmp_path / "out.csv"
-    blocked.mkdir()  # a folder where the file should go: writing fails
+    from swarm_abm import cli
+
+    folder = tmp_path / "disk"
+    folder.mkdir()
+    blocked = folder / "out.csv"
+    write = cli._write_frame
+
+    def folder_gone_during_the_run(frame, path):
+        if folder.exists():
+            folder.rmdir()  # e.g. an unmounted disk: writing fails after the run
+        write(frame, path)
+
+    monkeypatch.setattr(cli, "_write_frame", folder_gone_during_the_run)
     assert (
         main(
             [
@@ -161,6 +172,13 @@ def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(
     saved = tmp_path / "rescue" / "swarm-abm-run-9.csv"
     assert len(pd.read_csv(saved)) == 31
     assert json.loads((tmp_path / "rescue" / "swarm-abm-run-9.csv.json").read_text())["seed"] == 9
+
+
+def test_an_output_path_that_is_a_folder_is_refused_before_the_run(tmp_path, capsys):
+    folder = tmp_path / "out.csv"
+    folder.mkdir()
+    assert main(["run", "--ticks", "5", "--quiet", "--out", str(folder)]) == 2
+    assert "--out: is a folder, not a file" in capsys.readouterr().err
 
 
 def test_a_long_run_shows_progress_lines_when_stderr_is_not_a_terminal(monkeypatch, capsys):

@@ -53,13 +53,13 @@ def test_controller_file_sets_schemas_and_parameters(tmp_path):
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        ("[states.flying]\nbehaviours = []", "states.flying: unknown state"),
+        ("[states.flying]\nbehaviours = []", "states.flying: unknown key"),
         ('[states.exploring]\nbehaviours = [{ name = "levvy" }]', "did you mean 'levy'"),
         (
             '[states.exploring]\nbehaviours = [{ name = "levy", params = { alpha = 9 } }]',
             "states.exploring.behaviours[0]",
         ),
-        ('[states.exploring]\ngain = "fast"', "states.exploring.gain: expected a finite number"),
+        ('[states.exploring]\ngain = "fast"', "states.exploring.gain: expected a number"),
         ("[states.exploring]\nspeed = 1", "states.exploring.speed: unknown key"),
         ("[parameters]\ncluster_size = 0", "parameters.cluster_size"),
         ("[parameters]\nclustersize = 3", "parameters.clustersize: unknown key"),

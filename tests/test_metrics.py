@@ -9,9 +9,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
+from swarm_abm.coverage import CoverageGrid
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import (
-    CoverageGrid,
     RunSummary,
     WorstCase,
     bootstrap_ci,

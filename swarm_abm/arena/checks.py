@@ -15,7 +15,7 @@ from shapely.geometry import Point, Polygon, box
 from swarm_abm.arena.spec import Pair, _fmt
 
 if TYPE_CHECKING:
-    from swarm_abm.arena.fileformat import _Reader
+    from swarm_abm.arena.fileformat import _Problems
 
 
 def _interior_text(interior: Polygon) -> str:
@@ -36,7 +36,7 @@ def _walls(wall_centre: Pair, t: float) -> tuple[tuple[Polygon, ...], Polygon]:
 
 
 def _check_fixed_landmarks(
-    r: _Reader,
+    r: _Problems,
     lm: Mapping[str, Any],
     positions: list[Pair],
     radius: float,

@@ -60,30 +60,31 @@ errors. Numbers may be written as integers or floats; pairs are ``[x, y]``::
     centre = [0.0, 0.0]      # default: the base centre
     half_size = [0.7, 0.7]
 
-Checked when the file is loaded: types ("expected a number", "expected a list
-of 2 numbers"), positive sizes, non-negative counts, the base, lights,
-obstacles, fixed landmarks and start area inside the interior, fixed landmarks
-clear of obstacles and of each other, layout names. Every problem raises
-:class:`~swarm_abm.errors.SwarmConfigError` naming the file, the dotted key
-(``lights[0].position``; list items count from 0), the value found and what is
-allowed.
+The file's shape is declared once, as the pydantic schema :class:`ArenaFile`
+(types, positive sizes, non-negative counts, layout names, unknown keys; its JSON
+Schema is ``swarm-abm schema arena``). What no schema can say is checked after it:
+the base, lights, obstacles, fixed landmarks and start area inside the interior,
+fixed landmarks clear of obstacles and of each other, keys a layout does not use.
+Every problem raises :class:`~swarm_abm.errors.InvalidFileError` naming the file,
+the dotted key (``lights[0].position``; list items count from 0), the value found
+and what is allowed.
 
 """
 
 from __future__ import annotations
 
 import difflib
-import math
 import os
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from functools import cache, lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Annotated, Any, NoReturn
 
 import shapely
 import shapely.affinity
+from pydantic import BaseModel, Field
 from shapely.geometry import Point, Polygon, box
 
 from swarm_abm.arena.checks import (
@@ -92,8 +93,23 @@ from swarm_abm.arena.checks import (
     _landmark_capacity,
     _walls,
 )
-from swarm_abm.arena.spec import LANDMARK_LAYOUTS, ArenaSpec, Light, Pair, _fmt
+from swarm_abm.arena.spec import LANDMARK_LAYOUTS, ArenaSpec, Light, _fmt
 from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError
+from swarm_abm.schema import (
+    Count,
+    Finite,
+    Flag,
+    NonNegative,
+    Pair,
+    Positive,
+    PositivePair,
+    Table,
+    Text,
+    integer,
+    json_schema,
+    literal,
+    validate,
+)
 
 BUILTIN_DEFAULT = "side"
 """Name of the built-in arena used when none is given (the study's basic arena)."""
@@ -101,21 +117,12 @@ BUILTIN_DEFAULT = "side"
 WALL_GAP = 0.35
 """Default distance (m) from the inner wall face to the landmarks of a named layout."""
 
-_TOP_KEYS = (
-    "name",
-    "description",
-    "arena",
-    "base",
-    "lights",
-    "landmarks",
-    "boxes",
-    "obstacles",
-    "start",
-)
-_ARENA_KEYS = ("size", "wall_thickness", "wall_centre", "wall_height")
-_BASE_KEYS = ("centre", "radius", "semi_axes", "vertices")
-_LIGHT_KEYS = ("position", "height", "intensity")
-_LANDMARK_KEYS = ("layout", "positions", "count", "distance", "radius", "min_separation")
+BASE_RADIUS = 0.65
+"""Radius (m) of the base disc when a file gives neither radius, semi-axes nor vertices."""
+
+LANDMARK_COUNT = 4
+"""Landmarks of the side and random layouts when a file gives no count."""
+
 _LAYOUT_KEYS = {
     "side": ("layout", "radius", "count", "distance", "positions"),
     "cardinal": ("layout", "radius", "count", "distance", "positions"),
@@ -123,25 +130,112 @@ _LAYOUT_KEYS = {
     "random": ("layout", "radius", "count", "min_separation"),
     "explicit": ("layout", "radius", "count", "positions"),
 }
-_BOX_KEYS = ("count", "size", "height", "clear_of_start")
-_OBSTACLE_KEYS = ("vertices", "centre", "size")
-_START_KEYS = ("centre", "half_size")
+"""The ``[landmarks]`` keys each layout uses (any other is an error)."""
 
-_DEFAULTS = {
-    "size": (4.0, 4.0),
-    "wall_thickness": 0.1,
-    "base_radius": 0.65,
-    "light_height": 0.5,
-    "light_intensity": 1.0,
-    "landmark_count": 4,
-    "landmark_radius": 0.085,
-    "landmark_min_separation": 0.65,
-    "boxes": 0,
-    "box_size": (0.2, 0.2),
-    "obstacle_height": 0.2,
-    "wall_height": 0.5,
-    "start_half_size": (0.7, 0.7),
-}
+
+# ------------------------------------------------------------------------ schema
+
+
+class ArenaTable(Table):
+    """``[arena]``: the space and its four walls."""
+
+    size: PositivePair = Field((4.0, 4.0), description="whole space [w, h] (m), centred at 0")
+    wall_thickness: Positive = Field(0.1, description="thickness of the walls (m)")
+    wall_centre: PositivePair | None = Field(
+        None, description="half-extents of the wall centre-lines (m); default size/2 - thickness"
+    )
+    wall_height: Positive = Field(0.5, description="height of the walls, for light occlusion (m)")
+
+
+class BaseTable(Table):
+    """``[base]``: the black floor region; a disc, an ellipse or a polygon."""
+
+    centre: Pair | None = Field(None, description="centre of a disc or ellipse (m); default [0, 0]")
+    radius: Positive | None = Field(None, description="radius of a disc (m); default 0.65")
+    semi_axes: PositivePair | None = Field(
+        None, description="semi-axes [a, b] of an axis-aligned ellipse (instead of radius)"
+    )
+    vertices: Annotated[list[Pair], Field(min_length=3)] | None = Field(
+        None, description="a polygon [[x, y], ...] (instead of centre and radius)"
+    )
+
+
+class LightTable(Table):
+    """``[[lights]]``: one point light."""
+
+    position: Pair | None = Field(None, description="[x, y] on the floor (m); default the base")
+    height: Positive = Field(0.5, description="height above the floor (m)")
+    intensity: Positive = Field(1.0, description="range scale: d reads as d / intensity")
+
+
+class LandmarksTable(Table):
+    """``[landmarks]``: where the landmarks stand."""
+
+    layout: literal(LANDMARK_LAYOUTS) = Field("side", description="how landmarks are placed")
+    positions: Annotated[list[Pair], Field(min_length=1)] | None = Field(
+        None, description="fixed centres [[x, y], ...] (explicit, or instead of distance)"
+    )
+    count: integer(ge=1) | None = Field(
+        None, description="number of landmarks (side, random: default 4)"
+    )
+    distance: Finite | None = Field(
+        None, description="distance of a named layout from the centre (m); default 0.35 m "
+        "inside the walls"
+    )  # fmt: skip
+    radius: Positive = Field(0.085, description="landmark radius (m)")
+    min_separation: NonNegative = Field(
+        0.65, description="random layout: least distance between centres (m)"
+    )
+
+
+class BoxesTable(Table):
+    """``[boxes]``: random boxes drawn per run."""
+
+    count: Count = Field(0, description="number of boxes (the --boxes flag overrides it)")
+    size: PositivePair = Field((0.2, 0.2), description="footprint [w, h] (m)")
+    height: Positive = Field(0.2, description="height of every obstacle (m)")
+    clear_of_start: Flag = Field(False, description="keep boxes off the start area")
+
+
+class ObstacleTable(Table):
+    """``[[obstacles]]``: one fixed obstacle, a polygon or an axis-aligned rectangle."""
+
+    vertices: Annotated[list[Pair], Field(min_length=3)] | None = Field(
+        None, description="a simple polygon [[x, y], ...]"
+    )
+    centre: Pair | None = Field(None, description="rectangle centre [x, y] (m), with size")
+    size: PositivePair | None = Field(None, description="rectangle [w, h] (m), with centre")
+
+
+class StartTable(Table):
+    """``[start]``: the rectangle robots start in."""
+
+    centre: Pair | None = Field(None, description="[x, y] (m); default the base centre")
+    half_size: PositivePair = Field((0.7, 0.7), description="half-extents [hx, hy] (m)")
+
+
+class ArenaFile(Table):
+    """An arena file: every table is optional and defaults to the study's basic arena."""
+
+    name: Annotated[Text, Field(min_length=1)] | None = Field(
+        None, description="arena name; default the file name"
+    )
+    description: Text = Field("", description="one line shown by swarm-abm arenas")
+    arena: ArenaTable = ArenaTable()
+    base: BaseTable = BaseTable()
+    lights: Annotated[list[LightTable], Field(min_length=1)] | None = Field(
+        None, description="point lights; default one at the base centre"
+    )
+    landmarks: LandmarksTable = LandmarksTable()
+    boxes: BoxesTable = BoxesTable()
+    obstacles: list[ObstacleTable] = []
+    start: StartTable = StartTable()
+
+
+def arena_json_schema() -> dict:
+    """The JSON Schema of arena files (``swarm-abm schema arena``)."""
+    return json_schema(ArenaFile, "swarm-abm arena file",
+                       "An arena for swarm-abm (TOML). Every key is optional.")  # fmt: skip
 
 
 # ------------------------------------------------------------------------ loading
@@ -257,28 +351,14 @@ def arena_from_dict(
         SwarmConfigError: If the content is invalid.
 
     """
-    return _parse(data, _Reader(source), default_name=name)
+    return _parse(data, source, default_name=name)
 
 
-def _parse_bytes(raw: bytes, *, source: str, default_name: str) -> ArenaSpec:
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise InvalidFileError(f"not UTF-8 text: {exc.reason}", source=source) from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidFileError(f"not valid TOML: {exc}", source=source) from exc
-    return _parse(data, _Reader(source), default_name=default_name)
+# ------------------------------------------------------------- domain checks
 
 
-# ------------------------------------------------------------------- validation
-
-
-def _join(prefix: str, key: str) -> str:
-    return f"{prefix}.{key}" if prefix else key
-
-
-class _Reader:
-    """Typed access to the raw TOML values, raising errors that name file and key."""
+class _Problems:
+    """Raises the problems a schema cannot see, naming the file, key and value."""
 
     def __init__(self, source: str) -> None:
         self.source = source
@@ -288,234 +368,129 @@ class _Reader:
     ) -> NoReturn:
         raise InvalidFileError(problem, source=self.source, key=key, value=value, allowed=allowed)
 
-    def table(self, value: object, key: str, allowed: Sequence[str]) -> Mapping[str, Any]:
-        if not isinstance(value, Mapping):
-            self.fail(f"expected a table ([{key}])" if key else "expected a table", key, value)
-        self.only(value, key, allowed)
-        return value
+    def exclusive(self, table: BaseModel, prefix: str, given: str, others: tuple[str, ...],
+                  allowed: str) -> None:  # fmt: skip
+        """Fail if any of ``others`` is set beside ``given`` in ``table``."""
+        for k in others:
+            if k in table.model_fields_set:
+                self.fail(f"give either {given} or {k}, not both", f"{prefix}.{k}",
+                          getattr(table, k), allowed=allowed)  # fmt: skip
 
-    def only(self, table: Mapping[str, Any], prefix: str, allowed: Sequence[str]) -> None:
-        for k in table:
-            if k not in allowed:
-                close = difflib.get_close_matches(k, allowed, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                self.fail(f"unknown key{hint}", _join(prefix, k), allowed=", ".join(allowed))
-
-    def tables(self, value: object, key: str) -> list[Mapping[str, Any]]:
-        if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
-            self.fail(f"expected an array of tables ([[{key}]])", key, value)
-        return value
-
-    def string(self, value: object, key: str) -> str:
-        if not isinstance(value, str):
-            self.fail("expected a string", key, value)
-        return value
-
-    def number(self, value: object, key: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail("expected a number", key, value)
-        x = float(value)
-        if not math.isfinite(x):
-            self.fail("expected a finite number", key, value)
-        return x
-
-    def positive(self, value: object, key: str) -> float:
-        x = self.number(value, key)
-        if x <= 0:
-            self.fail("must be positive", key, value, allowed="a number > 0")
-        return x
-
-    def non_negative(self, value: object, key: str) -> float:
-        x = self.number(value, key)
-        if x < 0:
-            self.fail("must not be negative", key, value, allowed="a number >= 0")
-        return x
-
-    def integer(self, value: object, key: str, minimum: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail("expected an integer", key, value)
-        if value < minimum:
-            what = "must not be negative" if minimum == 0 else f"must be at least {minimum}"
-            self.fail(what, key, value, allowed=f"an integer >= {minimum}")
-        return value
-
-    def pair(self, value: object, key: str) -> Pair:
-        if (
-            not isinstance(value, list)
-            or len(value) != 2
-            or any(isinstance(v, bool) or not isinstance(v, int | float) for v in value)
-        ):
-            self.fail("expected a list of 2 numbers", key, value)
-        x, y = (float(v) for v in value)
-        if not (math.isfinite(x) and math.isfinite(y)):
-            self.fail("expected a list of 2 finite numbers", key, value)
-        return (x, y)
-
-    def positive_pair(self, value: object, key: str) -> Pair:
-        p = self.pair(value, key)
-        if min(p) <= 0:
-            self.fail("both numbers must be positive", key, value, allowed="[a, b] with a, b > 0")
-        return p
-
-    def points(self, value: object, key: str, minimum: int) -> list[Pair]:
-        if not isinstance(value, list) or len(value) < minimum:
-            self.fail(f"expected a list of at least {minimum} [x, y] points", key, value)
-        return [self.pair(v, f"{key}[{i}]") for i, v in enumerate(value)]
-
-    def polygon(self, value: object, key: str) -> Polygon:
-        poly = Polygon(self.points(value, key, 3))
+    def polygon(self, points: list[Pair], key: str, raw: object) -> Polygon:
+        poly = Polygon(points)
         if not poly.is_valid or poly.area <= 0:
-            reason = shapely.is_valid_reason(poly)
             self.fail(
-                f"not a simple polygon with positive area ({reason})",
-                key,
-                value,
-                allowed="at least 3 vertices of a non-self-intersecting polygon",
-            )
+                f"not a simple polygon with positive area ({shapely.is_valid_reason(poly)})",
+                key, raw, allowed="at least 3 vertices of a non-self-intersecting polygon",
+            )  # fmt: skip
         return poly
 
 
-def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSpec:
-    top = r.table(data, "", _TOP_KEYS)
-    name = r.string(top.get("name", default_name), "name")
-    if not name.strip():
-        r.fail("must not be empty", "name", name)
-    description = r.string(top.get("description", ""), "description")
+def _raw(data: Mapping[str, Any], *path: str | int) -> object:
+    """The value as written in the file at ``path`` (for messages), or None."""
+    value: Any = data
+    for part in path:
+        try:
+            value = value[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return value
 
-    # [arena]: space, walls, interior
-    arena = r.table(top.get("arena", {}), "arena", _ARENA_KEYS)
-    size = r.positive_pair(arena.get("size", list(_DEFAULTS["size"])), "arena.size")
-    thickness = r.positive(
-        arena.get("wall_thickness", _DEFAULTS["wall_thickness"]), "arena.wall_thickness"
-    )
-    wall_height = r.positive(
-        arena.get("wall_height", _DEFAULTS["wall_height"]), "arena.wall_height"
-    )
-    if "wall_centre" in arena:
-        wall_centre = r.positive_pair(arena["wall_centre"], "arena.wall_centre")
-        wall_key, wall_value = "arena.wall_centre", arena["wall_centre"]
+
+def _parse_bytes(raw: bytes, *, source: str, default_name: str) -> ArenaSpec:
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InvalidFileError(f"not UTF-8 text: {exc.reason}", source=source) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidFileError(f"not valid TOML: {exc}", source=source) from exc
+    return _parse(data, source, default_name=default_name)
+
+
+def _parse(data: Mapping[str, Any], source: str, *, default_name: str) -> ArenaSpec:
+    f: ArenaFile = validate(ArenaFile, data, source=source)
+    r = _Problems(source)
+    a = f.arena
+
+    # [arena]: walls and interior inside the space
+    if a.wall_centre is not None:
+        wall_centre, wall_key, wall_value = a.wall_centre, "arena.wall_centre", _raw(
+            data, "arena", "wall_centre")  # fmt: skip
     else:
-        wall_centre = (round(size[0] / 2 - thickness, 12), round(size[1] / 2 - thickness, 12))
-        wall_key, wall_value = "arena.size", arena.get("size", list(size))
-    half_space = (size[0] / 2, size[1] / 2)
+        t = a.wall_thickness
+        wall_centre = (round(a.size[0] / 2 - t, 12), round(a.size[1] / 2 - t, 12))
+        wall_key, wall_value = "arena.size", _raw(data, "arena", "size") or list(a.size)
+    half_space = (a.size[0] / 2, a.size[1] / 2)
     for axis in (0, 1):
-        if wall_centre[axis] + thickness / 2 > half_space[axis] + 1e-12:
+        if wall_centre[axis] + a.wall_thickness / 2 > half_space[axis] + 1e-12:
             r.fail(
                 "the walls reach outside the space",
                 wall_key,
                 wall_value,
                 allowed=f"wall_centre + wall_thickness / 2 <= size / 2 = {half_space}",
             )
-        if wall_centre[axis] - thickness / 2 <= 0:
-            r.fail(
-                "the walls leave no interior",
-                wall_key,
-                wall_value,
-                allowed="wall_centre > wall_thickness / 2",
-            )
-    walls, interior = _walls(wall_centre, thickness)
+        if wall_centre[axis] - a.wall_thickness / 2 <= 0:
+            r.fail("the walls leave no interior", wall_key, wall_value,
+                   allowed="wall_centre > wall_thickness / 2")  # fmt: skip
+    walls, interior = _walls(wall_centre, a.wall_thickness)
     inside = _interior_text(interior)
     interior_cover = interior.buffer(1e-9, join_style="mitre")
     shapely.prepare(interior_cover)
 
     # [base]
-    base_t = r.table(top.get("base", {}), "base", _BASE_KEYS)
+    b = f.base
     base_radius: float | None
     base_axes: Pair | None
-    if "vertices" in base_t:
-        for k in ("centre", "radius", "semi_axes"):
-            if k in base_t:
-                r.fail(
-                    "give either vertices or centre/radius, not both",
-                    f"base.{k}",
-                    base_t[k],
-                    allowed="vertices, or centre and radius (or semi_axes)",
-                )
-        base = r.polygon(base_t["vertices"], "base.vertices")
-        c = base.centroid
-        base_centre = (float(c.x), float(c.y))
+    base_centre = b.centre if b.centre is not None else (0.0, 0.0)
+    if b.vertices is not None:
+        r.exclusive(b, "base", "vertices", ("centre", "radius", "semi_axes"),
+                    "vertices, or centre and radius (or semi_axes)")  # fmt: skip
+        base = r.polygon(b.vertices, "base.vertices", _raw(data, "base", "vertices"))
+        base_centre = (float(base.centroid.x), float(base.centroid.y))
         base_radius = base_axes = None
-        base_key, base_value = "base.vertices", base_t["vertices"]
-    elif "semi_axes" in base_t:
-        if "radius" in base_t:
-            r.fail(
-                "give either radius or semi_axes, not both",
-                "base.radius",
-                base_t["radius"],
-                allowed="radius (a disc) or semi_axes (an ellipse)",
-            )
-        base_centre = r.pair(base_t.get("centre", [0.0, 0.0]), "base.centre")
-        base_axes = r.positive_pair(base_t["semi_axes"], "base.semi_axes")
-        base_radius = None
-        base = shapely.affinity.scale(
-            Point(base_centre).buffer(1.0, quad_segs=64), base_axes[0], base_axes[1]
+        base_key, base_value = "base.vertices", _raw(data, "base", "vertices")
+    elif b.semi_axes is not None:
+        r.exclusive(
+            b, "base", "semi_axes", ("radius",), "radius (a disc) or semi_axes (an ellipse)"
         )
-        base_key, base_value = "base.semi_axes", base_t["semi_axes"]
+        base_axes, base_radius = b.semi_axes, None
+        base = shapely.affinity.scale(Point(base_centre).buffer(1.0, quad_segs=64), *base_axes)
+        base_key, base_value = "base.semi_axes", _raw(data, "base", "semi_axes")
     else:
-        base_centre = r.pair(base_t.get("centre", [0.0, 0.0]), "base.centre")
-        base_radius = r.positive(base_t.get("radius", _DEFAULTS["base_radius"]), "base.radius")
+        base_radius = b.radius if b.radius is not None else BASE_RADIUS
         base = Point(base_centre).buffer(base_radius, quad_segs=64)
         base_axes = (base_radius, base_radius)
-        base_key = "base.radius" if "radius" in base_t else "base.centre"
-        base_value = base_t.get("radius", base_t.get("centre", base_radius))
+        base_key = "base.radius" if b.radius is not None else "base.centre"
+        base_value = _raw(data, "base", "radius") or _raw(data, "base", "centre") or base_radius
     if not interior_cover.covers(base):
         r.fail("the base lies outside the arena interior", base_key, base_value, allowed=inside)
 
     # [[lights]]
-    if "lights" in top:
-        lights_raw = r.tables(top["lights"], "lights")
-        if not lights_raw:
-            r.fail("at least one light is required", "lights", lights_raw)
-    else:
-        lights_raw = [{}]
     lights = []
-    for i, lt in enumerate(lights_raw):
-        key = f"lights[{i}]"
-        r.only(lt, key, _LIGHT_KEYS)
-        pos = r.pair(lt.get("position", list(base_centre)), f"{key}.position")
+    for i, lt in enumerate(f.lights if f.lights is not None else [LightTable()]):
+        pos = lt.position if lt.position is not None else base_centre
         if not interior_cover.covers(Point(pos)):
-            r.fail(
-                "the light lies outside the arena interior",
-                f"{key}.position",
-                lt.get("position"),
-                allowed=inside,
-            )
-        lights.append(
-            Light(
-                position=pos,
-                height=r.positive(lt.get("height", _DEFAULTS["light_height"]), f"{key}.height"),
-                intensity=r.positive(
-                    lt.get("intensity", _DEFAULTS["light_intensity"]), f"{key}.intensity"
-                ),
-            )
-        )
+            r.fail("the light lies outside the arena interior", f"lights[{i}].position",
+                   _raw(data, "lights", i, "position"), allowed=inside)  # fmt: skip
+        lights.append(Light(position=pos, height=lt.height, intensity=lt.intensity))
 
     # [[obstacles]]
     obstacles = []
-    for i, ob in enumerate(r.tables(top.get("obstacles", []), "obstacles")):
+    for i, ob in enumerate(f.obstacles):
         key = f"obstacles[{i}]"
-        r.only(ob, key, _OBSTACLE_KEYS)
-        if "vertices" in ob:
-            for k in ("centre", "size"):
-                if k in ob:
-                    r.fail(
-                        "give either vertices or centre/size, not both",
-                        f"{key}.{k}",
-                        ob[k],
-                        allowed="vertices, or centre and size",
-                    )
-            poly = r.polygon(ob["vertices"], f"{key}.vertices")
-            okey, ovalue = f"{key}.vertices", ob["vertices"]
-        elif "centre" in ob and "size" in ob:
-            (cx, cy) = r.pair(ob["centre"], f"{key}.centre")
-            (w, h) = r.positive_pair(ob["size"], f"{key}.size")
+        if ob.vertices is not None:
+            r.exclusive(ob, key, "vertices", ("centre", "size"), "vertices, or centre and size")
+            okey, ovalue = f"{key}.vertices", _raw(data, "obstacles", i, "vertices")
+            poly = r.polygon(ob.vertices, okey, ovalue)
+        elif ob.centre is not None and ob.size is not None:
+            (cx, cy), (w, h) = ob.centre, ob.size
             poly = box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
-            okey, ovalue = f"{key}.centre", ob["centre"]
+            okey, ovalue = f"{key}.centre", _raw(data, "obstacles", i, "centre")
         else:
             r.fail(
                 "an obstacle needs vertices, or centre and size",
                 key,
-                dict(ob) or None,
+                _raw(data, "obstacles", i) or None,
                 allowed="vertices = [[x, y], ...], or centre = [x, y] with size = [w, h]",
             )
         if not interior_cover.covers(poly):
@@ -523,84 +498,41 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
         obstacles.append(poly)
 
     # [landmarks]
-    lm = r.table(top.get("landmarks", {}), "landmarks", _LANDMARK_KEYS)
-    layout = r.string(lm.get("layout", "side"), "landmarks.layout")
-    if layout not in LANDMARK_LAYOUTS:
-        close = difflib.get_close_matches(layout, LANDMARK_LAYOUTS, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        r.fail(
-            f"unknown landmark layout{hint}",
-            "landmarks.layout",
-            layout,
-            allowed=", ".join(LANDMARK_LAYOUTS),
-        )
-    for k in lm:
-        if k not in _LAYOUT_KEYS[layout]:
-            r.fail(
-                f"not used by the {layout!r} layout",
-                f"landmarks.{k}",
-                lm[k],
-                allowed=", ".join(_LAYOUT_KEYS[layout]),
-            )
-    lm_radius = r.positive(lm.get("radius", _DEFAULTS["landmark_radius"]), "landmarks.radius")
-    min_sep = r.non_negative(
-        lm.get("min_separation", _DEFAULTS["landmark_min_separation"]), "landmarks.min_separation"
-    )
-    positions, count = _landmark_positions(r, lm, layout, interior, size, lm_radius)
-    if layout == "random":
+    lm = f.landmarks
+    raw_lm = _raw(data, "landmarks") or {}
+    for k in sorted(lm.model_fields_set, key=list(LandmarksTable.model_fields).index):
+        if k not in _LAYOUT_KEYS[lm.layout]:
+            r.fail(f"not used by the {lm.layout!r} layout", f"landmarks.{k}", raw_lm.get(k),
+                   allowed=", ".join(_LAYOUT_KEYS[lm.layout]))  # fmt: skip
+    positions, count = _landmark_positions(r, lm, raw_lm, interior, a.size)
+    if lm.layout == "random":
         x0, y0, x1, y1 = interior.bounds
-        if 2 * lm_radius >= min(x1 - x0, y1 - y0):
-            r.fail(
-                "landmarks do not fit in the interior",
-                "landmarks.radius",
-                lm.get("radius"),
-                allowed=f"a radius < {_fmt(min(x1 - x0, y1 - y0) / 2)}",
-            )
-        most = _landmark_capacity(interior, lm_radius, min_sep)
+        if 2 * lm.radius >= min(x1 - x0, y1 - y0):
+            r.fail("landmarks do not fit in the interior", "landmarks.radius", lm.radius,
+                   allowed=f"a radius < {_fmt(min(x1 - x0, y1 - y0) / 2)}")  # fmt: skip
+        most = _landmark_capacity(interior, lm.radius, lm.min_separation)
         if count > most:
-            r.fail(
-                f"{count} landmarks {_fmt(max(min_sep, 2 * lm_radius))} m apart cannot fit in "
-                "the interior",
-                "landmarks.count",
-                lm.get("count", count),
-                allowed=f"at most {most}",
-            )
+            r.fail(f"{count} landmarks {_fmt(max(lm.min_separation, 2 * lm.radius))} m apart "
+                   "cannot fit in the interior", "landmarks.count", count,
+                   allowed=f"at most {most}")  # fmt: skip
     else:
-        _check_fixed_landmarks(r, lm, positions, lm_radius, interior, obstacles)
-
-    # [boxes]
-    bx = r.table(top.get("boxes", {}), "boxes", _BOX_KEYS)
-    n_boxes = r.integer(bx.get("count", _DEFAULTS["boxes"]), "boxes.count", 0)
-    box_size = r.positive_pair(bx.get("size", list(_DEFAULTS["box_size"])), "boxes.size")
-    height = r.positive(bx.get("height", _DEFAULTS["obstacle_height"]), "boxes.height")
-    clear_of_start = bx.get("clear_of_start", False)
-    if not isinstance(clear_of_start, bool):
-        r.fail(
-            "expected true or false", "boxes.clear_of_start", clear_of_start, allowed="true, false"
-        )
+        _check_fixed_landmarks(r, raw_lm, positions, lm.radius, interior, obstacles)
 
     # [start]
-    st = r.table(top.get("start", {}), "start", _START_KEYS)
-    start_centre = r.pair(st.get("centre", list(base_centre)), "start.centre")
-    start_half = r.positive_pair(
-        st.get("half_size", list(_DEFAULTS["start_half_size"])), "start.half_size"
-    )
-    (sx, sy), (hx, hy) = start_centre, start_half
+    st = f.start
+    start_centre = st.centre if st.centre is not None else base_centre
+    (sx, sy), (hx, hy) = start_centre, st.half_size
     if not interior_cover.covers(box(sx - hx, sy - hy, sx + hx, sy + hy)):
-        skey = "start.half_size" if "half_size" in st else "start.centre"
-        r.fail(
-            "the start area lies outside the arena interior",
-            skey,
-            st.get("half_size" if "half_size" in st else "centre", list(start_half)),
-            allowed=inside,
-        )
+        skey = "half_size" if "half_size" in st.model_fields_set else "centre"
+        r.fail("the start area lies outside the arena interior", f"start.{skey}",
+               _raw(data, "start", skey) or list(st.half_size), allowed=inside)  # fmt: skip
 
     return ArenaSpec(
-        name=name,
-        description=description,
-        source=r.source,
-        size=size,
-        wall_thickness=thickness,
+        name=f.name if f.name is not None else default_name,
+        description=f.description,
+        source=source,
+        size=a.size,
+        wall_thickness=a.wall_thickness,
         wall_centre=wall_centre,
         walls=walls,
         interior=interior,
@@ -608,75 +540,59 @@ def _parse(data: Mapping[str, Any], r: _Reader, *, default_name: str) -> ArenaSp
         base_centre=base_centre,
         base_radius=base_radius,
         lights=tuple(lights),
-        landmark_layout=layout,
+        landmark_layout=lm.layout,
         landmark_positions=tuple(positions),
         landmark_count=count,
-        landmark_radius=lm_radius,
-        landmark_min_separation=min_sep,
+        landmark_radius=lm.radius,
+        landmark_min_separation=lm.min_separation,
         obstacles=tuple(obstacles),
-        obstacle_height=height,
-        wall_height=wall_height,
+        obstacle_height=f.boxes.height,
+        wall_height=a.wall_height,
         base_axes=base_axes,
-        boxes_clear_of_start=clear_of_start,
-        boxes=n_boxes,
-        box_size=box_size,
+        boxes_clear_of_start=f.boxes.clear_of_start,
+        boxes=f.boxes.count,
+        box_size=f.boxes.size,
         start_centre=start_centre,
-        start_half_size=start_half,
+        start_half_size=st.half_size,
     )
 
 
 def _landmark_positions(
-    r: _Reader, lm: Mapping[str, Any], layout: str, interior: Polygon, size: Pair, radius: float
+    r: _Problems, lm: LandmarksTable, raw: Mapping[str, Any], interior: Polygon, size: Pair
 ) -> tuple[list[Pair], int]:
     """Resolve the landmark centres of a layout (empty for ``random``) and their count."""
-    if layout == "random":
-        return [], r.integer(lm.get("count", _DEFAULTS["landmark_count"]), "landmarks.count", 1)
-    if layout == "explicit" and "positions" not in lm:
-        r.fail(
-            "the 'explicit' layout needs positions",
-            "landmarks.positions",
-            allowed="positions = [[x, y], ...]",
-        )
-    if "positions" in lm:
-        if "distance" in lm:
-            r.fail(
-                "give either positions or distance, not both",
-                "landmarks.distance",
-                lm["distance"],
-                allowed="positions, or distance",
-            )
-        positions = r.points(lm["positions"], "landmarks.positions", 1)
+    if lm.layout == "random":
+        return [], lm.count if lm.count is not None else LANDMARK_COUNT
+    if lm.layout == "explicit" and lm.positions is None:
+        r.fail("the 'explicit' layout needs positions", "landmarks.positions",
+               allowed="positions = [[x, y], ...]")  # fmt: skip
+    if lm.positions is not None:
+        r.exclusive(lm, "landmarks", "positions", ("distance",), "positions, or distance")
+        positions = list(lm.positions)
     else:
         _, _, ix, iy = interior.bounds
-        if "distance" in lm:
-            d = r.number(lm["distance"], "landmarks.distance")
-            dx = dy = d
+        if lm.distance is not None:
+            dx = dy = lm.distance
         else:
             dx, dy = round(ix - WALL_GAP, 12), round(iy - WALL_GAP, 12)
-        if layout == "side":
-            n = r.integer(lm.get("count", _DEFAULTS["landmark_count"]), "landmarks.count", 1)
+        if lm.layout == "side":
+            n = lm.count if lm.count is not None else LANDMARK_COUNT
             w = size[0]
-            if n * 2 * radius > w:
-                given = "count" if "count" in lm else "radius"
+            if n * 2 * lm.radius > w:
+                given = "count" if lm.count is not None else "radius"
                 r.fail(
-                    f"{n} landmarks of radius {_fmt(radius)} do not fit on one line across "
-                    f"the arena width {_fmt(w)}",
+                    f"{n} landmarks of radius {_fmt(lm.radius)} do not fit on one line "
+                    f"across the arena width {_fmt(w)}",
                     f"landmarks.{given}",
-                    lm.get(given, radius),
+                    raw.get(given, lm.radius),
                     allowed=f"count * 2 * radius <= {_fmt(w)}",
                 )
             positions = [(round(-w / 2 + (i + 0.5) * w / n, 12), dy) for i in range(n)]
-        elif layout == "cardinal":
+        elif lm.layout == "cardinal":
             positions = [(0.0, dy), (dx, 0.0), (0.0, -dy), (-dx, 0.0)]
         else:  # corners
             positions = [(-dx, dy), (dx, dy), (dx, -dy), (-dx, -dy)]
-    if "count" in lm:
-        count = r.integer(lm["count"], "landmarks.count", 1)
-        if count != len(positions):
-            r.fail(
-                f"does not match the {len(positions)} landmark positions",
-                "landmarks.count",
-                lm["count"],
-                allowed=f"{len(positions)}, or leave count out",
-            )
+    if lm.count is not None and lm.count != len(positions):
+        r.fail(f"does not match the {len(positions)} landmark positions", "landmarks.count",
+               lm.count, allowed=f"{len(positions)}, or leave count out")  # fmt: skip
     return positions, len(positions)

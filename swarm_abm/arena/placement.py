@@ -27,6 +27,7 @@ from shapely.geometry.base import BaseGeometry
 from swarm_abm.arena.checks import _landmark_capacity
 from swarm_abm.arena.spec import ArenaSpec, Layout, _fmt
 from swarm_abm.errors import LayoutError, SwarmConfigError
+from swarm_abm.schema import whole
 
 LAYOUT_REDRAWS = 20
 """Box layouts drawn, one after another, until the robots fit among the boxes (the
@@ -74,9 +75,9 @@ def build_layout(
     src = spec.source
     if n_boxes is None:
         n_boxes = spec.boxes
-    n_robots = _check_int(n_robots, "robots", 1, src)
-    n_boxes = _check_int(n_boxes, "boxes", 0, src)
-    max_tries = _check_int(max_tries, "max_tries", 1, src)
+    n_robots = whole(n_robots, "robots", 1, source=src)
+    n_boxes = whole(n_boxes, "boxes", 0, source=src)
+    max_tries = whole(max_tries, "max_tries", 1, source=src)
     if (
         isinstance(robot_radius, bool)
         or not isinstance(robot_radius, int | float | np.floating)
@@ -151,17 +152,6 @@ def _free_space(spec: ArenaSpec, boxes: tuple[Polygon, ...], landmarks: np.ndarr
     if len(parts) == 0:
         return spec.interior
     return spec.interior.difference(shapely.multipolygons(parts))
-
-
-def _check_int(value: object, key: str, minimum: int, source: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise SwarmConfigError("expected an integer", source=source, key=key, value=value)
-    if value < minimum:
-        what = "must not be negative" if minimum == 0 else f"must be at least {minimum}"
-        raise SwarmConfigError(
-            what, source=source, key=key, value=value, allowed=f"an integer >= {minimum}"
-        )
-    return int(value)
 
 
 def _kd_tree(points: np.ndarray) -> Any:

@@ -1,0 +1,135 @@
+"""Coverage: the share of the free arena the robots have swept, kept with the model's state.
+
+The model owns one :class:`CoverageGrid` and updates it every tick with the robot
+centres; ``model.coverage.fraction`` is the coverage metric (docs/model.md §7).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from swarm_abm.errors import SwarmConfigError
+
+
+class CoverageGrid:
+    """Fraction of the free arena swept by robot centres, on a square grid.
+
+    The rectangle ``bounds`` is cut into square cells of side ``cell`` (the last
+    row/column may reach past ``xmax``/``ymax`` if the size is not a multiple of the
+    cell). A cell is *coverable* if its centre lies in ``free_space``; a cell is
+    *visited* once a point passed to :meth:`update` falls in it. :attr:`fraction` is
+    the share of coverable cells visited.
+
+    Args:
+        free_space: The free region (arena interior minus obstacles), any shapely
+            geometry.
+        bounds: ``(xmin, xmax, ymin, ymax)`` of the grid, in metres.
+        cell: The cell side, in metres.
+
+    Raises:
+        SwarmConfigError: On empty or inverted bounds, a non-positive cell, or a
+            free space that covers no cell centre.
+
+    """
+
+    def __init__(
+        self,
+        free_space: shapely.Geometry,
+        bounds: tuple[float, float, float, float],
+        cell: float = 0.1,
+    ) -> None:
+        xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+        if not (np.isfinite([xmin, xmax, ymin, ymax]).all() and xmax > xmin and ymax > ymin):
+            raise SwarmConfigError(
+                "coverage bounds must be finite with xmin < xmax and ymin < ymax",
+                key="bounds",
+                value=bounds,
+                allowed="(xmin, xmax, ymin, ymax)",
+            )
+        if not (np.isfinite(cell) and cell > 0):
+            raise SwarmConfigError(
+                "the coverage cell must be a positive length", key="cell", value=cell
+            )
+        self.cell = float(cell)
+        self.bounds = (xmin, xmax, ymin, ymax)
+        # a tiny tolerance so that 4.0 / 0.1 gives 40 cells, not 41
+        nx = max(1, int(np.ceil((xmax - xmin) / self.cell - 1e-9)))
+        ny = max(1, int(np.ceil((ymax - ymin) / self.cell - 1e-9)))
+        self.shape = (ny, nx)
+        xc = xmin + (np.arange(nx) + 0.5) * self.cell
+        yc = ymin + (np.arange(ny) + 0.5) * self.cell
+        gx, gy = np.meshgrid(xc, yc)  # row = y index, column = x index
+        coverable = np.asarray(shapely.contains_xy(free_space, gx, gy), dtype=bool)
+        self._n_coverable = int(np.count_nonzero(coverable))
+        if self._n_coverable == 0:
+            raise SwarmConfigError(
+                "the free space contains no coverage cell centre",
+                key="free_space",
+                value=(self.bounds, self.cell),
+                allowed="a geometry overlapping the bounds, or a smaller cell",
+            )
+        coverable.setflags(write=False)  # a fixed property of the arena
+        self._coverable = coverable
+        # Visits are recorded in a grid padded by one cell on every side: a point
+        # outside the grid (or NaN) is clamped into the padding, which is never read.
+        # That keeps update() branch-free: a handful of ufuncs, ~5 us for 40 points.
+        self._padded = np.zeros((ny + 2, nx + 2), dtype=bool)
+        self._padded_flat = self._padded.reshape(-1)  # a view: writes land in _padded
+        self._visited = self._padded[1:-1, 1:-1]  # a view of the real cells
+        self._inv_cell = 1.0 / self.cell
+        # padded cell coordinate = xy / cell - (lo / cell - 1)
+        self._offset = np.array([xmin, ymin]) * self._inv_cell - 1.0
+        self._clamp_hi = np.array([nx + 1.0, ny + 1.0])
+        self._stride = np.array([1, nx + 2], dtype=np.intp)
+
+    def update(self, xy: np.ndarray) -> None:
+        """Mark the cells containing the given points as visited.
+
+        Cells are half-open, ``[x0, x0 + cell)``; points falling in no cell (outside
+        the grid, or NaN) are ignored.
+
+        Args:
+            xy: An ``(n, 2)`` array of positions in metres (a single ``(2,)`` point
+                is accepted).
+
+        """
+        q = np.multiply(xy, self._inv_cell)
+        q -= self._offset
+        # fmin/fmax (unlike clip) send NaN to the bound, i.e. into the padding
+        np.fmin(q, self._clamp_hi, out=q)
+        np.fmax(q, 0.0, out=q)
+        self._padded_flat[q.astype(np.intp) @ self._stride] = True
+
+    def reset(self) -> None:
+        """Forget every visit."""
+        self._padded[...] = False
+
+    @property
+    def fraction(self) -> float:
+        """Visited coverable cells over coverable cells, in [0, 1]."""
+        return np.count_nonzero(self._visited & self._coverable) / self._n_coverable
+
+    @property
+    def visited(self) -> np.ndarray:
+        """Boolean ``(ny, nx)`` array of visited cells (row = y index), a read-only view.
+
+        It includes visited cells that are not coverable (a robot centre in a cell
+        whose centre lies inside an obstacle); mask with :attr:`coverable` if needed.
+        """
+        view = self._visited.view()
+        view.setflags(write=False)
+        return view
+
+    @property
+    def coverable(self) -> np.ndarray:
+        """Boolean ``(ny, nx)`` array of the cells whose centre lies in the free space."""
+        return self._coverable
+
+    @property
+    def n_coverable(self) -> int:
+        """The number of coverable cells."""
+        return self._n_coverable
+
+
+# --------------------------------------------------------------------------- states
