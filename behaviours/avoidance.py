@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from swarm_abm.behaviour import Behaviour, Param, RobotView, polar
-from swarm_abm.robot import RobotSpec
+
+if TYPE_CHECKING:
+    from swarm_abm.robot import RobotSpec
 
 
 @lru_cache(maxsize=16)

@@ -26,15 +26,15 @@ from functools import cached_property
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
-from pydantic import Field, TypeAdapter, ValidationError, create_model
 
 from swarm_abm.errors import SwarmConfigError
-from swarm_abm.schema import Table, number
-from swarm_abm.sensors import Links
 
 if TYPE_CHECKING:
+    from pydantic import BaseModel
+
     from swarm_abm.model import SwarmModel
     from swarm_abm.robot import RobotSpec
+    from swarm_abm.sensors import Links
 
 
 class RobotView:
@@ -135,6 +135,8 @@ class Param:
 
     def annotation(self) -> Any:
         """The declared type: a finite number within the range (for the behaviour's schema)."""
+        from swarm_abm.schema import number  # pydantic: imported when a behaviour is built
+
         bounds = {}
         if self.low is not None:
             bounds["gt" if self.low_open else "ge"] = self.low
@@ -144,6 +146,8 @@ class Param:
 
     def check(self, value: float) -> bool:
         """Whether ``value`` is allowed (a finite number in range; never NaN or infinite)."""
+        from pydantic import TypeAdapter, ValidationError
+
         try:
             TypeAdapter(self.annotation()).validate_python(value)
         except ValidationError:
@@ -171,6 +175,8 @@ class Behaviour:
     params: ClassVar[dict[str, Param]] = {}
 
     def __init__(self, **values: Any) -> None:
+        from pydantic import ValidationError
+
         try:
             checked = self.params_model()(**values)
         except ValidationError as exc:
@@ -190,8 +196,12 @@ class Behaviour:
         self.values: dict[str, float] = checked.model_dump()
 
     @classmethod
-    def params_model(cls) -> type[Table]:
+    def params_model(cls) -> type[BaseModel]:
         """The declared schema of this behaviour's parameters (a pydantic model)."""
+        from pydantic import Field, create_model
+
+        from swarm_abm.schema import Table
+
         model = cls.__dict__.get("_params_model")
         if model is None or model.__params__ is not cls.params:
             fields = {k: (p.annotation(), Field(p.default, description=p.doc))

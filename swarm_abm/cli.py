@@ -231,13 +231,11 @@ def _add_picture_parsers(sub) -> None:
         metavar="FILE",
         help="controller file (TOML) whose state machine to draw (default: the study's)",
     )
-    from swarm_abm.controller import JOIN_RULES
-
     nfa.add_argument(
         "--join",
-        choices=JOIN_RULES,
+        choices=defaults.JOIN_RULES,
         default=None,
-        help="join rule to draw (default: the controller's, formula)",
+        help=f"join rule to draw (default: the controller's, {defaults.JOIN})",
     )
     nfa.add_argument(
         "--cluster-size",

@@ -13,33 +13,44 @@ y in [-h/2, h/2]; +y is north.
 
 
 The package is split by concept: :mod:`.spec` (the data), :mod:`.fileformat`
-(reading and validating files), :mod:`.checks` (geometric checks) and
-:mod:`.placement` (the random layout of one run).
+(reading and validating files), :mod:`.checks` (geometric checks),
+:mod:`.placement` (the random layout of one run) and :mod:`.builtin` (the
+built-in files).
 """
 
 from __future__ import annotations
 
-from swarm_abm.arena.fileformat import (
-    BUILTIN_DEFAULT,
-    WALL_GAP,
-    arena_from_dict,
-    list_builtin_arenas,
-    load_arena,
-)
-from swarm_abm.arena.placement import LAYOUT_REDRAWS, ROBOT_CLEARANCE, build_layout
-from swarm_abm.arena.spec import LANDMARK_LAYOUTS, ArenaSpec, Layout, Light
+import importlib
+from typing import Any
 
-__all__ = [
-    "BUILTIN_DEFAULT",
-    "LANDMARK_LAYOUTS",
-    "LAYOUT_REDRAWS",
-    "ROBOT_CLEARANCE",
-    "WALL_GAP",
-    "ArenaSpec",
-    "Layout",
-    "Light",
-    "arena_from_dict",
-    "build_layout",
-    "list_builtin_arenas",
-    "load_arena",
-]
+#: Public name -> module; imported on first use, so listing the built-in arenas
+#: does not import geometry and validation.
+_EXPORTS = {
+    "BUILTIN_DEFAULT": "swarm_abm.arena.fileformat",
+    "WALL_GAP": "swarm_abm.arena.fileformat",
+    "arena_from_dict": "swarm_abm.arena.fileformat",
+    "load_arena": "swarm_abm.arena.fileformat",
+    "list_builtin_arenas": "swarm_abm.arena.builtin",
+    "LAYOUT_REDRAWS": "swarm_abm.arena.placement",
+    "ROBOT_CLEARANCE": "swarm_abm.arena.placement",
+    "build_layout": "swarm_abm.arena.placement",
+    "LANDMARK_LAYOUTS": "swarm_abm.arena.spec",
+    "ArenaSpec": "swarm_abm.arena.spec",
+    "Layout": "swarm_abm.arena.spec",
+    "Light": "swarm_abm.arena.spec",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'swarm_abm.arena' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS])

@@ -77,8 +77,7 @@ import difflib
 import os
 import tomllib
 from collections.abc import Mapping
-from functools import cache, lru_cache
-from importlib import resources
+from functools import cache
 from pathlib import Path
 from typing import Annotated, Any, NoReturn
 
@@ -87,6 +86,7 @@ import shapely.affinity
 from pydantic import BaseModel, Field
 from shapely.geometry import Point, Polygon, box
 
+from swarm_abm.arena.builtin import builtin_file, builtin_names
 from swarm_abm.arena.checks import (
     _check_fixed_landmarks,
     _interior_text,
@@ -241,35 +241,10 @@ def arena_json_schema() -> dict:
 # ------------------------------------------------------------------------ loading
 
 
-def _builtin_dir() -> Any:
-    return resources.files("swarm_abm.arenas")
-
-
-@lru_cache(maxsize=1)
-def _builtin_names() -> tuple[str, ...]:
-    names = [
-        entry.name[: -len(".toml")]
-        for entry in _builtin_dir().iterdir()
-        if entry.name.endswith(".toml") and entry.is_file()
-    ]
-    return tuple(sorted(names))
-
-
 @cache
 def _load_builtin(name: str) -> ArenaSpec:
-    entry = _builtin_dir().joinpath(f"{name}.toml")
+    entry = builtin_file(name)
     return _parse_bytes(entry.read_bytes(), source=str(entry), default_name=name)
-
-
-def list_builtin_arenas() -> dict[str, str]:
-    """List the arenas shipped with the package.
-
-    Returns:
-        A mapping from arena name (what :func:`load_arena` accepts) to its
-        one-line description, sorted by name.
-
-    """
-    return {name: _load_builtin(name).description for name in _builtin_names()}
 
 
 def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
@@ -289,7 +264,7 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
             unreadable, or its content is invalid.
 
     """
-    builtins = _builtin_names()
+    builtins = builtin_names()
     listing = ", ".join(builtins)
     if isinstance(name_or_path, str):
         text = name_or_path
