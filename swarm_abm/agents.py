@@ -16,8 +16,8 @@ if TYPE_CHECKING:
     from swarm_abm.model import SwarmModel
 
 
-class Robot(ContinuousSpaceAgent):
-    """A foot-bot-like robot; ``index`` is its row in the model's robot arrays."""
+class _Body(ContinuousSpaceAgent):
+    """A body on the arena floor: a handle onto row ``index`` of its kind's position array."""
 
     model: SwarmModel
 
@@ -25,22 +25,32 @@ class Robot(ContinuousSpaceAgent):
         super().__init__(space, model)
         self.index = int(index)
 
+    def _positions(self):
+        raise NotImplementedError
+
+    @property
+    def x(self) -> float:
+        """X position (m)."""
+        return float(self._positions()[self.index, 0])
+
+    @property
+    def y(self) -> float:
+        """Y position (m)."""
+        return float(self._positions()[self.index, 1])
+
+
+class Robot(_Body):
+    """A foot-bot-like robot; ``index`` is its row in the model's robot arrays."""
+
     kind = "robot"
+
+    def _positions(self):
+        return self.model.positions
 
     @property
     def state(self) -> str:
         """Name of the robot's current state."""
         return self.model.machine.names[self.model.state[self.index]]
-
-    @property
-    def x(self) -> float:
-        """X position (m)."""
-        return float(self.model.positions[self.index, 0])
-
-    @property
-    def y(self) -> float:
-        """Y position (m)."""
-        return float(self.model.positions[self.index, 1])
 
     @property
     def heading(self) -> float:
@@ -53,32 +63,19 @@ class Robot(ContinuousSpaceAgent):
         return self.model.machine.leds[self.model.state[self.index]]
 
 
-class Landmark(ContinuousSpaceAgent):
+class Landmark(_Body):
     """A landmark: a robot-sized disc that is explored once by a cluster."""
-
-    model: SwarmModel
-
-    def __init__(self, model: SwarmModel, space, index: int) -> None:
-        super().__init__(space, model)
-        self.index = int(index)
 
     kind = "landmark"
     heading = float("nan")
+
+    def _positions(self):
+        return self.model.layout.landmarks
 
     @property
     def state(self) -> str:
         """The state in agent-level data: "explored" or "unexplored"."""
         return "explored" if self.explored else "unexplored"
-
-    @property
-    def x(self) -> float:
-        """X position (m)."""
-        return float(self.model.layout.landmarks[self.index, 0])
-
-    @property
-    def y(self) -> float:
-        """Y position (m)."""
-        return float(self.model.layout.landmarks[self.index, 1])
 
     @property
     def explored(self) -> bool:
