@@ -1,6 +1,7 @@
 """The model as users drive it: reproducibility, Mesa integration, data collection."""
 
 import json
+import os
 import pickle
 import subprocess
 import sys
@@ -54,6 +55,48 @@ def test_same_seed_gives_identical_runs_in_another_process():
 
 def test_another_seed_gives_another_run():
     assert fingerprint(run(1)) != fingerprint(run(2))
+
+
+#: Runs recorded in tests/data/golden_runs.json; a run of the same seed must equal its record.
+GOLDEN = Path(__file__).parent / "data" / "golden_runs.json"
+GOLDEN_RUNS = {
+    "study controller, N=3": dict(robots=30, cluster_size=3, boxes=10, ticks=800, rng=3),
+    "levy walk, N=1": dict(robots=30, cluster_size=1, boxes=20, walk="levy", ticks=800, rng=0),
+}
+
+
+def outcome(m):
+    """Everything a run ends with, exactly (JSON keeps every float bit for bit)."""
+    return {
+        "exploration_times": m.exploration_times.tolist(),
+        "state": m.state.tolist(),
+        "transitions": m.transitions.tolist(),
+        "collisions": m.collisions.tolist(),
+        "distance": m.distance.tolist(),
+        "positions": m.positions.tolist(),
+        "heading": m.heading.tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", GOLDEN_RUNS)
+def test_a_seed_gives_exactly_the_run_recorded_for_it(name):
+    """A refactor keeps every result bit for bit; a change meant to alter runs re-records them.
+
+    Re-record (and say why in the commit) with
+    ``SWARM_ABM_RECORD_GOLDEN=1 pytest tests/test_model.py -k recorded``.
+    """
+    m = SwarmModel(**GOLDEN_RUNS[name])
+    m.run()
+    got = outcome(m)
+    if os.environ.get("SWARM_ABM_RECORD_GOLDEN"):
+        record = json.loads(GOLDEN.read_text()) if GOLDEN.exists() else {}
+        record[name] = got
+        GOLDEN.parent.mkdir(exist_ok=True)
+        lines = (f"{json.dumps(key)}: {json.dumps(ends)}" for key, ends in record.items())
+        GOLDEN.write_text("{\n" + ",\n".join(lines) + "\n}\n")  # one line per run
+    expected = json.loads(GOLDEN.read_text())[name]
+    for key, value in expected.items():
+        assert got[key] == value, f"{name}: {key} differs from the recorded run"
 
 
 def test_unseeded_model_records_the_seed_it_drew():
