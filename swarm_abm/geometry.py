@@ -6,7 +6,9 @@ shapely polygons. The kernels in :mod:`swarm_abm.kernels` want flat arrays, so
 segments in a uniform grid: a cell lists every segment within ``reach`` of the
 cell (queried once with a shapely ``STRtree``), so a robot anywhere in a cell
 finds all the walls its rays or its body can touch in one lookup, and a cell
-with an empty list means "nothing static nearby" at no cost.
+with an empty list means "nothing static nearby" at no cost. The kernels take
+each grid as one tuple (:attr:`StaticWorld.segs`, :attr:`Grid.packed`; the
+layouts are described in :mod:`swarm_abm.kernels`).
 """
 
 from __future__ import annotations
@@ -39,8 +41,8 @@ class Grid:
         return cls(float(xmin), float(ymin), float(cell), nx, ny)
 
     @cached_property
-    def args(self) -> tuple[float, float, float, int, int]:
-        """The grid as the kernels take it."""
+    def packed(self) -> tuple[float, float, float, int, int]:
+        """The grid as the kernels take it: ``(x0, y0, cell, nx, ny)``."""
         return self.x0, self.y0, self.cell, self.nx, self.ny
 
     def cell_boxes(self) -> np.ndarray:
@@ -75,9 +77,19 @@ class StaticWorld:
     reach: float
 
     @cached_property
-    def seg_args(self) -> tuple:
-        """Segments and their grid as the kernels take them."""
-        return (self.segments, self.seg_start, self.seg_items, *self.seg_grid.args)
+    def segs(self) -> tuple:
+        """The segment grid as the kernels take it: ``(segments, heights, start, items, grid)``.
+
+        ``grid`` is :attr:`seg_grid` packed (:attr:`Grid.packed`); see
+        :mod:`swarm_abm.kernels` for the layout.
+        """
+        return (
+            self.segments,
+            self.segment_height,
+            self.seg_start,
+            self.seg_items,
+            self.seg_grid.packed,
+        )
 
 
 def polygon_segments(polygons: list[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray]:

@@ -12,11 +12,29 @@ Geometry conventions (shared by every kernel):
   position array with a radius per body. Robots are the first ``n`` rows.
 * *Segments* are the edges of static polygons (walls, boxes, user obstacles)
   as ``(S, 4)`` rows ``x1, y1, x2, y2`` with a height per segment.
-* Two uniform grids index them: a *disc grid* rebuilt every tick
-  (:func:`build_grid`) and a *segment grid* built once per layout, whose cell
-  lists hold every segment within a reach of the cell (see
-  :mod:`swarm_abm.geometry`). A grid is ``(start, items, x0, y0, cell, nx, ny)``
-  with CSR-style ``start`` of length ``nx * ny + 1``.
+
+Calling convention: a kernel takes the bodies as arrays and each grid as one
+plain tuple, always in this layout:
+
+* ``grid = (x0, y0, cell, nx, ny)``: a uniform grid of ``nx`` by ``ny`` square
+  cells of side ``cell`` from the corner ``(x0, y0)``; cell ``(ix, iy)`` is
+  number ``iy * nx + ix``, and a point outside the grid belongs to the nearest
+  border cell (:class:`swarm_abm.geometry.Grid` gives it as ``Grid.packed``).
+* ``discs = (start, items, grid)``: the *disc grid*, rebuilt every tick
+  (:func:`build_grid`, :func:`fill_grid`). The bodies in cell ``c`` are
+  ``items[start[c]:start[c + 1]]`` (CSR: ``start`` has ``nx * ny + 1`` entries).
+* ``segs = (xy, height, start, items, grid)``: the *segment grid*, built once
+  per layout (``StaticWorld.segs`` in :mod:`swarm_abm.geometry`): the ``(S, 4)``
+  segments, their heights, and per cell, in the same CSR form, every segment
+  within a reach of the cell, so one lookup finds all walls near a robot.
+
+Plain tuples, not named ones: Numba's dispatcher recognises a plain tuple of
+arrays and numbers as fast as the items themselves, while a ``NamedTuple``
+argument costs several microseconds more per call. Inside the kernels, the
+helpers that run once per candidate (a neighbour, a pair of bodies) take the
+arrays themselves and only the grid tuple, which holds numbers: a tuple of
+arrays passed to a helper costs a reference count of its arrays per call
+(tens of nanoseconds, as much as the geometry itself), a bare array nothing.
 """
 
 from __future__ import annotations
@@ -30,33 +48,35 @@ _EPS = 1e-12
 
 
 @njit(cache=True)
-def build_grid(points, x0, y0, cell, nx, ny):
+def build_grid(points, grid):
     """Bucket points into a uniform grid (counting sort).
 
+    Args:
+        points: ``(B, 2)`` positions.
+        grid: ``(x0, y0, cell, nx, ny)``.
+
     Returns:
-        ``(start, items)``: the indices of the points in cell ``c`` are
-        ``items[start[c]:start[c + 1]]``. Points outside the grid are clamped
-        to the border cells.
+        The disc grid ``(start, items, grid)``: the indices of the points in
+        cell ``c`` are ``items[start[c]:start[c + 1]]``. Points outside the
+        grid are clamped to the border cells.
 
     """
-    start = np.empty(nx * ny + 1, np.int64)
-    items = np.empty(points.shape[0], np.int64)
-    fill_grid(points, x0, y0, cell, nx, ny, start, items)
-    return start, items
+    nx, ny = grid[3], grid[4]
+    discs = (np.empty(nx * ny + 1, np.int64), np.empty(points.shape[0], np.int64), grid)
+    fill_grid(points, discs)
+    return discs
 
 
 @njit(cache=True)
-def fill_grid(points, x0, y0, cell, nx, ny, start, items):
-    """:func:`build_grid` into given ``start`` (cells + 1) and ``items`` (points) arrays."""
+def fill_grid(points, discs):
+    """:func:`build_grid` into a disc grid's ``start`` (cells + 1) and ``items`` (points) arrays."""
+    start, items, grid = discs
+    nx, ny = grid[3], grid[4]
     n = points.shape[0]
     cells = np.empty(n, np.int64)
     counts = np.zeros(nx * ny + 1, np.int64)
     for i in range(n):
-        cx = int((points[i, 0] - x0) / cell)
-        cy = int((points[i, 1] - y0) / cell)
-        cx = min(max(cx, 0), nx - 1)
-        cy = min(max(cy, 0), ny - 1)
-        c = cy * nx + cx
+        c = _cell(points[i, 0], points[i, 1], grid)
         cells[i] = c
         counts[c + 1] += 1
     total = 0
@@ -77,18 +97,66 @@ def _wrap(a):
 
 
 @njit(cache=True, inline="always")
-def _cell_range(x, y, reach, x0, y0, cell, nx, ny):
-    cx0 = min(max(int((x - reach - x0) / cell), 0), nx - 1)
-    cx1 = min(max(int((x + reach - x0) / cell), 0), nx - 1)
-    cy0 = min(max(int((y - reach - y0) / cell), 0), ny - 1)
-    cy1 = min(max(int((y + reach - y0) / cell), 0), ny - 1)
+def _index(v, v0, cell, n):
+    """Column (or row) of a grid holding coordinate ``v``, clamped to ``0 .. n - 1``."""
+    return min(max(int((v - v0) / cell), 0), n - 1)
+
+
+@njit(cache=True, inline="always")
+def _cell(x, y, grid):
+    """Number of the grid cell holding (x, y)."""
+    x0, y0, cell, nx, ny = grid
+    return _index(y, y0, cell, ny) * nx + _index(x, x0, cell, nx)
+
+
+@njit(cache=True, inline="always")
+def _cell_box(xmin, xmax, ymin, ymax, grid):
+    """Columns ``cx0 .. cx1`` and rows ``cy0 .. cy1`` of the cells overlapping a box."""
+    x0, y0, cell, nx, ny = grid
+    cx0 = _index(xmin, x0, cell, nx)
+    cx1 = _index(xmax, x0, cell, nx)
+    cy0 = _index(ymin, y0, cell, ny)
+    cy1 = _index(ymax, y0, cell, ny)
     return cx0, cx1, cy0, cy1
 
 
 @njit(cache=True, inline="always")
-def _closest_on_segment(px, py, x1, y1, x2, y2):
-    dx = x2 - x1
-    dy = y2 - y1
+def _discs_near(x, y, reach, start, items, grid, near):
+    """The bodies listed in the cells within ``reach`` of (x, y), into ``near``.
+
+    This is the one neighbour search over the disc grid ``(start, items,
+    grid)``: cell by cell, rows upwards, so every caller visits the candidates
+    in the same order.
+
+    Returns:
+        How many were written: the candidates are ``near[:m]``.
+
+    """
+    nx = grid[3]
+    cx0, cx1, cy0, cy1 = _cell_box(x - reach, x + reach, y - reach, y + reach, grid)
+    m = 0
+    for cy in range(cy0, cy1 + 1):
+        # the cells cx0 .. cx1 of a row are consecutive, so are their items
+        for t in range(start[cy * nx + cx0], start[cy * nx + cx1 + 1]):
+            near[m] = items[t]
+            m += 1
+    return m
+
+
+@njit(cache=True, inline="always")
+def _segments_at(x, y, start, grid):
+    """Range ``lo, hi`` of the segment grid's items listing the segments near (x, y)."""
+    c = _cell(x, y, grid)
+    return start[c], start[c + 1]
+
+
+@njit(cache=True, inline="always")
+def _closest_on_segment(px, py, xy, g):
+    """Point of segment ``xy[g]`` closest to (px, py)."""
+    x1 = xy[g, 0]
+    y1 = xy[g, 1]
+    dx = xy[g, 2] - x1
+    dy = xy[g, 3] - y1
     ll = dx * dx + dy * dy
     t = 0.0
     if ll > _EPS:
@@ -113,10 +181,12 @@ def _ray_circle(ox, oy, ux, uy, cx, cy, r):
 
 
 @njit(cache=True, inline="always")
-def _ray_segment(ox, oy, ux, uy, x1, y1, x2, y2):
-    """Distance s >= 0 along the ray o + s u to segment (x1,y1)-(x2,y2); inf if missed."""
-    ex = x2 - x1
-    ey = y2 - y1
+def _ray_segment(ox, oy, ux, uy, xy, g):
+    """Distance s >= 0 along the ray o + s u to segment ``xy[g]``; inf if missed."""
+    x1 = xy[g, 0]
+    y1 = xy[g, 1]
+    ex = xy[g, 2] - x1
+    ey = xy[g, 3] - y1
     den = ux * ey - uy * ex
     if abs(den) < _EPS:
         return np.inf
@@ -131,17 +201,16 @@ def _ray_segment(ox, oy, ux, uy, x1, y1, x2, y2):
 
 @njit(cache=True)
 def proximity(
-    robots, pos, heading, radius, angles, ray_len,
-    d_start, d_items, gx0, gy0, gcell, gnx, gny,
-    segs, s_start, s_items, sx0, sy0, scell, snx, sny,
-    near_value, k_num, k_off, out,
-):  # fmt: skip
+    robots, pos, heading, radius, angles, ray_len, discs, segs, near_value, k_num, k_off, out
+):
     """Proximity readings of the given robots (docs/model.md §4), written to rows ``out[robots]``.
 
     Each ray starts on the body surface; with d the distance from the surface
     to the nearest hit within ``ray_len`` the reading is 1 if d < near_value
     else ``k_num / (d + k_off)``; 0 when nothing is in range.
     """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
     k = robots.shape[0]
     na = angles.shape[0]
     rmax = radius.max()
@@ -150,6 +219,7 @@ def proximity(
     ux = np.empty(na)
     uy = np.empty(na)
     best = np.empty(na)
+    near = np.empty(pos.shape[0], np.int64)
     step = 2.0 * math.pi / na  # the rays are evenly spaced from angles[0]
     for q in range(k):
         i = robots[q]
@@ -160,68 +230,47 @@ def proximity(
         reach = ri + ray_len + rmax
         ready = False  # ray directions are computed once something is in reach
         # discs: other robots and landmarks
-        cx0, cx1, cy0, cy1 = _cell_range(px, py, reach, gx0, gy0, gcell, gnx, gny)
-        for cy in range(cy0, cy1 + 1):
-            for cx in range(cx0, cx1 + 1):
-                c = cy * gnx + cx
-                for t in range(d_start[c], d_start[c + 1]):
-                    j = d_items[t]
-                    if j == i:
-                        continue
-                    dx = pos[j, 0] - px
-                    dy = pos[j, 1] - py
-                    lim = ri + ray_len + radius[j]
-                    d2 = dx * dx + dy * dy
-                    if d2 > lim * lim:
-                        continue
-                    if not ready:
-                        ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
-                    # only rays within the disc's angular span seen from the centre can
-                    # hit it (a ray from the body surface is part of the ray from the centre)
-                    dist = math.sqrt(d2)
-                    if dist <= radius[j] + ri + 1e-3:  # touching: test every ray
-                        lo, hi = 0, na - 1
-                    else:
-                        span = math.asin(radius[j] / dist) + 1e-9
-                        rel = _wrap(math.atan2(dy, dx) - heading[i] - angles[0])
-                        lo = int(math.floor((rel - span) / step))
-                        hi = int(math.ceil((rel + span) / step))
-                    for aa in range(lo, hi + 1):
-                        a = aa % na
-                        s = _ray_circle(
-                            px + ri * ux[a],
-                            py + ri * uy[a],
-                            ux[a],
-                            uy[a],
-                            pos[j, 0],
-                            pos[j, 1],
-                            radius[j],
-                        )
-                        if s < best[a]:
-                            best[a] = s
+        for t in range(_discs_near(px, py, reach, d_start, d_items, d_grid, near)):
+            j = near[t]
+            if j == i:
+                continue
+            dx = pos[j, 0] - px
+            dy = pos[j, 1] - py
+            lim = ri + ray_len + radius[j]
+            d2 = dx * dx + dy * dy
+            if d2 > lim * lim:
+                continue
+            if not ready:
+                ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
+            # only rays within the disc's angular span seen from the centre can
+            # hit it (a ray from the body surface is part of the ray from the centre)
+            dist = math.sqrt(d2)
+            if dist <= radius[j] + ri + 1e-3:  # touching: test every ray
+                lo, hi = 0, na - 1
+            else:
+                span = math.asin(radius[j] / dist) + 1e-9
+                rel = _wrap(math.atan2(dy, dx) - heading[i] - angles[0])
+                lo = int(math.floor((rel - span) / step))
+                hi = int(math.ceil((rel + span) / step))
+            for aa in range(lo, hi + 1):
+                a = aa % na
+                s = _ray_circle(
+                    px + ri * ux[a], py + ri * uy[a], ux[a], uy[a], pos[j, 0], pos[j, 1], radius[j]
+                )
+                if s < best[a]:
+                    best[a] = s
         # static segments listed for the robot's cell, if within reach of the robot
-        cx = min(max(int((px - sx0) / scell), 0), snx - 1)
-        cy = min(max(int((py - sy0) / scell), 0), sny - 1)
-        c = cy * snx + cx
+        lo, hi = _segments_at(px, py, s_start, s_grid)
         lim = ri + ray_len
-        for t in range(s_start[c], s_start[c + 1]):
+        for t in range(lo, hi):
             g = s_items[t]
-            qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+            qx, qy = _closest_on_segment(px, py, xy, g)
             if (qx - px) ** 2 + (qy - py) ** 2 > lim * lim:
                 continue
             if not ready:
                 ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
             for a in range(na):
-                s = _ray_segment(
-                    px + ri * ux[a],
-                    py + ri * uy[a],
-                    ux[a],
-                    uy[a],
-                    segs[g, 0],
-                    segs[g, 1],
-                    segs[g, 2],
-                    segs[g, 3],
-                )
+                s = _ray_segment(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a], xy, g)
                 if s < best[a]:
                     best[a] = s
         if not ready:
@@ -246,25 +295,9 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
 
 @njit(cache=True, inline="always")
 def _segment_blocked_by_discs(
-    ax,
-    ay,
-    bx,
-    by,
-    s_max_disc,
-    skip1,
-    skip2,
-    pos,
-    radius,
-    rmax,
-    d_start,
-    d_items,
-    gx0,
-    gy0,
-    gcell,
-    gnx,
-    gny,
+    ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d_start, d_items, d_grid, near
 ):
-    """True if a disc (other than skip1, skip2) crosses segment a-b before s_max_disc."""
+    """True if a disc (other than skip1, skip2) crosses segment a-b (``near``: scratch)."""
     mx = 0.5 * (ax + bx)
     my = 0.5 * (ay + by)
     half = 0.5 * math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
@@ -273,151 +306,103 @@ def _segment_blocked_by_discs(
         return False
     ux = (bx - ax) / length
     uy = (by - ay) / length
-    cx0, cx1, cy0, cy1 = _cell_range(mx, my, half + rmax, gx0, gy0, gcell, gnx, gny)
-    for cy in range(cy0, cy1 + 1):
-        for cx in range(cx0, cx1 + 1):
-            c = cy * gnx + cx
-            for t in range(d_start[c], d_start[c + 1]):
-                j = d_items[t]
-                if j == skip1 or j == skip2:
-                    continue
-                s = _ray_circle(ax, ay, ux, uy, pos[j, 0], pos[j, 1], radius[j])
-                if s < length * s_max_disc:
-                    return True
+    for t in range(_discs_near(mx, my, half + rmax, d_start, d_items, d_grid, near)):
+        j = near[t]
+        if j == skip1 or j == skip2:
+            continue
+        s = _ray_circle(ax, ay, ux, uy, pos[j, 0], pos[j, 1], radius[j])
+        if s < length:
+            return True
     return False
 
 
 @njit(cache=True, inline="always")
-def _segment_blocked_by_segments(
-    ax, ay, bx, by, segs, seg_smax, s_start, s_items, sx0, sy0, scell, snx, sny
-):
+def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_smax):
     """True if a static segment g crosses a-b at a fraction below seg_smax[g]."""
+    x0, y0, cell, nx = grid[0], grid[1], grid[2], grid[3]
     length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
     if length < _EPS:
         return False
     ux = (bx - ax) / length
     uy = (by - ay) / length
-    cx0 = min(max(int((min(ax, bx) - sx0) / scell), 0), snx - 1)
-    cx1 = min(max(int((max(ax, bx) - sx0) / scell), 0), snx - 1)
-    cy0 = min(max(int((min(ay, by) - sy0) / scell), 0), sny - 1)
-    cy1 = min(max(int((max(ay, by) - sy0) / scell), 0), sny - 1)
+    cx0, cx1, cy0, cy1 = _cell_box(min(ax, bx), max(ax, bx), min(ay, by), max(ay, by), grid)
     # distance from a cell centre to the line beyond which the cell cannot matter
-    slack = scell * 0.7072
+    slack = cell * 0.7072
     for cy in range(cy0, cy1 + 1):
-        ccy = sy0 + (cy + 0.5) * scell
+        ccy = y0 + (cy + 0.5) * cell
         for cx in range(cx0, cx1 + 1):
-            ccx = sx0 + (cx + 0.5) * scell
+            ccx = x0 + (cx + 0.5) * cell
             if abs((ccx - ax) * uy - (ccy - ay) * ux) > slack:
                 continue
-            c = cy * snx + cx
-            for t in range(s_start[c], s_start[c + 1]):
-                g = s_items[t]
-                s = _ray_segment(ax, ay, ux, uy, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+            c = cy * nx + cx
+            for t in range(start[c], start[c + 1]):
+                g = items[t]
+                s = _ray_segment(ax, ay, ux, uy, xy, g)
                 if s < length * seg_smax[g]:
                     return True
     return False
 
 
 @njit(cache=True, inline="always")
-def _hidden(
-    i,
-    j,
-    pos,
-    radius,
-    rmax,
-    d_start,
-    d_items,
-    gx0,
-    gy0,
-    gcell,
-    gnx,
-    gny,
-    segs,
-    ones,
-    s_start,
-    s_items,
-    sx0,
-    sy0,
-    scell,
-    snx,
-    sny,
-):
-    """Whether another disc or a static segment crosses the segment between bodies i and j."""
+def _links_at(i, emitters, r2, pos, radius, rmax, discs, segs, ones, near, heard, dist):
+    """The emitters heard at body i: bodies into ``heard``, centre distances into ``dist``.
+
+    An emitter j is heard when it is another body, its centre is within
+    ``sqrt(r2)`` and no other disc nor a static segment crosses the segment
+    between the centres. ``ones`` is 1 per segment (a segment blocks the whole
+    line); ``near`` is scratch for the neighbour search.
+
+    Returns:
+        How many were heard: ``heard[:m]``, ``dist[:m]``, in the emitters' order.
+
+    """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
     ax = pos[i, 0]
     ay = pos[i, 1]
-    bx = pos[j, 0]
-    by = pos[j, 1]
-    return _segment_blocked_by_discs(
-        ax, ay, bx, by, 1.0, i, j, pos, radius, rmax, d_start, d_items, gx0, gy0, gcell, gnx, gny,
-    ) or _segment_blocked_by_segments(
-        ax, ay, bx, by, segs, ones, s_start, s_items, sx0, sy0, scell, snx, sny,
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _squared_distance(pos, i, j):
-    return (pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
+    m = 0
+    for w in range(emitters.shape[0]):
+        j = emitters[w]
+        bx = pos[j, 0]
+        by = pos[j, 1]
+        d2 = (bx - ax) ** 2 + (by - ay) ** 2
+        if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
+            continue
+        if _segment_blocked_by_discs(
+            ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid, near
+        ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
+            continue
+        heard[m] = j
+        dist[m] = math.sqrt(d2)
+        m += 1
+    return m
 
 
 @njit(cache=True)
-def line_of_sight_summary(
-    receivers, emitters, max_range, pos, radius,
-    d_start, d_items, gx0, gy0, gcell, gnx, gny,
-    segs, s_start, s_items, sx0, sy0, scell, snx, sny, out,
-):  # fmt: skip
+def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, out):
     """Per receiver: links and nearest link range, into ``out[receivers] = (count, range)``.
 
     The same links as :func:`line_of_sight_pairs`, summarised instead of listed
     (the range is inf when there is no link).
     """
-    ones = np.ones(segs.shape[0])
+    ones = np.ones(segs[0].shape[0])
+    near = np.empty(pos.shape[0], np.int64)
+    heard = np.empty(emitters.shape[0], np.int64)
+    dist = np.empty(emitters.shape[0])
     rmax = radius.max()
     r2 = max_range * max_range
     for q in range(receivers.shape[0]):
         i = receivers[q]
-        count = 0
+        count = _links_at(i, emitters, r2, pos, radius, rmax, discs, segs, ones, near, heard, dist)
         nearest = np.inf
-        for w in range(emitters.shape[0]):
-            j = emitters[w]
-            d2 = _squared_distance(pos, i, j)
-            if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
-                continue
-            if _hidden(
-                i,
-                j,
-                pos,
-                radius,
-                rmax,
-                d_start,
-                d_items,
-                gx0,
-                gy0,
-                gcell,
-                gnx,
-                gny,
-                segs,
-                ones,
-                s_start,
-                s_items,
-                sx0,
-                sy0,
-                scell,
-                snx,
-                sny,
-            ):
-                continue
-            count += 1
-            nearest = min(nearest, math.sqrt(d2))
+        for t in range(count):
+            nearest = min(nearest, dist[t])
         out[i, 0] = count
         out[i, 1] = nearest
 
 
 @njit(cache=True)
-def line_of_sight_pairs(
-    receivers, emitters, max_range, pos, radius,
-    d_start, d_items, gx0, gy0, gcell, gnx, gny,
-    segs, s_start, s_items, sx0, sy0, scell, snx, sny,
-):  # fmt: skip
+def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs):
     """Range-and-bearing links from emitters to receivers (docs/model.md §4, RAB).
 
     A link exists when the centres are within ``max_range`` and no other body
@@ -434,44 +419,21 @@ def line_of_sight_pairs(
     cap = k * e
     ids = np.empty((cap, 2), np.int64)
     geo = np.empty((cap, 2))
-    ones = np.ones(segs.shape[0])
+    ones = np.ones(segs[0].shape[0])
+    near = np.empty(pos.shape[0], np.int64)
+    heard = np.empty(e, np.int64)
+    dist = np.empty(e)
     rmax = radius.max()
-    m = 0
     r2 = max_range * max_range
+    m = 0
     for q in range(k):
         i = receivers[q]
-        for w in range(e):
-            j = emitters[w]
-            d2 = _squared_distance(pos, i, j)
-            if j == i or d2 > r2:
-                continue
-            if _hidden(
-                i,
-                j,
-                pos,
-                radius,
-                rmax,
-                d_start,
-                d_items,
-                gx0,
-                gy0,
-                gcell,
-                gnx,
-                gny,
-                segs,
-                ones,
-                s_start,
-                s_items,
-                sx0,
-                sy0,
-                scell,
-                snx,
-                sny,
-            ):
-                continue
+        for t in range(_links_at(i, emitters, r2, pos, radius, rmax, discs, segs, ones, near,
+                                 heard, dist)):  # fmt: skip
+            j = heard[t]
             ids[m, 0] = q
             ids[m, 1] = j
-            geo[m, 0] = math.sqrt(d2)
+            geo[m, 0] = dist[t]
             geo[m, 1] = math.atan2(pos[j, 1] - pos[i, 1], pos[j, 0] - pos[i, 0])
             m += 1
     return ids[:m], geo[:m]
@@ -480,9 +442,7 @@ def line_of_sight_pairs(
 @njit(cache=True)
 def light(
     robots, pos, heading, radius, body_height, ring_height, angles,
-    lights, max_distance, decay,
-    d_start, d_items, gx0, gy0, gcell, gnx, gny,
-    segs, seg_height, s_start, s_items, sx0, sy0, scell, snx, sny, out,
+    lights, max_distance, decay, discs, segs, out,
 ):  # fmt: skip
     """Light readings of the given robots (docs/model.md §4), with occlusion, into ``out[robots]``.
 
@@ -495,9 +455,12 @@ def light(
     the ring to the light below h: the horizontal crossing must happen before
     the fraction ``(h - ring) / (light height - ring)`` of the way.
     """
+    d_start, d_items, d_grid = discs
+    xy, seg_height, s_start, s_items, s_grid = segs
     k = robots.shape[0]
     na = angles.shape[0]
     rmax = radius.max()
+    near = np.empty(pos.shape[0], np.int64)
     for q in range(k):
         out[robots[q], :] = 0.0
     for li in range(lights.shape[0]):
@@ -506,8 +469,8 @@ def light(
         lh = lights[li, 2]
         inten = lights[li, 3]
         rise = lh - ring_height
-        seg_smax = np.empty(segs.shape[0])
-        for g in range(segs.shape[0]):
+        seg_smax = np.empty(seg_height.shape[0])
+        for g in range(seg_height.shape[0]):
             seg_smax[g] = (seg_height[g] - ring_height) / rise if rise > _EPS else 2.0
         disc_smax = (body_height - ring_height) / rise if rise > _EPS else 2.0
         for q in range(k):
@@ -524,28 +487,10 @@ def light(
             ex = px + cut * (lx - px)
             ey = py + cut * (ly - py)
             if cut > 0.0 and _segment_blocked_by_discs(
-                px,
-                py,
-                ex,
-                ey,
-                1.0,
-                i,
-                -1,
-                pos,
-                radius,
-                rmax,
-                d_start,
-                d_items,
-                gx0,
-                gy0,
-                gcell,
-                gnx,
-                gny,
+                px, py, ex, ey, i, -1, pos, radius, rmax, d_start, d_items, d_grid, near
             ):
                 continue
-            if _segment_blocked_by_segments(
-                px, py, lx, ly, segs, seg_smax, s_start, s_items, sx0, sy0, scell, snx, sny
-            ):
+            if _segment_blocked_by_segments(px, py, lx, ly, xy, s_start, s_items, s_grid, seg_smax):
                 continue
             value = math.exp(-decay * d)
             bearing = math.atan2(dy, dx) - heading[i]
@@ -561,53 +506,30 @@ def light(
 
 
 @njit(cache=True, inline="always")
-def _overlaps(
-    i,
-    pos,
-    radius,
-    movable_end,
-    tol,
-    d_start,
-    d_items,
-    gx0,
-    gy0,
-    gcell,
-    gnx,
-    gny,
-    segs,
-    s_start,
-    s_items,
-    sx0,
-    sy0,
-    scell,
-    snx,
-    sny,
-    pad,
-):
-    """True if body i overlaps another disc or a static segment by more than tol."""
+def _overlaps(i, pos, radius, tol, discs, segs, reach, near):
+    """True if body i overlaps another disc or a static segment by more than tol.
+
+    ``reach`` bounds the centre distance of a disc that can overlap body i;
+    ``near`` is scratch for the neighbour search.
+    """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
     px = pos[i, 0]
     py = pos[i, 1]
     ri = radius[i]
-    cx0, cx1, cy0, cy1 = _cell_range(px, py, 2.0 * ri + pad, gx0, gy0, gcell, gnx, gny)
-    for cy in range(cy0, cy1 + 1):
-        for cx in range(cx0, cx1 + 1):
-            c = cy * gnx + cx
-            for t in range(d_start[c], d_start[c + 1]):
-                j = d_items[t]
-                if j == i:
-                    continue
-                lim = ri + radius[j] - tol
-                dx = pos[j, 0] - px
-                dy = pos[j, 1] - py
-                if dx * dx + dy * dy < lim * lim:
-                    return True
-    cx = min(max(int((px - sx0) / scell), 0), snx - 1)
-    cy = min(max(int((py - sy0) / scell), 0), sny - 1)
-    c = cy * snx + cx
+    for t in range(_discs_near(px, py, reach, d_start, d_items, d_grid, near)):
+        j = near[t]
+        if j == i:
+            continue
+        lim = ri + radius[j] - tol
+        dx = pos[j, 0] - px
+        dy = pos[j, 1] - py
+        if dx * dx + dy * dy < lim * lim:
+            return True
+    lo, hi = _segments_at(px, py, s_start, s_grid)
     lim = ri - tol
-    for t in range(s_start[c], s_start[c + 1]):
-        g = s_items[t]
-        qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+    for t in range(lo, hi):
+        qx, qy = _closest_on_segment(px, py, xy, s_items[t])
         if (qx - px) ** 2 + (qy - py) ** 2 < lim * lim:
             return True
     return False
@@ -615,10 +537,8 @@ def _overlaps(
 
 @njit(cache=True)
 def move_and_collide(
-    pos, heading, v, omega, dt, moving, radius, iterations, tol, distance, contacts,
-    gx0, gy0, gcell, gnx, gny,
-    segs, s_start, s_items, sx0, sy0, scell, snx, sny,
-):  # fmt: skip
+    pos, heading, v, omega, dt, moving, radius, iterations, tol, distance, contacts, grid, segs
+):
     """Integrate unicycle kinematics and resolve contacts in place.
 
     Robots are bodies ``0..n-1`` of ``pos`` (``n = v.shape[0]``); the remaining
@@ -630,9 +550,12 @@ def move_and_collide(
     started the tick (its heading change is kept), repeated until no overlap
     is left, so bodies never interpenetrate by more than ``tol``.
 
-    ``distance`` (per robot, m) grows by how far each robot moved, and
-    ``contacts`` (per robot) by one for each robot that touched another body.
+    ``grid`` is the disc grid's ``(x0, y0, cell, nx, ny)``: the bodies are
+    indexed in it here, after the move. ``distance`` (per robot, m) grows by
+    how far each robot moved, and ``contacts`` (per robot) by one for each
+    robot that touched another body.
     """
+    xy, _, s_start, s_items, s_grid = segs
     n = v.shape[0]
     old = pos[:n].copy()
     for i in range(n):
@@ -641,7 +564,9 @@ def move_and_collide(
             pos[i, 0] += v[i] * dt * math.cos(mid)
             pos[i, 1] += v[i] * dt * math.sin(mid)
             heading[i] = _wrap(heading[i] + omega[i] * dt)
-    d_start, d_items = build_grid(pos, gx0, gy0, gcell, gnx, gny)
+    discs = build_grid(pos, grid)
+    d_start, d_items, _ = discs
+    near = np.empty(pos.shape[0], np.int64)
     contact = np.zeros(n, np.int8)
     pad = 0.05
     clean = False
@@ -651,49 +576,41 @@ def move_and_collide(
             if not moving[i]:
                 continue
             ri = radius[i]
-            cx0, cx1, cy0, cy1 = _cell_range(
-                pos[i, 0], pos[i, 1], 2.0 * ri + pad, gx0, gy0, gcell, gnx, gny
-            )
-            for cy in range(cy0, cy1 + 1):
-                for cx in range(cx0, cx1 + 1):
-                    c = cy * gnx + cx
-                    for t in range(d_start[c], d_start[c + 1]):
-                        j = d_items[t]
-                        if j == i:
-                            continue
-                        dx = pos[i, 0] - pos[j, 0]
-                        dy = pos[i, 1] - pos[j, 1]
-                        lim = ri + radius[j]
-                        d2 = dx * dx + dy * dy
-                        if d2 >= lim * lim:
-                            continue
-                        d = math.sqrt(d2)
-                        if d < _EPS:
-                            dx = 1.0
-                            dy = 0.0
-                            d = 1.0
-                            depth = lim
-                        else:
-                            depth = lim - d
-                        depth += 1e-6
-                        contact[i] = 1
-                        pushed = True
-                        if j < n:
-                            contact[j] = 1
-                        share = 0.5 if (j < n and moving[j]) else 1.0
-                        pos[i, 0] += share * depth * dx / d
-                        pos[i, 1] += share * depth * dy / d
-                        if share < 1.0:
-                            pos[j, 0] -= share * depth * dx / d
-                            pos[j, 1] -= share * depth * dy / d
+            m = _discs_near(pos[i, 0], pos[i, 1], 2.0 * ri + pad, d_start, d_items, grid, near)
+            for t in range(m):
+                j = near[t]
+                if j == i:
+                    continue
+                dx = pos[i, 0] - pos[j, 0]
+                dy = pos[i, 1] - pos[j, 1]
+                lim = ri + radius[j]
+                d2 = dx * dx + dy * dy
+                if d2 >= lim * lim:
+                    continue
+                d = math.sqrt(d2)
+                if d < _EPS:
+                    dx = 1.0
+                    dy = 0.0
+                    d = 1.0
+                    depth = lim
+                else:
+                    depth = lim - d
+                depth += 1e-6
+                contact[i] = 1
+                pushed = True
+                if j < n:
+                    contact[j] = 1
+                share = 0.5 if (j < n and moving[j]) else 1.0
+                pos[i, 0] += share * depth * dx / d
+                pos[i, 1] += share * depth * dy / d
+                if share < 1.0:
+                    pos[j, 0] -= share * depth * dx / d
+                    pos[j, 1] -= share * depth * dy / d
             px = pos[i, 0]
             py = pos[i, 1]
-            cx = min(max(int((px - sx0) / scell), 0), snx - 1)
-            cy = min(max(int((py - sy0) / scell), 0), sny - 1)
-            c = cy * snx + cx
-            for t in range(s_start[c], s_start[c + 1]):
-                g = s_items[t]
-                qx, qy = _closest_on_segment(px, py, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+            lo, hi = _segments_at(px, py, s_start, s_grid)
+            for t in range(lo, hi):
+                qx, qy = _closest_on_segment(px, py, xy, s_items[t])
                 dx = px - qx
                 dy = py - qy
                 d2 = dx * dx + dy * dy
@@ -717,29 +634,7 @@ def move_and_collide(
         for i in range(n):
             if pos[i, 0] == old[i, 0] and pos[i, 1] == old[i, 1]:
                 continue
-            if _overlaps(
-                i,
-                pos,
-                radius,
-                n,
-                tol,
-                d_start,
-                d_items,
-                gx0,
-                gy0,
-                gcell,
-                gnx,
-                gny,
-                segs,
-                s_start,
-                s_items,
-                sx0,
-                sy0,
-                scell,
-                snx,
-                sny,
-                pad,
-            ):
+            if _overlaps(i, pos, radius, tol, discs, segs, 2.0 * radius[i] + pad, near):
                 pos[i, 0] = old[i, 0]
                 pos[i, 1] = old[i, 1]
                 changed = True

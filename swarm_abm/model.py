@@ -242,7 +242,6 @@ class SwarmModel(mesa.Model):
         self._omega = np.zeros(n_robots)
         self._moving = np.zeros(n_robots, dtype=bool)
         self._rows = np.arange(n_robots)
-        self._physics_grid = (*self.world.disc_grid.args, *self.world.seg_args)
         self._broadcast()
         self.sensors.begin_tick()  # readings are valid before the first step too
         self.counts = self.state_counts().tolist()
@@ -316,7 +315,7 @@ class SwarmModel(mesa.Model):
             moving[idx] = True
         kernels.move_and_collide(
             self.bodies, self.heading, v, omega, self.dt, moving, self.radius, 4, 5e-4,
-            self.distance, self.collisions, *self._physics_grid,
+            self.distance, self.collisions, self.world.disc_grid.packed, self.world.segs,
         )  # fmt: skip
 
     def _broadcast(self) -> None:

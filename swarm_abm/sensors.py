@@ -138,14 +138,14 @@ class Sensors:
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
         g = world.disc_grid
-        self._grid_arrays = (np.zeros(g.nx * g.ny + 1, np.int64),
-                             np.zeros(positions.shape[0], np.int64))  # fmt: skip
-        self._grid = (*self._grid_arrays, *g.args)
+        #: the bodies' disc grid as the kernels take it, refilled each tick
+        self._discs = (np.zeros(g.nx * g.ny + 1, np.int64),
+                       np.zeros(positions.shape[0], np.int64), g.packed)  # fmt: skip
         shapely.prepare(base)
 
     def begin_tick(self) -> None:
         """Index the bodies at their current positions and forget cached readings."""
-        kernels.fill_grid(self.positions, *self.world.disc_grid.args, *self._grid_arrays)
+        kernels.fill_grid(self.positions, self._discs)
         self._prox.reset()
         self._light.reset()
         self._ground.reset()
@@ -187,9 +187,8 @@ class Sensors:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
         ids, geo = kernels.line_of_sight_pairs(
-            receivers, emitters, rng, self.positions, self.radius, *self._grid,
-            *self.world.seg_args,
-        )  # fmt: skip
+            receivers, emitters, rng, self.positions, self.radius, self._discs, self.world.segs
+        )
         return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
 
     def rab_count(
@@ -214,7 +213,7 @@ class Sensors:
         def summarise(missing: np.ndarray, values: np.ndarray) -> None:
             kernels.line_of_sight_summary(
                 missing, self._sent(channel), self._range(max_range), self.positions,
-                self.radius, *self._grid, *self.world.seg_args, values,
+                self.radius, self._discs, self.world.segs, values,
             )  # fmt: skip
 
         return cache.get(receivers, summarise)
@@ -236,18 +235,16 @@ class Sensors:
         s = self.spec
         kernels.proximity(
             idx, self.positions, self.heading, self.radius, self._prox_angles,
-            s.proximity_range, *self._grid, *self.world.seg_args,
+            s.proximity_range, self._discs, self.world.segs,
             s.proximity_saturation, s.proximity_numerator, s.proximity_offset, out,
         )  # fmt: skip
 
     def _compute_light(self, idx: np.ndarray, out: np.ndarray) -> None:
         s = self.spec
-        w = self.world
         kernels.light(
             idx, self.positions, self.heading, self.radius, self.body_height,
             s.light_ring_height, self._light_angles, self.lights, s.light_max_distance,
-            s.light_decay, *self._grid, w.segments, w.segment_height, w.seg_start,
-            w.seg_items, *w.seg_grid.args, out,
+            s.light_decay, self._discs, self.world.segs, out,
         )  # fmt: skip
 
     def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
