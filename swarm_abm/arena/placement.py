@@ -15,6 +15,7 @@ robot centres are uniform in the start area, discs inside the interior, at least
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -226,18 +227,27 @@ class _Grid:
     Cells have side ``spacing / sqrt(2)`` where ``spacing`` is a lower bound on
     the distance between any two placed centres, so no cell holds two. Every
     placed centre within ``reach`` of a point lies in the ``(2k+1)^2`` cells
-    around it.
+    around it. Each placed item is a row of ``width`` numbers, its centre
+    ``x, y`` first (:attr:`pos`), then whatever else the caller keeps (a box's
+    angle).
     """
 
     def __init__(
-        self, lo: np.ndarray, hi: np.ndarray, spacing: float, reach: float, capacity: int
+        self,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        spacing: float,
+        reach: float,
+        capacity: int,
+        width: int = 2,
     ) -> None:
         self.lo = lo
         self.cell = spacing / math.sqrt(2)
         k = math.ceil(reach / self.cell)
         self.k = k
         self.offsets = np.arange(-k, k + 1)
-        self.pos = np.empty((capacity, 2))
+        self.rows = np.empty((capacity, width))
+        self.pos = self.rows[:, :2]
         self.count = 0
         shape = np.floor((hi - lo) / self.cell).astype(np.int64) + 1 + 2 * k
         cells = int(shape[0]) * int(shape[1])
@@ -259,12 +269,12 @@ class _Grid:
         ]
         return occ.reshape(len(c), -1)
 
-    def add(self, points: np.ndarray) -> None:
-        """Record accepted centres, shape (m, 2)."""
-        m = len(points)
-        self.pos[self.count : self.count + m] = points
+    def add(self, rows: np.ndarray) -> None:
+        """Record accepted items, shape (m, width), centre first."""
+        m = len(rows)
+        self.rows[self.count : self.count + m] = rows
         if self.grid is not None:
-            ij = self._cells(points)
+            ij = self._cells(rows[:, :2])
             self.grid[ij[:, 0], ij[:, 1]] = np.arange(self.count, self.count + m)
         self.count += m
 
@@ -330,6 +340,82 @@ def _rects_overlap(
     return np.all(gap <= extent(u1, v1, h1) + extent(u2, v2, h2), axis=1)
 
 
+def _place_in_batches(
+    grid: _Grid, n: int, max_tries: int, draw: Callable[[], tuple[np.ndarray, ...]]
+) -> None:
+    """Random sequential placement in vectorised batches: the loop boxes and robots share.
+
+    Each batch is accepted in draw order as if its candidates were drawn one
+    by one (:func:`_accept_in_order`), until ``grid`` holds ``n`` items or
+    ``max_tries`` consecutive candidates were rejected (then it holds fewer).
+
+    Args:
+        grid: The items placed so far; the accepted candidates are added to it.
+        n: How many items are wanted in all.
+        max_tries: Stop after this many consecutive rejected candidates.
+        draw: Draws one batch: ``(candidates, ok, clash)`` with one row per
+            candidate (a row of ``grid``: centre first), whether each is clear
+            of everything placed before the batch, and the symmetric clash
+            matrix over the ``ok`` candidates.
+
+    """
+    misses = 0
+    while grid.count < n and misses < max_tries:
+        candidates, ok, clash = draw()
+        accepted, misses = _accept_in_order(ok, clash, n - grid.count, misses, max_tries)
+        grid.add(candidates[accepted])
+
+
+def _check_placed(
+    spec: ArenaSpec, grid: _Grid, n: int, max_tries: int, *, what: str, key: str, allowed: str
+) -> None:
+    """Raise the layout error of a placement that ran out of tries short of ``n`` items.
+
+    Args:
+        spec: The arena (for the error's source).
+        grid: The items placed.
+        n: How many were wanted.
+        max_tries: The consecutive failed tries that ended the placement.
+        what: The items and the rules they follow, for the message.
+        key: The arena or model key that asked for ``n``.
+        allowed: What the user can do about it.
+
+    Raises:
+        LayoutError: When ``grid`` holds fewer than ``n`` items.
+
+    """
+    if grid.count < n:
+        raise LayoutError(
+            f"placed only {grid.count} of {n} {what} after {max_tries} consecutive failed tries",
+            source=spec.source,
+            key=key,
+            value=n,
+            allowed=allowed,
+        )
+
+
+def _boxes_overlap(
+    c1: np.ndarray,
+    u1: np.ndarray,
+    c2: np.ndarray,
+    u2: np.ndarray,
+    half: np.ndarray,
+    inner: float,
+    outer: float,
+) -> np.ndarray:
+    """Return, per pair, whether two boxes of half-extents ``half`` overlap.
+
+    Boxes whose centres are closer than ``inner`` surely overlap, boxes farther
+    than ``outer`` apart cannot; only the pairs in between take the
+    separating-axis test (:func:`_rects_overlap`).
+    """
+    d = np.hypot(*(c2 - c1).T)
+    hit = d < inner
+    test = ~hit & (d < outer)
+    hit[test] = _rects_overlap(c1[test], u1[test], half, c2[test], u2[test], half)
+    return hit
+
+
 def _place_boxes(
     spec: ArenaSpec, n: int, landmarks: np.ndarray, rng: np.random.Generator, max_tries: int
 ) -> tuple[Polygon, ...]:
@@ -352,11 +438,9 @@ def _place_boxes(
     local = np.array([[-a, -b], [a, -b], [a, b], [-a, b]])
     # disjoint boxes inside the interior bound how many fit
     capacity = min(n, int(spec.interior.area / (4 * a * b)) + 1)
-    grid = _Grid(lo, hi, inner, outer, capacity)
-    angles = np.empty(capacity)
+    grid = _Grid(lo, hi, inner, outer, capacity, width=3)  # rows: x, y, angle
 
-    misses = 0
-    while grid.count < n and misses < max_tries:
+    def draw() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         c = rng.uniform(lo, hi, size=(_BATCH, 2))
         theta = rng.uniform(0.0, math.pi, size=_BATCH)
         u = np.stack([np.cos(theta), np.sin(theta)], -1)
@@ -386,42 +470,25 @@ def _place_boxes(
         rows, cols = np.nonzero((near >= 0) & ok[:, None])
         if rows.size:
             j = near[rows, cols]
-            d = np.hypot(*(grid.pos[j] - c[rows]).T)
-            maybe = d < outer
-            rows, j, d = rows[maybe], j[maybe], d[maybe]
-            hit = d < inner
-            test = ~hit
-            hit[test] = _rects_overlap(
-                c[rows[test]], u[rows[test]], half, grid.pos[j[test]], _unit(angles[j[test]]), half
+            hit = _boxes_overlap(
+                c[rows], u[rows], grid.pos[j], _unit(grid.rows[j, 2]), half, inner, outer
             )
             ok[rows[hit]] = False
         # the batch's own survivors against each other
         idx = np.flatnonzero(ok)
         clash = np.zeros((len(idx), len(idx)), dtype=bool)
         p, q = np.triu_indices(len(idx), 1)
-        d = np.hypot(*(c[idx[p]] - c[idx[q]]).T)
-        maybe = d < outer
-        p, q, d = p[maybe], q[maybe], d[maybe]
-        hit = d < inner
-        test = ~hit
-        hit[test] = _rects_overlap(
-            c[idx[p[test]]], u[idx[p[test]]], half, c[idx[q[test]]], u[idx[q[test]]], half
-        )
+        hit = _boxes_overlap(c[idx[p]], u[idx[p]], c[idx[q]], u[idx[q]], half, inner, outer)
         clash[p[hit], q[hit]] = clash[q[hit], p[hit]] = True
-        accepted, misses = _accept_in_order(ok, clash, n - grid.count, misses, max_tries)
-        angles[grid.count : grid.count + len(accepted)] = theta[accepted]
-        grid.add(c[accepted])
-    if grid.count < n:
-        raise LayoutError(
-            f"placed only {grid.count} of {n} boxes ({_fmt(2 * a)} x {_fmt(2 * b)} m) clear of "
-            f"the walls, obstacles, landmarks, start area and each other after {max_tries} "
-            "consecutive failed tries",
-            source=spec.source,
-            key="boxes",
-            value=n,
-            allowed="use fewer boxes or a larger arena",
-        )
-    corners = _box_corners(grid.pos, _unit(angles), local)
+        return np.column_stack([c, theta]), ok, clash
+
+    _place_in_batches(grid, n, max_tries, draw)
+    _check_placed(
+        spec, grid, n, max_tries, key="boxes", allowed="use fewer boxes or a larger arena",
+        what=f"boxes ({_fmt(2 * a)} x {_fmt(2 * b)} m) clear of the walls, obstacles, "
+        "landmarks, start area and each other",
+    )  # fmt: skip
+    corners = _box_corners(grid.pos, _unit(grid.rows[:, 2]), local)
     return tuple(shapely.polygons(corners))
 
 
@@ -463,8 +530,7 @@ def _place_robots(
     capacity = min(n, int(span[0] * span[1] / (math.pi * (spacing / 2) ** 2)) + 1)
     grid = _Grid(lo, hi, spacing, spacing, capacity)
 
-    misses = 0
-    while fits and grid.count < n and misses < max_tries:
+    def draw() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         c = rng.uniform(lo, hi, size=(_BATCH, 2))
         near = grid.near(c)
         full = near >= 0
@@ -480,16 +546,14 @@ def _place_robots(
         idx = np.flatnonzero(ok)
         diff = c[idx, None, :] - c[None, idx, :]
         clash = (diff**2).sum(-1) < spacing**2
-        accepted, misses = _accept_in_order(ok, clash, n - grid.count, misses, max_tries)
-        grid.add(c[accepted])
-    if grid.count < n:
-        raise LayoutError(
-            f"placed only {grid.count} of {n} robots (radius {_fmt(radius)} m) without overlap "
-            f"in the start area {_fmt(2 * hx)} x {_fmt(2 * hy)} m after {max_tries} "
-            "consecutive failed tries",
-            source=spec.source,
-            key="robots",
-            value=n,
-            allowed="enlarge [start] half_size or use fewer robots",
-        )
+        return c, ok, clash
+
+    if fits:
+        _place_in_batches(grid, n, max_tries, draw)
+    _check_placed(
+        spec, grid, n, max_tries, key="robots",
+        allowed="enlarge [start] half_size or use fewer robots",
+        what=f"robots (radius {_fmt(radius)} m) without overlap in the start area "
+        f"{_fmt(2 * hx)} x {_fmt(2 * hy)} m",
+    )  # fmt: skip
     return grid.pos
