@@ -299,10 +299,23 @@ class RunSummary:
         return self.worst.goodness
 
 
-def _sorted_runs(times_runs: Any, horizon: int) -> np.ndarray:
-    """Validate an (R, M) array of times, clip it and sort each run ascending."""
+def _ranked_runs(times_runs: Any, horizon: int) -> tuple[np.ndarray, int]:
+    """Validate the horizon and an (R, M) array of times; clip it and sort each run ascending.
+
+    Returns:
+        The sorted times (column k: each run's k-th exploration time) and the
+        horizon as an ``int``.
+
+    """
+    horizon = _check_horizon(horizon)
     t, _ = _prepare_times(times_runs, horizon, ndim=2)
-    return np.sort(t, axis=1)
+    return np.sort(t, axis=1), horizon
+
+
+def _worst_of(ranked: np.ndarray, horizon: int) -> WorstCase:
+    """The worst case of runs sorted by :func:`_ranked_runs`: the latest time of each rank."""
+    worst = ranked.max(axis=0)
+    return WorstCase(times=_readonly(worst), goodness=float(goodness_rows(worst, horizon)))
 
 
 def _sample_std(a: np.ndarray) -> np.ndarray:
@@ -328,17 +341,14 @@ def worst_case(times_runs: Any, horizon: int) -> WorstCase:
             :func:`goodness`.
 
     """
-    horizon = _check_horizon(horizon)
-    worst = _sorted_runs(times_runs, horizon).max(axis=0)
-    return WorstCase(times=_readonly(worst), goodness=float(goodness_rows(worst, horizon)))
+    return _worst_of(*_ranked_runs(times_runs, horizon))
 
 
 def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
     """Summarise several runs of one configuration: worst case, means and spread.
 
     Args:
-        times_runs: An (R, M) array, one row of exploration times per run (T for a
-            landmark never explored).
+        times_runs: As for :func:`worst_case`: one row of exploration times per run.
         horizon: The horizon T in ticks.
 
     Returns:
@@ -348,16 +358,14 @@ def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
         SwarmConfigError: As for :func:`worst_case`.
 
     """
-    horizon = _check_horizon(horizon)
-    ranked = _sorted_runs(times_runs, horizon)
+    ranked, horizon = _ranked_runs(times_runs, horizon)
     n_runs, n_landmarks = ranked.shape
-    worst = ranked.max(axis=0)
     per_run = goodness_rows(ranked, horizon)
     return RunSummary(
         n_runs=n_runs,
         n_landmarks=n_landmarks,
         horizon=horizon,
-        worst=WorstCase(_readonly(worst), float(goodness_rows(worst, horizon))),
+        worst=_worst_of(ranked, horizon),
         goodness=_readonly(per_run),
         mean_goodness=float(per_run.mean()),
         std_goodness=float(_sample_std(per_run)),
