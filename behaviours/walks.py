@@ -37,7 +37,8 @@ them, always in the same order (obstacle spreads, wrapped-Cauchy turns, step
 lengths), so a generator state gives the same forces.
 
 The classes differ only in which of α (step-length exponent) and ρ (turn
-concentration) they fix and which they expose as parameters:
+concentration) they fix (``fixed``); every other parameter of the general walk
+is a parameter of theirs (``params`` is derived from ``fixed``):
 
 ========================  =====================  ==========  ==========
 class                     name                   α           ρ
@@ -116,6 +117,15 @@ class StableWalk(Behaviour):
     #: Values of α and ρ that are not parameters of the class.
     fixed: ClassVar[dict[str, float]] = {}
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A walk of the family has the general walk's parameters less those it fixes.
+
+        A subclass that declares its own ``params`` keeps them.
+        """
+        super().__init_subclass__(**kwargs)
+        if "params" not in cls.__dict__:
+            cls.params = {k: p for k, p in StableWalk.params.items() if k not in cls.fixed}
+
     def __init__(self, **values: Any) -> None:
         super().__init__(**values)
         self.alpha = self.values.get("alpha", self.fixed.get("alpha"))
@@ -192,7 +202,6 @@ class BrownianWalk(StableWalk):
     """Brownian walk: α = 2 (half-normal steps) and ρ = 0 (uniform turns), both fixed."""
 
     name = "brownian"
-    params: ClassVar[dict[str, Param]] = {"step_scale": _STEP_SCALE, "speed": _SPEED}
     fixed: ClassVar[dict[str, float]] = {"alpha": 2.0, "rho": 0.0}
 
 
@@ -200,11 +209,6 @@ class LevyWalk(StableWalk):
     """Lévy walk: heavy-tailed steps (α default 1.5 in (0, 2]) and uniform turns (ρ = 0, fixed)."""
 
     name = "levy"
-    params: ClassVar[dict[str, Param]] = {
-        "alpha": _ALPHA,
-        "step_scale": _STEP_SCALE,
-        "speed": _SPEED,
-    }
     fixed: ClassVar[dict[str, float]] = {"rho": 0.0}
 
 
@@ -212,9 +216,4 @@ class CorrelatedWalk(StableWalk):
     """Correlated random walk: α = 2 (fixed) and persistent turns (ρ default 0.5 in [0, 1))."""
 
     name = "correlated"
-    params: ClassVar[dict[str, Param]] = {
-        "rho": _RHO,
-        "step_scale": _STEP_SCALE,
-        "speed": _SPEED,
-    }
     fixed: ClassVar[dict[str, float]] = {"alpha": 2.0}
