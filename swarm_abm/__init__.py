@@ -42,6 +42,8 @@ def _use_user_kernel_cache() -> None:
 
 _use_user_kernel_cache()
 
+from swarm_abm.lazy import lazy_exports  # noqa: E402  (after the kernel cache is set)
+
 #: Public name -> the module that defines it.
 _API = {
     "SwarmModel": "swarm_abm.model",
@@ -68,19 +70,7 @@ _API = {
 }
 
 
-def __getattr__(name: str):
-    module = _API.get(name)
-    if module is None:
-        raise AttributeError(f"module 'swarm_abm' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_API])
+__getattr__, __dir__ = lazy_exports("swarm_abm", _API, globals())
 
 
 __all__ = ["__version__", *_API]

@@ -20,8 +20,7 @@ built-in files).
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from swarm_abm.lazy import lazy_exports
 
 #: Public name -> module; imported on first use, so listing the built-in arenas
 #: does not import geometry and validation.
@@ -43,14 +42,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'swarm_abm.arena' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_EXPORTS])
+__getattr__, __dir__ = lazy_exports("swarm_abm.arena", _EXPORTS, globals())
