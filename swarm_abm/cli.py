@@ -267,6 +267,190 @@ def _add_many_runs_arguments(p: argparse.ArgumentParser, *, controller_help: str
                    help="worker processes (default: all cores)")  # fmt: skip
 
 
+EPILOG_SWEEP = """\
+examples:
+  swarm-abm sweep                                the study's grid: 27 configurations x 10 seeds
+  swarm-abm sweep --robots 20 40 --boxes 0 --seeds 5
+  swarm-abm sweep --experiment random_layouts    a shipped experiment (also: arena_6x6)
+  swarm-abm sweep --experiment my_grid.toml --store runs/my_grid
+  swarm-abm sweep --walk ballistic levy:alpha=1.2 --cluster-size 3
+  swarm-abm sweep --scheduler tcp://10.0.0.5:8786   on a Dask cluster
+
+A flag given replaces that axis of the experiment (the study's by default); every
+other axis keeps the experiment's values. Walks are paired: every walk of a grid
+cell runs on the cell's seeds. Each run is written to the store as it finishes: run
+the same command again after Ctrl-C or a crash and only the missing runs run.
+Read the store with pandas.read_parquet(DIR) or 'swarm-abm report DIR'.
+"""
+
+
+def _add_sweep_parsers(sub) -> None:
+    """The ``sweep`` subcommand."""
+    sweep = _one_line_errors(
+        sub.add_parser(
+            "sweep",
+            help="run a grid of configurations into a durable results store",
+            description="Run every configuration of a grid with paired seeds from one root, on "
+            "all local cores or a Dask cluster, writing each run to a Parquet results "
+            "store as it finishes (resumable). With no grid: the study's 27 "
+            "configurations (robots 20/30/40 x cluster size 1/3/5 x boxes 0/10/20, side "
+            "layout, 3000 ticks) with 10 seeds each.",
+            epilog=EPILOG_SWEEP,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+    )
+    sweep.add_argument(
+        "--experiment",
+        default=None,
+        metavar="NAME|FILE",
+        help="experiment file (TOML: grid, fixed parameters, seeds, root seed) or a shipped "
+        "one: study (the default), random_layouts, arena_6x6",
+    )
+    axes = (
+        ("--arena", "NAME|FILE", str, "arenas"),
+        ("--robots", "N", _positive, "swarm sizes"),
+        ("--cluster-size", "N", _positive, "cluster sizes"),
+        ("--boxes", "N", _non_negative, "box counts"),
+        ("--ticks", "T", _positive, "horizons in ticks"),
+        ("--walk", "NAME[:k=v,...]", str, "walks, paired on each cell's seeds"),
+        ("--controller", "FILE", str, "controller files"),
+    )
+    for flag, metavar, kind, text in axes:
+        sweep.add_argument(
+            flag,
+            nargs="+",
+            type=kind,
+            default=None,
+            metavar=metavar,
+            help=f"{text} (default: the experiment's)",
+        )
+    sweep.add_argument(
+        "--join",
+        nargs="+",
+        choices=defaults.JOIN_RULES,
+        default=None,
+        help="join rules (default: the experiment's, else the controller's)",
+    )
+    sweep.add_argument(
+        "--seeds",
+        type=_positive,
+        default=None,
+        metavar="K",
+        help="runs per configuration (default: the experiment's, 10)",
+    )
+    sweep.add_argument(
+        "--root-seed",
+        type=_non_negative,
+        default=None,
+        metavar="S",
+        help="root of every seed (default: the experiment's, 1)",
+    )
+    sweep.add_argument(
+        "--store",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="results store folder (default: results/EXPERIMENT_NAME)",
+    )
+    sweep.add_argument(
+        "--force", action="store_true", help="run again the runs already finished in the store"
+    )
+    sweep.add_argument(
+        "--jobs",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: all cores)",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on this Dask scheduler instead (needs pip install "
+        "'swarm-abm[dask]'; swarm-abm must be installed on the workers)",
+    )
+    sweep.add_argument(
+        "--batch",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="runs per Dask task (default: about 4 tasks per worker thread, at most 16 runs)",
+    )
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import dataclasses
+    import os
+
+    from swarm_abm.experiment import load_experiment
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import run_sweep
+
+    if args.scheduler is not None and args.jobs is not None:
+        raise SwarmConfigError(
+            "--jobs is for local processes; a Dask cluster has its own workers",
+            key="--jobs",
+            value=args.jobs,
+            allowed="--jobs or --scheduler, not both",
+        )
+    experiment = load_experiment(args.experiment or "study")
+    experiment = experiment.with_values(
+        arena=args.arena,
+        robots=args.robots,
+        cluster_size=args.cluster_size,
+        boxes=args.boxes,
+        ticks=args.ticks,
+        join=args.join,
+        walk=args.walk,
+        controller=args.controller,
+    )
+    if args.seeds is not None:
+        experiment = dataclasses.replace(experiment, seeds=args.seeds)
+    if args.root_seed is not None:
+        experiment = dataclasses.replace(experiment, root_seed=args.root_seed)
+    jobs = experiment.jobs()
+    for job in {j.config: j for j in jobs}.values():  # every configuration builds before any runs
+        job.config.build(0)
+    store = ResultsStore(args.store or Path("results") / experiment.name)
+    where = (
+        f"the Dask cluster at {args.scheduler}"
+        if args.scheduler is not None
+        else f"{min(args.jobs or os.cpu_count() or 1, len(jobs))} local processes"
+    )
+    print(
+        f"swarm-abm sweep: {experiment.name} ({experiment.describe()}): "
+        f"{_count(len(experiment.cells()), 'configuration')} x "
+        f"{_count(len(experiment.walks()), 'walk')} x "
+        f"{experiment.seeds} seeds = {len(jobs)} runs, root seed {experiment.root_seed}, "
+        f"store {store.path}, on {where}",
+        file=sys.stderr,
+        flush=True,
+    )
+    outcome = run_sweep(
+        jobs,
+        store,
+        root_seed=experiment.root_seed,
+        force=args.force,
+        processes=args.jobs,
+        scheduler=args.scheduler,
+        batch=args.batch,
+        progress=not args.quiet,
+    )
+    print(outcome.summary())
+    print(
+        f"results in {store.path} (pandas.read_parquet('{store.path}'); "
+        f"swarm-abm report {store.path})"
+    )
+    if outcome.interrupted:
+        return 130
+    return 1 if outcome.failed else 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(
         prog="swarm-abm",
@@ -505,6 +689,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
 
     _add_picture_parsers(sub)
+    _add_sweep_parsers(sub)
 
     sub.add_parser(
         "plugins",
@@ -995,6 +1180,7 @@ def _cmd_viz(args: argparse.Namespace) -> int:
 COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
             "arenas": _cmd_arenas, "compare": _cmd_compare, "plugins": _cmd_plugins,
             "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa}  # fmt: skip
+COMMANDS.update(sweep=_cmd_sweep)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,16 +9,24 @@ replicate never changes the seeds of the others.
 A run that raises is recorded with its error (``SweepResult.failures``) and
 the sweep goes on; if the user interrupts, the runs already finished are
 returned (with ``interrupted=True``), so nothing computed is lost either way.
+
+Executors: :func:`run_jobs` (local worker processes) and :func:`run_jobs_dask`
+(a Dask distributed cluster, runs batched into tasks, lost tasks retried) run
+the same function on each job, so a run's result does not depend on which ran
+it. :func:`run_sweep` writes each outcome to a
+:class:`~swarm_abm.store.ResultsStore` as it arrives and skips the runs the
+store has finished already (``swarm-abm sweep``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import os
 import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,6 +95,25 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _pool(processes: int):
+    """A pool of spawned workers that never see Ctrl-C, not even while they start.
+
+    SIGINT goes to the whole process group: a worker still importing would die with a
+    traceback. A signal ignored at spawn stays ignored in the child from its first
+    instruction, so the parent ignores it while the workers start, then takes it back.
+    """
+    import threading
+
+    ctx = mp.get_context("spawn")
+    if threading.current_thread() is not threading.main_thread():
+        return ctx.Pool(processes, initializer=_ignore_interrupts)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return ctx.Pool(processes, initializer=_ignore_interrupts)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
     """One job: its record, or the error it raised as text (a worker must not die)."""
     position, job = item
@@ -97,56 +124,332 @@ def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
     return position, record, None
 
 
+class _Progress:
+    """One progress bar with ETA on a terminal; elsewhere a line every few seconds."""
+
+    def __init__(self, total: int, enabled: bool, desc: str = "simulating") -> None:
+        self.total = total
+        self.enabled = enabled
+        self.done = 0
+        self.failed = 0
+        self.start = self.last = time.monotonic()
+        self.bar = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="run", desc=desc, file=sys.stderr)
+
+    def update(self, ok: bool) -> None:
+        self.done += 1
+        self.failed += not ok
+        if self.bar is not None:
+            self.bar.update(1)
+            if self.failed:
+                self.bar.set_postfix(failed=self.failed, refresh=False)
+            return
+        now = time.monotonic()
+        if self.enabled and now - self.last >= PROGRESS_EVERY and self.done < self.total:
+            self.last = now
+            left = (now - self.start) / self.done * (self.total - self.done)
+            failed = f", {self.failed} failed" if self.failed else ""
+            print(f"swarm-abm: {self.done} of {self.total} runs done{failed}, about "
+                  f"{_duration(left)} left", file=sys.stderr, flush=True)  # fmt: skip
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _duration(seconds: float) -> str:
+    """``"42 s"``, ``"3 min 5 s"``, ``"2 h 10 min"``."""
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60} min"
+
+
+#: Called with each job's outcome as it arrives: the job, its record or None, the error.
+OnResult = Callable[[Job, "RunRecord | None", "str | None"], None]
+
+
 def run_jobs(
-    jobs: Sequence[Job], processes: int | None = None, progress: bool = True
+    jobs: Sequence[Job],
+    processes: int | None = None,
+    progress: bool = True,
+    on_result: OnResult | None = None,
 ) -> SweepResult:
     """Run every job, in parallel on ``processes`` cores (default: all).
 
     The result lists records in the order of ``jobs`` whatever order they
     finished in. A run that raises anything is recorded in ``failures`` and the
     others go on; KeyboardInterrupt stops the sweep and keeps the finished runs.
+    ``on_result`` sees each outcome as soon as it arrives (a store writes it).
     """
     processes = processes or os.cpu_count() or 1
     if processes < 1:
         raise SwarmConfigError("need at least one process", key="--jobs", value=processes,
                                allowed="a whole number >= 1")  # fmt: skip
-    bar = None
-    if progress and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(jobs), unit="run", desc="simulating", file=sys.stderr)
-    done: dict[int, RunRecord] = {}
-    failed: dict[int, str] = {}
-    interrupted = False
+    collected = _Collected(jobs, progress, on_result)
     items = list(enumerate(jobs))
-
-    def keep(position: int, record: RunRecord | None, error: str | None) -> None:
-        if record is None:
-            failed[position] = error or "failed"
-        else:
-            done[position] = record
-        if bar is not None:
-            bar.update(1)
-        elif progress and time.monotonic() - last[0] >= PROGRESS_EVERY:
-            last[0] = time.monotonic()
-            finished = len(done) + len(failed)
-            print(f"swarm-abm: {finished} of {len(jobs)} runs done", file=sys.stderr, flush=True)
-
-    last = [time.monotonic()]
     try:
         if processes == 1 or len(jobs) == 1:
             for outcome in map(_run, items):
-                keep(*outcome)
+                collected.keep(*outcome)
         else:
-            ctx = mp.get_context("spawn")
-            with ctx.Pool(min(processes, len(jobs)), initializer=_ignore_interrupts) as pool:
+            with _pool(min(processes, len(jobs))) as pool:
                 for outcome in pool.imap_unordered(_run, items):
-                    keep(*outcome)
+                    collected.keep(*outcome)
     except KeyboardInterrupt:
-        interrupted = True
+        collected.interrupted = True
     finally:
-        if bar is not None:
-            bar.close()
-    records = [(jobs[i], done[i]) for i in sorted(done)]
-    failures = [(jobs[i], failed[i]) for i in sorted(failed)]
-    return SweepResult(records, failures, interrupted)
+        collected.bar.close()
+    return collected.result()
+
+
+class _Collected:
+    """The outcomes of a sweep as they arrive, whichever executor runs it."""
+
+    def __init__(self, jobs: Sequence[Job], progress: bool, on_result: OnResult | None) -> None:
+        self.jobs = jobs
+        self.done: dict[int, RunRecord] = {}
+        self.failed: dict[int, str] = {}
+        self.interrupted = False
+        self.on_result = on_result
+        self.bar = _Progress(len(jobs), progress)
+
+    def keep(self, position: int, record: RunRecord | None, error: str | None) -> None:
+        if position in self.done or position in self.failed:
+            return  # a batch that ran twice (a worker lost after it finished): once is enough
+        if record is None:
+            self.failed[position] = error or "failed"
+        else:
+            self.done[position] = record
+        if self.on_result is not None:
+            self.on_result(self.jobs[position], record, self.failed.get(position))
+        self.bar.update(record is not None)
+
+    def result(self) -> SweepResult:
+        records = [(self.jobs[i], self.done[i]) for i in sorted(self.done)]
+        failures = [(self.jobs[i], self.failed[i]) for i in sorted(self.failed)]
+        return SweepResult(records, failures, self.interrupted)
+
+
+def _run_batch(items: list[tuple[int, Job]]) -> list[tuple[int, RunRecord | None, str | None]]:
+    """Several jobs in one task (a Dask task costs far more than a run of the same size)."""
+    return [_run(item) for item in items]
+
+
+#: Tries of a Dask task whose worker died (the runs of a batch that raise are not retried:
+#: they are recorded).
+DASK_RETRIES = 3
+
+
+def _dask_client(scheduler):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SwarmConfigError(
+            "running on a Dask cluster needs dask.distributed, not installed here",
+            key="--scheduler", value=str(scheduler),
+            allowed='install it with: pip install "swarm-abm[dask]"',
+        ) from None  # fmt: skip
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    try:
+        return Client(scheduler, timeout="20s"), True
+    except (OSError, TimeoutError, ValueError) as err:
+        raise SwarmConfigError(f"cannot reach the Dask scheduler ({err})".splitlines()[0],
+                               key="--scheduler", value=str(scheduler),
+                               allowed="the address a scheduler prints, e.g. "
+                                       "tcp://10.0.0.5:8786") from None  # fmt: skip
+
+
+def run_jobs_dask(
+    jobs: Sequence[Job],
+    scheduler,
+    batch: int | None = None,
+    progress: bool = True,
+    on_result: OnResult | None = None,
+) -> SweepResult:
+    """Run every job on a Dask distributed cluster, ``batch`` runs per task.
+
+    Args:
+        jobs: the runs.
+        scheduler: the scheduler's address (``tcp://host:8786``) or a
+            ``distributed.Client``.
+        batch: runs per task (default: enough for about four tasks per worker
+            thread, at most 16 runs).
+        progress: show progress.
+        on_result: sees each outcome as soon as its task is back.
+
+    A task whose worker dies is retried (:data:`DASK_RETRIES`); one that still fails
+    records its runs as failed. Each run's result is the same as on local
+    processes: it depends on its configuration and seed alone.
+    """
+    import math
+    import uuid
+
+    client, own = _dask_client(scheduler)
+    from distributed import as_completed
+
+    collected = _Collected(jobs, progress, on_result)
+    futures = []
+    try:
+        threads = max(1, sum(client.nthreads().values()))
+        size = batch or max(1, min(16, math.ceil(len(jobs) / (4 * threads))))
+        items = list(enumerate(jobs))
+        chunks = {}
+        token = uuid.uuid4().hex[:8]
+        for start in range(0, len(items), size):
+            chunk = items[start : start + size]
+            future = client.submit(_run_batch, chunk, pure=False, retries=DASK_RETRIES,
+                                   key=f"swarm-abm-{token}-{start}")  # fmt: skip
+            chunks[future.key] = chunk
+            futures.append(future)
+        for future in as_completed(futures):
+            try:
+                outcomes = future.result()
+            except Exception as err:  # noqa: BLE001 - a lost batch is recorded, the rest go on
+                text = f"task failed on the cluster: {type(err).__name__}: {err}"
+                outcomes = [(i, None, text.splitlines()[0]) for i, _ in chunks[future.key]]
+            for outcome in outcomes:
+                collected.keep(*outcome)
+    except KeyboardInterrupt:
+        collected.interrupted = True
+        client.cancel(futures)
+    finally:
+        collected.bar.close()
+        if own:
+            client.close()
+    return collected.result()
+
+
+# ---------------------------------------------------------------- sweeps into a store
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep into a results store did.
+
+    Attributes:
+        total: runs of the sweep.
+        skipped: runs already finished in the store (not run again).
+        succeeded: runs that finished now.
+        failed: runs that raised now (recorded in the store with their error).
+        interrupted: the user stopped the sweep; the finished runs are in the store.
+        first_error: the first failure, as ``"seed S, VARIANT: error"``.
+
+    """
+
+    total: int
+    skipped: int
+    succeeded: int = 0
+    failed: int = 0
+    interrupted: bool = False
+    first_error: str | None = None
+
+    def summary(self) -> str:
+        """``"N succeeded, K failed"``, and what was already there."""
+        text = f"{self.succeeded} succeeded, {self.failed} failed"
+        if self.skipped:
+            text += f" ({self.skipped} of {self.total} runs were already in the store)"
+        if self.first_error:
+            text += f"; first failure: {self.first_error}"
+        if self.interrupted:
+            left = self.total - self.skipped - self.succeeded - self.failed
+            text += f"; interrupted with {left} runs left: the same command resumes"
+        return text
+
+
+def stored_row(job: Job, record: RunRecord | None, error: str | None,
+               root_seed: int | None = None) -> dict:  # fmt: skip
+    """The store's row of one run, with the sweep's labels and the run key.
+
+    A run that failed has its configuration, seed, version and error, no metrics.
+    """
+    from swarm_abm import __version__
+    from swarm_abm.store import run_key
+
+    if record is not None:
+        row = record.row()
+    else:
+        row = dict(dataclasses.asdict(job.config), seed=job.seed, version=__version__)
+    row.update(variant=job.variant, cell=job.cell, replicate=job.replicate,
+               root_seed=root_seed, run_key=run_key(job.config, job.seed),
+               error=error)  # fmt: skip
+    return row
+
+
+def pending_jobs(jobs: Sequence[Job], store, force: bool = False) -> list[Job]:
+    """The jobs whose run is not finished in ``store`` (all with ``force``), each run once."""
+    from swarm_abm.store import run_key
+
+    finished = set() if force else store.finished()
+    out, seen = [], set()
+    for job in jobs:
+        key = run_key(job.config, job.seed)
+        if key not in finished and key not in seen:
+            seen.add(key)
+            out.append(job)
+    return out
+
+
+def run_sweep(
+    jobs: Sequence[Job],
+    store,
+    *,
+    root_seed: int | None = None,
+    force: bool = False,
+    processes: int | None = None,
+    scheduler=None,
+    batch: int | None = None,
+    progress: bool = True,
+) -> SweepOutcome:
+    """Run the jobs not yet finished in ``store``, writing each run as it finishes.
+
+    Args:
+        jobs: the runs of the sweep.
+        store: a :class:`swarm_abm.store.ResultsStore` (or a folder path).
+        root_seed: recorded with every row.
+        force: run every job again, finished or not (the new rows supersede the old).
+        processes: local worker processes (default: all cores).
+        scheduler: a Dask scheduler address or ``distributed.Client``: run there instead.
+        batch: runs per Dask task.
+        progress: show progress.
+
+    A run that raises is stored with its error and the sweep goes on (a later sweep
+    retries it); Ctrl-C keeps every finished run. The store is compacted at the end.
+    """
+    from swarm_abm.store import ResultsStore
+
+    if not isinstance(store, ResultsStore):
+        store = ResultsStore(store)
+    unique = {(j.config, j.seed) for j in jobs}
+    todo = pending_jobs(jobs, store, force)
+    outcome = SweepOutcome(total=len(unique), skipped=len(unique) - len(todo))
+
+    def write(job: Job, record: RunRecord | None, error: str | None) -> None:
+        store.append(stored_row(job, record, error, root_seed))
+        if record is None:
+            outcome.failed += 1
+            if outcome.first_error is None:
+                outcome.first_error = f"seed {job.seed}, {job.variant}: {error}"
+        else:
+            outcome.succeeded += 1
+
+    try:
+        if not todo:
+            return outcome
+        if scheduler is not None:
+            result = run_jobs_dask(todo, scheduler, batch, progress, on_result=write)
+        else:
+            result = run_jobs(todo, processes, progress, on_result=write)
+        outcome.interrupted = result.interrupted
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+    finally:
+        store.flush()
+        store.compact()
+    return outcome

@@ -49,3 +49,42 @@ def test_a_failing_run_in_a_worker_process_does_not_stop_the_pool():
     result = run_jobs(jobs, processes=2, progress=False)
     assert len(result.records) == 3 and len(result.failures) == 1
     assert result.failures[0][1].startswith("LayoutError:") and "robots" in result.failures[0][1]
+
+
+def test_a_sweep_stores_a_run_that_raises_with_its_error_and_a_rerun_retries_only_it(tmp_path):
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import run_sweep
+
+    REGISTRY.register(FailingWalk)
+    try:
+        jobs = jobs_with(RunConfig(robots=4, ticks=30, walk=FailingWalk.name),
+                         RunConfig(robots=4, ticks=30))  # fmt: skip
+        outcome = run_sweep(jobs, tmp_path, processes=1, progress=False)
+        again = run_sweep(jobs, tmp_path, processes=1, progress=False)
+    finally:
+        REGISTRY.unregister(FailingWalk.name)
+    assert outcome.summary().startswith("3 succeeded, 1 failed")
+    assert again.skipped == 3 and again.failed == 1 and again.succeeded == 0
+    frame = ResultsStore(tmp_path).read()
+    assert len(frame) == 4 and frame["run_key"].is_unique
+    bad = frame[frame["variant"] == "bad"].iloc[0]
+    assert (
+        bad["error"] == "RuntimeError: plugin bug at tick 6" and bad["goodness"] != bad["goodness"]
+    )
+    assert frame.loc[frame["variant"] == "good", "error"].isna().all()
+
+
+def test_force_runs_finished_runs_again_and_the_store_keeps_one_row_per_run(tmp_path):
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import run_sweep
+
+    jobs = jobs_with(RunConfig(robots=4, ticks=20), RunConfig(robots=5, ticks=20), n_good=2)
+    assert run_sweep(jobs, tmp_path, processes=1, progress=False).succeeded == 3
+    assert (
+        run_sweep(jobs, tmp_path, processes=1, progress=False)
+        .summary()
+        .startswith("0 succeeded, 0 failed (3 of 3 runs were already in the store)")
+    )
+    assert run_sweep(jobs, tmp_path, processes=1, progress=False, force=True).succeeded == 3
+    frame = ResultsStore(tmp_path).read()
+    assert len(frame) == 3 and len(ResultsStore(tmp_path).parts()) == 1

@@ -1,0 +1,1 @@
+"""Experiment files shipped with swarm-abm (``swarm-abm sweep --experiment NAME``)."""

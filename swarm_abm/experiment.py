@@ -1,0 +1,429 @@
+"""Experiments: a grid of run parameters, seeds from one root, as data (TOML).
+
+An experiment file::
+
+    name = "study"
+    description = "the study's grid"
+    seeds = 10            # runs per configuration
+    root_seed = 1         # every run's seed comes from it
+
+    [fixed]               # the same in every run
+    arena = "side"
+    ticks = 3000
+
+    [grid]                # every combination runs
+    robots = [20, 30, 40]
+    cluster_size = [1, 3, 5]
+    boxes = [0, 10, 20]
+
+Any parameter of a run (:data:`PARAMETERS`: the fields of
+:class:`~swarm_abm.runner.RunConfig` but ``agent_every``) may be fixed or a
+grid axis; a walk's own parameters are part of its value
+(``walk = ["levy:alpha=1.2", "levy:alpha=1.6"]``). Walks are *paired*: every
+walk of a grid cell runs on the cell's seeds, as in ``swarm-abm compare``.
+Cells are numbered in a fixed axis order (that of :data:`PARAMETERS`, whatever
+the file's order) and cell ``c``, replicate ``r`` gets seed
+``paired_seeds(root_seed, cells, seeds)[c, r]``, so a run's seed depends on
+the experiment alone, never on where or in which order it runs.
+
+The package ships the study's experiments (:func:`builtin_experiments`):
+``study`` (the default of ``swarm-abm sweep``), ``random_layouts`` and
+``arena_6x6``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import itertools
+import os
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from swarm_abm import defaults
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError
+from swarm_abm.runner import RunConfig
+from swarm_abm.sweep import Job, paired_seeds
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One run parameter as an experiment file (and a ``sweep`` flag) takes it."""
+
+    name: str
+    kind: type
+    doc: str
+    minimum: int | None = None
+    choices: tuple[str, ...] | None = None
+
+    def allowed(self) -> str:
+        """What a value may be, in words."""
+        if self.choices:
+            return " or ".join(repr(c) for c in self.choices)
+        if self.kind is int:
+            return f"a whole number >= {self.minimum}"
+        return f"text: {self.doc}"
+
+
+#: The parameters a grid can vary, in the order cells are numbered.
+PARAMETERS: dict[str, Parameter] = {
+    p.name: p
+    for p in (
+        Parameter("arena", str, "a built-in arena name or an arena file"),
+        Parameter("robots", int, "swarm size", minimum=1),
+        Parameter("cluster_size", int, "robots needed to explore a landmark", minimum=1),
+        Parameter("boxes", int, "random boxes", minimum=0),
+        Parameter("ticks", int, "horizon in ticks", minimum=1),
+        Parameter("join", str, "join rule", choices=defaults.JOIN_RULES),
+        Parameter("controller", str, "a controller file"),
+        Parameter("walk", str, "an exploration walk NAME[:param=value,...]"),
+    )
+}
+#: The axis whose values are paired on the seeds of a cell.
+PAIRED = "walk"
+#: Keys of an experiment file's top level.
+TOP_KEYS = ("name", "description", "seeds", "root_seed", "fixed", "grid")
+#: Runs per configuration and root seed when a file or the flags do not say.
+SEEDS = 10
+ROOT_SEED = 1
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A grid of runs.
+
+    Attributes:
+        name: a short name.
+        values: every parameter set, with its values (one for a fixed parameter).
+        seeds: runs per configuration (and per walk).
+        root_seed: root of every run's seed.
+        description: one line.
+        source: where it was read from.
+
+    """
+
+    name: str
+    values: Mapping[str, tuple]
+    seeds: int = SEEDS
+    root_seed: int = ROOT_SEED
+    description: str = ""
+    source: str = "<flags>"
+    grid_keys: tuple[str, ...] = field(default=())
+
+    def cells(self) -> list[dict[str, Any]]:
+        """Every combination of the values of the parameters but the walk, in a fixed order."""
+        names = [n for n in PARAMETERS if n in self.values and n != PAIRED]
+        return [
+            dict(zip(names, combo, strict=True))
+            for combo in itertools.product(*(self.values[n] for n in names))
+        ]
+
+    def walks(self) -> tuple[str | None, ...]:
+        """The walks paired in every cell (``None``: the controller's own)."""
+        return tuple(self.values.get(PAIRED, (None,)))
+
+    def jobs(self) -> list[Job]:
+        """Every run: cells x replicates x walks, walks paired on each cell's seeds."""
+        cells = self.cells()
+        seeds = paired_seeds(self.root_seed, len(cells), self.seeds)
+        jobs = []
+        for c, cell in enumerate(cells):
+            configs = [(walk, resolve(RunConfig(**cell, walk=walk))) for walk in self.walks()]
+            for r in range(self.seeds):
+                for walk, config in configs:
+                    jobs.append(Job(config, int(seeds[c, r]), c, r, walk or "default"))
+        return jobs
+
+    def with_values(self, **values: Sequence | None) -> Experiment:
+        """The same experiment with some parameters' values replaced (``None``: kept)."""
+        given = {k: v for k, v in values.items() if v is not None}
+        checked = {
+            k: _check_values(k, v, "--" + k.replace("_", "-"), None) for k, v in given.items()
+        }
+        return dataclasses.replace(
+            self,
+            values={**self.values, **checked},
+            grid_keys=tuple(dict.fromkeys([*self.grid_keys, *given])),
+        )
+
+    def describe(self) -> str:
+        """``robots 20 30 40 x cluster_size 1 3 5 ...`` (the axes with several values)."""
+        axes = [
+            f"{k} {' '.join(str(v) for v in vals)}"
+            for k, vals in self.values.items()
+            if len(vals) > 1
+        ]
+        return " x ".join(axes) or "one configuration"
+
+
+# ---------------------------------------------------------------- defaults made explicit
+
+
+@cache
+def _controller_defaults(controller: str | None) -> tuple[int, str]:
+    from swarm_abm.composition import load_composition
+
+    params = load_composition(controller).controller_params()
+    return params.cluster_size, params.join
+
+
+@cache
+def _arena_boxes(arena: str) -> int:
+    from swarm_abm.arena import load_arena
+
+    return load_arena(arena).boxes
+
+
+def resolve(config: RunConfig) -> RunConfig:
+    """``config`` with the controller's cluster size and join rule and the arena's box count.
+
+    The same run either way; the stored row then says what ran, and a run has one key
+    whether its defaults were spelled out or not.
+    """
+    cluster_size, join = _controller_defaults(config.controller)
+    return dataclasses.replace(
+        config,
+        cluster_size=config.cluster_size if config.cluster_size is not None else cluster_size,
+        join=config.join if config.join is not None else join,
+        boxes=config.boxes if config.boxes is not None else _arena_boxes(config.arena),
+    )
+
+
+# ---------------------------------------------------------------- reading and checking
+
+
+def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple:
+    """One parameter's values, checked and normalised (walks in their canonical form)."""
+    param = PARAMETERS.get(name)
+    if param is None:
+        close = difflib.get_close_matches(name, list(PARAMETERS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise InvalidFileError(
+            f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(PARAMETERS)
+        )
+    if not isinstance(values, list | tuple):
+        values = [values]
+    if not values:
+        raise InvalidFileError(
+            "an empty grid axis: no run would have a value for it",
+            source=source,
+            key=key,
+            value=list(values),
+            allowed=f"a list of one or more values, each {param.allowed()}",
+        )
+    out = []
+    for value in values:
+        if param.kind is int:
+            ok = isinstance(value, int) and not isinstance(value, bool) and value >= param.minimum
+        else:
+            ok = isinstance(value, str) and value != ""
+            ok = ok and (param.choices is None or value in param.choices)
+        if not ok:
+            raise InvalidFileError(
+                "invalid value", source=source, key=key, value=value, allowed=param.allowed()
+            )
+        out.append(_normalise(name, value, key, source))
+    if len(set(out)) < len(out):
+        raise InvalidFileError(
+            "a value is given twice",
+            source=source,
+            key=key,
+            value=list(values),
+            allowed="distinct values",
+        )
+    return tuple(out)
+
+
+def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
+    """A walk in its canonical spelling; an arena or controller that can be loaded."""
+    try:
+        if name == "walk":
+            from swarm_abm.composition import parse_walk
+
+            return parse_walk(value).label()
+        if name == "arena":
+            from swarm_abm.arena import load_arena
+
+            load_arena(value)
+        if name == "controller":
+            from swarm_abm.composition import load_composition
+
+            load_composition(value)
+    except SwarmConfigError as err:
+        where = ": ".join(p for p in (err.source, err.key) if p and p != "--walk")
+        problem = f"{where}: {err.problem}" if where else err.problem
+        raise type(err)(
+            problem, source=source, key=key, value=err.value or value, allowed=err.allowed
+        ) from None
+    return value
+
+
+def _relative_to(folder: Path, name: str, value: Any) -> Any:
+    """A file path in an experiment file is read from the file's own folder."""
+    if name not in ("arena", "controller") or not isinstance(value, str):
+        return value
+    if os.sep not in value and "/" not in value and not value.endswith(".toml"):
+        return value  # a built-in name
+    path = Path(value)
+    return value if path.is_absolute() or not (folder / path).exists() else str(folder / path)
+
+
+def experiment_from_dict(
+    data: Mapping[str, Any], source: str = "<dict>", folder: Path | None = None
+) -> Experiment:
+    """Check an experiment file's content and build the :class:`Experiment`.
+
+    Raises:
+        InvalidFileError: on an unknown key, an empty or missing grid, a value of the
+            wrong kind, or a key both fixed and in the grid; the message names the
+            file, the key, the value and what is allowed.
+
+    """
+    for key in data:
+        if key not in TOP_KEYS:
+            close = difflib.get_close_matches(key, TOP_KEYS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise InvalidFileError(
+                f"unknown key{hint}", source=source, key=key, allowed=", ".join(TOP_KEYS)
+            )
+    name = data.get("name", Path(source).stem)
+    description = data.get("description", "")
+    for key, value in (("name", name), ("description", description)):
+        if not isinstance(value, str):
+            raise InvalidFileError("expected text", source=source, key=key, value=value)
+    numbers = {}
+    for key, default, minimum in (("seeds", SEEDS, 1), ("root_seed", ROOT_SEED, 0)):
+        value = data.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise InvalidFileError(
+                "invalid value",
+                source=source,
+                key=key,
+                value=value,
+                allowed=f"a whole number >= {minimum}",
+            )
+        numbers[key] = value
+    tables = {}
+    for table in ("fixed", "grid"):
+        value = data.get(table, {})
+        if not isinstance(value, Mapping):
+            raise InvalidFileError(
+                f"expected a table [{table}]", source=source, key=table, value=value
+            )
+        tables[table] = value
+    if not tables["grid"]:
+        raise InvalidFileError(
+            "the grid is empty: there is nothing to run",
+            source=source,
+            key="grid",
+            value=dict(tables["grid"]) if "grid" in data else None,
+            allowed="a [grid] table with one or more parameters, each a "
+            f"list of values; parameters: {', '.join(PARAMETERS)}",
+        )
+    folder = folder or Path(".")
+    values: dict[str, tuple] = {}
+    for table, entries in (("fixed", tables["fixed"]), ("grid", tables["grid"])):
+        for key, value in entries.items():
+            if key in values:
+                raise InvalidFileError(
+                    "both fixed and a grid axis",
+                    source=source,
+                    key=f"grid.{key}",
+                    allowed="one of the two",
+                )
+            if table == "fixed" and isinstance(value, list):
+                raise InvalidFileError(
+                    "a fixed parameter has one value; a list belongs in [grid]",
+                    source=source,
+                    key=f"fixed.{key}",
+                    value=value,
+                )
+            if table == "grid" and not isinstance(value, list):
+                raise InvalidFileError(
+                    "a grid axis is a list of values",
+                    source=source,
+                    key=f"grid.{key}",
+                    value=value,
+                    allowed=f"e.g. {key} = [{value!r}]",
+                )
+            value = [_relative_to(folder, key, v) for v in (value if table == "grid" else [value])]
+            values[key] = _check_values(key, value, f"{table}.{key}", source)
+    return Experiment(
+        name=name,
+        values=values,
+        description=description,
+        source=source,
+        grid_keys=tuple(tables["grid"]),
+        **numbers,
+    )
+
+
+def _builtin_dir() -> Any:
+    return resources.files("swarm_abm.experiments")
+
+
+def builtin_experiments() -> dict[str, str]:
+    """The experiment files shipped with the package: name -> description."""
+    out = {}
+    for entry in sorted(_builtin_dir().iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            name = entry.name[: -len(".toml")]
+            out[name] = load_experiment(name).description
+    return out
+
+
+def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
+    """A shipped experiment by name (``study``, ``random_layouts``, ``arena_6x6``) or a file.
+
+    Raises:
+        SwarmConfigError: if the name is unknown, the file is missing or not TOML, or
+            its content is invalid (see :func:`experiment_from_dict`).
+
+    """
+    text = os.fspath(name_or_path)
+    bare = os.sep not in text and "/" not in text and not text.endswith(".toml")
+    if bare:
+        entry = _builtin_dir().joinpath(f"{text}.toml")
+        if not entry.is_file():
+            names = [e.name[:-5] for e in _builtin_dir().iterdir() if e.name.endswith(".toml")]
+            close = difflib.get_close_matches(text, names, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise UnknownNameError(
+                f"unknown experiment{hint}",
+                key="--experiment",
+                value=text,
+                allowed=f"{', '.join(sorted(names))}, or a path to a .toml file",
+            )
+        raw, source, folder = entry.read_bytes(), f"{text}.toml", Path(".")
+    else:
+        path = Path(text)
+        try:
+            raw = path.read_bytes()
+        except OSError as err:
+            raise InvalidFileError(
+                f"cannot read the experiment file ({err.strerror or err})",
+                key="--experiment",
+                value=text,
+            ) from None
+        source, folder = text, path.parent
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise InvalidFileError(f"not valid TOML: {err}", source=source) from None
+    return experiment_from_dict(data, source=source, folder=folder)
+
+
+__all__ = [
+    "PARAMETERS",
+    "Experiment",
+    "Parameter",
+    "builtin_experiments",
+    "experiment_from_dict",
+    "load_experiment",
+    "resolve",
+]
