@@ -345,29 +345,13 @@ def _add_sweep_parsers(sub) -> None:
         metavar="S",
         help="root of every seed (default: the experiment's, 1)",
     )
-    sweep.add_argument(
-        "--store",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="results store folder (default: results/EXPERIMENT_NAME)",
-    )
-    sweep.add_argument(
-        "--force", action="store_true", help="run again the runs already finished in the store"
-    )
+    _add_store_arguments(sweep, default_store="results/EXPERIMENT_NAME")
     sweep.add_argument(
         "--jobs",
         type=_positive,
         default=None,
         metavar="N",
         help="local worker processes (default: all cores)",
-    )
-    sweep.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run on this Dask scheduler instead (needs pip install "
-        "'swarm-abm[dask]'; swarm-abm must be installed on the workers)",
     )
     sweep.add_argument(
         "--batch",
@@ -377,6 +361,28 @@ def _add_sweep_parsers(sub) -> None:
         help="runs per Dask task (default: about 4 tasks per worker thread, at most 16 runs)",
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _add_store_arguments(p: argparse.ArgumentParser, default_store: str) -> None:
+    """The flags of commands that write runs to a results store (sweep, compare)."""
+    p.add_argument(
+        "--store",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"results store folder; finished runs in it are not run again "
+        f"(default: {default_store})",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="run again the runs already finished in the store"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on this Dask scheduler instead of local processes (needs pip "
+        "install 'swarm-abm[dask]'; swarm-abm installed on the workers)",
+    )
 
 
 def _count(n: int, noun: str) -> str:
@@ -613,6 +619,7 @@ def _build_parser() -> argparse.ArgumentParser:
         default="csv",
         help="per-run results file format (default: csv)",
     )
+    _add_store_arguments(compare, default_store="OUT_DIR/runs")
 
     validate = sub.add_parser(
         "validate", help="compare the model with runs of a reference simulator",
@@ -916,76 +923,38 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from swarm_abm import compare as cmp
-    from swarm_abm.arena import load_arena
-    from swarm_abm.composition import load_composition, parse_walk
-    from swarm_abm.runner import RunConfig
-    from swarm_abm.sweep import run_jobs
 
-    uses = [parse_walk(w) for w in args.walk]
-    walks = [use.label() for use in uses]
-    if len(walks) < 2:
-        raise SwarmConfigError(
-            "compare needs at least two walks",
-            key="--walk",
-            value=args.walk,
-            allowed="two or more walk names, e.g. --walk levy ballistic",
-        )
-    if len(set(walks)) < len(walks):
-        raise SwarmConfigError("the same walk is given twice", key="--walk", value=args.walk,
-                               allowed="distinct walks")  # fmt: skip
-    composition = load_composition(args.controller)
-    for use in uses:  # each walk must fit the controller file before anything runs
-        composition.with_walk(use)
-    cells = [cmp.Cell(str(a), r, n, b) for a in args.arena for r in args.robots
-             for n in args.cluster_size for b in args.boxes]  # fmt: skip
-    base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller)
-    for cell in cells:  # every layout must be placeable before anything runs
-        load_arena(cell.arena)
-        cell.config(base).build(0)
+    cmp.check_walks(args.walk, args.controller)
     _check_out_dir(args.out_dir)
-    root = (
-        args.root_seed
-        if args.root_seed is not None
-        else int(np.random.SeedSequence().entropy % 2**32)
-    )
-    jobs = cmp.make_jobs(walks, cells, args.seeds, root, base)
+    store = args.store or args.out_dir / "runs"
+    n_cells = len(args.arena) * len(args.robots) * len(args.cluster_size) * len(args.boxes)
+    runs = len(args.walk) * n_cells * args.seeds
+    root = _fresh_seed(args.root_seed)
     print(
-        f"swarm-abm compare: {len(walks)} walks x {len(cells)} cell(s) x {args.seeds} seeds "
-        f"= {len(jobs)} runs, root seed {root}",
+        f"swarm-abm compare: {len(args.walk)} walks x {n_cells} cell(s) x {args.seeds} seeds "
+        f"= {runs} runs, root seed {root}, store {store}",
         file=sys.stderr,
         flush=True,
     )
-    result = run_jobs(jobs, args.jobs)
-    frame = cmp.results_frame(result, root)
+    result = cmp.compare(
+        args.walk, arena=args.arena, robots=args.robots, cluster_size=args.cluster_size,
+        boxes=args.boxes, seeds=args.seeds, root_seed=root, ticks=args.ticks, join=args.join,
+        controller=args.controller, store=store, force=args.force, jobs=args.jobs,
+        scheduler=args.scheduler,
+    )  # fmt: skip
+    written = result.write(args.out_dir, args.format)
     results_path = args.out_dir / f"results.{args.format}"
-    if not frame.empty:
-        frame.to_csv(results_path, index=False) if args.format == "csv" else frame.to_parquet(
-            results_path, index=False
-        )
     if not result.complete:
-        print(f"swarm-abm: error: {result.summary(len(jobs))}; the finished runs are in "
-              f"{results_path}", file=sys.stderr)  # fmt: skip
-        return 130 if result.interrupted else 1
-    rng = np.random.default_rng(root)
-    summary = cmp.summary_table(frame, rng)
-    tests = cmp.paired_tests(frame)
-    summary.to_csv(args.out_dir / "summary.csv", index=False)
-    tests.to_csv(args.out_dir / "tests.csv", index=False)
-    cmp.plot_curves(frame, cells, args.out_dir / "et.png")
-    (args.out_dir / "compare.json").write_text(json.dumps({
-        "version": __version__, "root_seed": root, "walks": walks, "seeds": args.seeds,
-        "ticks": args.ticks, "join": args.join, "controller": args.controller,
-        "cells": [c.__dict__ for c in cells],
-        "summary": summary.to_dict(orient="records"), "tests": tests.to_dict(orient="records"),
-    }, indent=2, default=float))  # fmt: skip
+        print(f"swarm-abm: error: {result.outcome.summary()}; the finished runs are in "
+              f"{results_path} and {store} (--root-seed {root} resumes)",
+              file=sys.stderr)  # fmt: skip
+        return 130 if result.outcome.interrupted else 1
     print(
         f"swarm-abm {__version__} compare  root seed {root}  ticks {args.ticks}  join {args.join}"
     )
-    print(cmp.format_summary(summary, tests, cells))
-    print(f"\nwrote {results_path}, summary.csv, tests.csv, et.png, compare.json in {args.out_dir}")
+    print(result.text())
+    print(f"\nwrote {', '.join(p.name for p in written)} in {args.out_dir}; runs in {store}")
     return 0
 
 

@@ -5,21 +5,33 @@ the same seeds (:func:`swarm_abm.sweep.paired_seeds`), so two walks meet the
 same arenas, boxes and start poses, and their goodness can be compared run by
 run with a paired test (Wilcoxon signed-rank; Holm-adjusted over the pairs of
 a cell).
+
+:func:`compare` is the whole command as a library function: it runs the walks
+as a sweep into a results store (:func:`swarm_abm.sweep.run_sweep`: resumable,
+on local processes or a Dask cluster) and returns a :class:`Comparison` with
+the per-run frame, the summary, the paired tests and ``write(dir)``. The
+module itself can be called too: ``swarm_abm.compare(["levy", "ballistic"])``.
 """
 
 from __future__ import annotations
 
 import itertools
+import json
 import math
+import sys
+import types
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from swarm_abm import __version__, defaults
+from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, explored_curve
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, SweepResult, paired_seeds
+from swarm_abm.sweep import Job, SweepOutcome, SweepResult, paired_seeds
 
 
 @dataclass(frozen=True)
@@ -46,12 +58,15 @@ class Cell:
 def make_jobs(walks: Sequence[str], cells: Sequence[Cell], replicates: int, root: int,
               base: RunConfig) -> list[Job]:  # fmt: skip
     """Every (cell, replicate, walk) run, walks paired on the cell's seeds."""
+    from swarm_abm.experiment import resolve
+
     seeds = paired_seeds(root, len(cells), replicates)
     jobs = []
     for c, cell in enumerate(cells):
+        configs = {walk: resolve(cell.config(base, walk)) for walk in walks}
         for r in range(replicates):
             for walk in walks:
-                jobs.append(Job(cell.config(base, walk), int(seeds[c, r]), c, r, walk))
+                jobs.append(Job(configs[walk], int(seeds[c, r]), c, r, walk))
     return jobs
 
 
@@ -191,3 +206,225 @@ def plot_curves(frame: pd.DataFrame, cells: Sequence[Cell], path) -> None:
         ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+
+
+# ---------------------------------------------------------------- the library function
+
+
+@dataclass
+class Comparison:
+    """What :func:`compare` found.
+
+    Attributes:
+        walks: the walks compared, in their canonical spelling.
+        cells: the grid cells.
+        root_seed: root of every seed (give it again to resume or repeat).
+        seeds: paired seeds per cell.
+        frame: one row per finished run (the store's columns, labelled by this comparison).
+        summary: per cell and walk: goodness with 95 % intervals, times, coverage.
+        tests: the paired Wilcoxon tests, Holm-adjusted per cell.
+        outcome: what the sweep did (runs already in the store, succeeded, failed).
+        settings: ticks, join rule and controller of every run.
+
+    """
+
+    walks: list[str]
+    cells: list[Cell]
+    root_seed: int
+    seeds: int
+    frame: pd.DataFrame
+    summary: pd.DataFrame
+    tests: pd.DataFrame
+    outcome: SweepOutcome
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def complete(self) -> bool:
+        """Every run finished, none failed and nobody interrupted."""
+        return not self.outcome.failed and not self.outcome.interrupted
+
+    def text(self) -> str:
+        """The tables as text, one block per cell (what ``swarm-abm compare`` prints)."""
+        return format_summary(self.summary, self.tests, self.cells)
+
+    def write(self, out_dir, format: str = "csv") -> list[Path]:
+        """Write results.csv (or .parquet), summary.csv, tests.csv, et.png and compare.json."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        results = out / f"results.{format}"
+        written = []
+        if not self.frame.empty:
+            if format == "csv":
+                self.frame.to_csv(results, index=False)
+            else:
+                self.frame.to_parquet(results, index=False)
+            written.append(results)
+        if self.summary.empty:
+            return written
+        self.summary.to_csv(out / "summary.csv", index=False)
+        self.tests.to_csv(out / "tests.csv", index=False)
+        plot_curves(self.frame, self.cells, out / "et.png")
+        meta = {
+            "version": __version__,
+            "root_seed": self.root_seed,
+            "walks": self.walks,
+            "seeds": self.seeds,
+            **self.settings,
+            "cells": [c.__dict__ for c in self.cells],
+            "summary": self.summary.to_dict(orient="records"),
+            "tests": self.tests.to_dict(orient="records"),
+        }
+        (out / "compare.json").write_text(json.dumps(meta, indent=2, default=float))
+        return written + [out / n for n in ("summary.csv", "tests.csv", "et.png", "compare.json")]
+
+
+def check_walks(walks: Sequence[str], controller: str | None = None) -> list[str]:
+    """The walks in their canonical spelling; two or more, distinct, each fitting the controller.
+
+    Raises:
+        SwarmConfigError: on fewer than two walks, a walk given twice, an unknown
+            name or a behaviour that is not a walk.
+
+    """
+    from swarm_abm.composition import load_composition, parse_walk
+
+    uses = [parse_walk(w) for w in walks]
+    labels = [use.label() for use in uses]
+    if len(labels) < 2:
+        raise SwarmConfigError(
+            "compare needs at least two walks",
+            key="--walk",
+            value=list(walks),
+            allowed="two or more walk names, e.g. --walk levy ballistic",
+        )
+    if len(set(labels)) < len(labels):
+        raise SwarmConfigError(
+            "the same walk is given twice",
+            key="--walk",
+            value=list(walks),
+            allowed="distinct walks",
+        )
+    composition = load_composition(controller)
+    for use in uses:  # each walk must fit the controller file before anything runs
+        composition.with_walk(use)
+    return labels
+
+
+def stored_frame(store, jobs: Sequence[Job], root: int) -> pd.DataFrame:
+    """The finished runs of ``jobs`` in ``store``, labelled with the jobs' cell and replicate."""
+    from swarm_abm.store import run_key
+
+    stored = store.read()
+    if stored.empty:
+        return pd.DataFrame()
+    stored = stored[stored["error"].isna()].set_index("run_key", drop=False)
+    rows = []
+    for job in jobs:
+        key = run_key(job.config, job.seed)
+        if key in stored.index:
+            row = stored.loc[key].to_dict()
+            row.update(variant=job.variant, cell=job.cell, replicate=job.replicate, root_seed=root)
+            rows.append(row)
+    frame = pd.DataFrame(rows)
+    return frame.drop(columns=[c for c in ("error",) if c in frame.columns])
+
+
+def compare(
+    walks: Sequence[str],
+    *,
+    arena: Sequence[str] = (defaults.ARENA,),
+    robots: Sequence[int] = (defaults.ROBOTS,),
+    cluster_size: Sequence[int] = (defaults.CLUSTER_SIZE,),
+    boxes: Sequence[int | None] = (None,),
+    seeds: int = 20,
+    root_seed: int | None = None,
+    ticks: int = defaults.TICKS,
+    join: str | None = None,
+    controller: str | None = None,
+    store=None,
+    force: bool = False,
+    jobs: int | None = None,
+    scheduler=None,
+    progress: bool = True,
+) -> Comparison:
+    """Run every walk on the same seeds over a grid of cells, and compare them.
+
+    Args:
+        walks: two or more walks, ``NAME[:param=value,...]``.
+        arena: arenas of the grid (every combination of the four is a cell).
+        robots: swarm sizes of the grid.
+        cluster_size: cluster sizes of the grid.
+        boxes: box counts of the grid (None: the arena file's count).
+        seeds: paired seeds per cell.
+        root_seed: root of every seed (default: a fresh one, in the result).
+        ticks: horizon of every run.
+        join: join rule of every run (None: the controller's).
+        controller: controller file of every run (None: the study's).
+        store: a results store folder (or :class:`~swarm_abm.store.ResultsStore`) the
+            runs are written to and resumed from; None: a temporary one.
+        force: run again the runs the store has finished.
+        jobs: local worker processes (default: all cores).
+        scheduler: a Dask scheduler address or client: run there instead.
+        progress: show progress.
+
+    Raises:
+        SwarmConfigError: on bad input, before anything runs.
+
+    """
+    import tempfile
+
+    import numpy as np
+
+    from swarm_abm.arena import load_arena
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import run_sweep
+
+    labels = check_walks(walks, controller)
+    cells = [
+        Cell(str(a), r, n, b) for a in arena for r in robots for n in cluster_size for b in boxes
+    ]
+    base = RunConfig(ticks=ticks, join=join, controller=controller)
+    for cell in cells:  # every layout must be placeable before anything runs
+        load_arena(cell.arena)
+        cell.config(base).build(0)
+    root = root_seed if root_seed is not None else int(np.random.SeedSequence().entropy % 2**32)
+    job_list = make_jobs(labels, cells, seeds, root, base)
+    with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
+        if store is None:
+            store = tmp
+        if not isinstance(store, ResultsStore):
+            store = ResultsStore(store)
+        outcome = run_sweep(
+            job_list,
+            store,
+            root_seed=root,
+            force=force,
+            processes=jobs,
+            scheduler=scheduler,
+            progress=progress,
+        )
+        frame = stored_frame(store, job_list, root)
+    rng = np.random.default_rng(root)
+    summary = summary_table(frame, rng) if not frame.empty else pd.DataFrame()
+    tests = paired_tests(frame) if not frame.empty else pd.DataFrame()
+    return Comparison(
+        labels,
+        cells,
+        root,
+        seeds,
+        frame,
+        summary,
+        tests,
+        outcome,
+        {"ticks": ticks, "join": join, "controller": controller},
+    )
+
+
+class _CallableModule(types.ModuleType):
+    """``swarm_abm.compare(...)`` calls :func:`compare`; ``swarm_abm.compare.X`` still works."""
+
+    def __call__(self, *args, **kwargs) -> Comparison:
+        return compare(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -96,3 +96,24 @@ def test_compare_bad_input_is_a_clear_error_before_anything_runs(tmp_path, args,
     res = run_cli("compare", *args, "--out-dir", str(tmp_path / "x"))
     assert res.returncode == 2 and text in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "x" / "results.csv").exists()
+
+
+def test_swarm_abm_compare_returns_frames_and_tests_writes_them_and_resumes_from_its_store(
+    tmp_path,
+):
+    import swarm_abm
+
+    kwargs = dict(robots=[5], boxes=[0], seeds=3, root_seed=2, ticks=60, jobs=1,
+                  progress=False, store=tmp_path / "runs")  # fmt: skip
+    result = swarm_abm.compare(["levy", "ballistic"], **kwargs)
+    assert result.complete and len(result.frame) == 6
+    assert set(result.summary["walk"]) == {"levy", "ballistic"} and len(result.tests) == 1
+    seeds = result.frame.pivot(index="replicate", columns="variant", values="seed")
+    assert (seeds["levy"] == seeds["ballistic"]).all()
+    again = swarm_abm.compare(["levy", "ballistic"], **kwargs)
+    assert again.outcome.skipped == 6 and again.outcome.succeeded == 0
+    pd.testing.assert_frame_equal(again.frame, result.frame)
+    written = result.write(tmp_path / "out")
+    assert [p.name for p in written] == ["results.csv", "summary.csv", "tests.csv", "et.png",
+                                         "compare.json"]  # fmt: skip
+    assert "levy vs ballistic" in result.text()
