@@ -363,6 +363,69 @@ def _add_sweep_parsers(sub) -> None:
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _add_report_parser(sub) -> None:
+    """The ``report`` subcommand."""
+    report = _one_line_errors(
+        sub.add_parser(
+            "report",
+            help="the study's results table and figures from a results store",
+            description="Read a results store (or a .parquet / .csv results file) and print "
+            "the study's results table as Markdown: per configuration (robots, cluster size, "
+            "boxes, and any other parameter that varies) the runs, the four worst-case "
+            "exploration times, the worst-case goodness and the mean goodness with its 95% "
+            "bootstrap interval. Writes it as results.md and results.csv with the figures "
+            "(PNG and SVG): E(t) per configuration comparing swarm sizes (mean and worst "
+            "case), goodness bars per cluster size, and a goodness heatmap over robots x "
+            "boxes per cluster size.",
+            epilog="examples:\n  swarm-abm report results/study\n"
+            "  swarm-abm report results/walks --by walk --out-dir report-walks",
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+    )
+    report.add_argument(
+        "results", type=Path, metavar="RESULTS", help="results store folder or file"
+    )
+    report.add_argument(
+        "--by",
+        default=None,
+        metavar="AXIS",
+        help="group by this column too and compare its values in the figures, e.g. walk "
+        "(default: the figures compare swarm sizes)",
+    )
+    report.add_argument(
+        "--out-dir",
+        type=Path,
+        default=Path("report"),
+        metavar="DIR",
+        help="where results.md, results.csv and the figures go (default: ./report)",
+    )
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from swarm_abm.report import make_report
+    from swarm_abm.store import read_results
+
+    frame = read_results(args.results)
+    if args.out_dir.resolve() == args.results.resolve():
+        raise SwarmConfigError(
+            "the report would go inside the results store",
+            key="--out-dir",
+            value=str(args.out_dir),
+            allowed="another folder",
+        )
+    _check_out_dir(args.out_dir)
+    report = make_report(frame, args.out_dir, by=args.by)
+    print(report.markdown)
+    failed = f"; {report.failed} failed runs left out" if report.failed else ""
+    print(
+        f"\n{int(report.table['runs'].sum())} runs in {len(report.table)} configurations"
+        f"{failed}; worst case: for each rank the latest time over the runs (ticks; "
+        f"the horizon means never explored)"
+    )
+    print(f"wrote {', '.join(p.name for p in report.files)} in {args.out_dir}")
+    return 0
+
+
 def _add_store_arguments(p: argparse.ArgumentParser, default_store: str) -> None:
     """The flags of commands that write runs to a results store (sweep, compare)."""
     p.add_argument(
@@ -697,6 +760,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     _add_picture_parsers(sub)
     _add_sweep_parsers(sub)
+    _add_report_parser(sub)
 
     sub.add_parser(
         "plugins",
@@ -1149,7 +1213,7 @@ def _cmd_viz(args: argparse.Namespace) -> int:
 COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
             "arenas": _cmd_arenas, "compare": _cmd_compare, "plugins": _cmd_plugins,
             "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa}  # fmt: skip
-COMMANDS.update(sweep=_cmd_sweep)
+COMMANDS.update(sweep=_cmd_sweep, report=_cmd_report)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,381 @@
+"""``swarm-abm report``: the study's results table and figures from a results store.
+
+The table has one row per configuration (robots, cluster size, boxes, and any
+other parameter that varies in the results, e.g. the walk): the number of runs,
+the four worst-case exploration times (for each rank, the latest time over the
+runs, :func:`swarm_abm.metrics.worst_case`), the worst-case goodness, and the
+mean goodness with its 95 % percentile bootstrap interval. The figures are the
+study's: E(t) step plots comparing swarm sizes in each configuration (mean over
+runs, solid, and worst case, dashed), goodness bars per configuration for each
+cluster size, and a heatmap of mean goodness over robots x boxes per cluster
+size. ``by`` names the axis the figures compare (swarm size by default; any
+column, e.g. ``walk``).
+
+Only runs that finished count; a run stored with an error is left out (and
+counted in :attr:`Report.failed`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from swarm_abm.errors import SwarmConfigError
+from swarm_abm.metrics import bootstrap_ci, explored_curve, summarise_runs
+
+#: The study's configuration axes, in the table's order.
+CONFIG_AXES = ("robots", "cluster_size", "boxes")
+#: Other parameters of a run: a column of the table whenever it varies in the results.
+OTHER_AXES = ("arena", "ticks", "join", "walk", "controller")
+#: Headers of the Markdown table.
+HEADERS = {
+    "robots": "robots",
+    "cluster_size": "cluster size",
+    "boxes": "boxes",
+    "runs": "runs",
+    "worst_goodness": "worst-case goodness",
+}
+FIGURES = ("et", "goodness_bars", "goodness_heatmap")
+
+
+def time_columns(frame: pd.DataFrame) -> list[str]:
+    """``t1..tM`` in order."""
+    cols = [c for c in frame.columns if re.fullmatch(r"t\d+", str(c))]
+    return sorted(cols, key=lambda c: int(c[1:]))
+
+
+def finished_runs(frame: pd.DataFrame) -> pd.DataFrame:
+    """The runs that finished (no error), with missing labels filled in for grouping."""
+    if "error" in frame.columns:
+        frame = frame[frame["error"].isna()]
+    frame = frame.copy()
+    for column in ("walk", "controller"):
+        if column in frame.columns:
+            frame[column] = frame[column].astype(object).where(frame[column].notna(), "default")
+    return frame.reset_index(drop=True)
+
+
+def group_keys(frame: pd.DataFrame, by: str | None = None) -> list[str]:
+    """The columns that define a configuration: ``by``, other varying parameters, the study's.
+
+    Raises:
+        SwarmConfigError: if ``by`` is not a column of the results.
+
+    """
+    if by is not None and by not in frame.columns:
+        allowed = [c for c in (*CONFIG_AXES, *OTHER_AXES) if c in frame.columns]
+        raise SwarmConfigError(
+            "not a column of the results",
+            key="--by",
+            value=by,
+            allowed=", ".join(allowed) + ", or any other column",
+        )
+    varying = [c for c in OTHER_AXES if c in frame.columns and frame[c].nunique() > 1]
+    extra = [by] if by is not None and by not in CONFIG_AXES else []
+    return [*extra, *(c for c in varying if c not in extra), *CONFIG_AXES]
+
+
+def _groups(frame: pd.DataFrame, keys: Sequence[str]):
+    return frame.groupby(list(keys), sort=True, dropna=False)
+
+
+def _times(group: pd.DataFrame) -> tuple[np.ndarray, int]:
+    """A group's (runs, landmarks) exploration times and its horizon."""
+    cols = [c for c in time_columns(group) if group[c].notna().all()]
+    horizons = group["ticks"].unique()
+    if len(horizons) != 1:  # cannot happen when ticks is a group key whenever it varies
+        raise SwarmConfigError(
+            "runs of one configuration with different horizons", key="ticks", value=sorted(horizons)
+        )
+    return group[cols].to_numpy(dtype=float), int(horizons[0])
+
+
+def results_table(frame: pd.DataFrame, by: str | None = None, seed: int = 0) -> pd.DataFrame:
+    """One row per configuration: runs, worst-case times and goodness, mean goodness [95 % CI].
+
+    Args:
+        frame: stored runs (failed runs are left out).
+        by: a column to group by besides the configuration (e.g. ``walk``).
+        seed: seed of the bootstrap (the same seed gives the same intervals).
+
+    """
+    runs = finished_runs(frame)
+    keys = group_keys(runs, by)
+    rows = []
+    for values, group in _groups(runs, keys):
+        times, horizon = _times(group)
+        summary = summarise_runs(times, horizon)
+        g = summary.goodness
+        lo, hi = bootstrap_ci(g, np.random.default_rng(seed)) if len(g) > 1 else (math.nan,) * 2
+        row = dict(zip(keys, values, strict=True))
+        row["runs"] = summary.n_runs
+        for i, t in enumerate(summary.worst_times):
+            row[f"worst_t{i + 1}"] = int(t)
+        row.update(
+            worst_goodness=summary.worst_goodness,
+            mean_goodness=summary.mean_goodness,
+            mean_goodness_lo=lo,
+            mean_goodness_hi=hi,
+            ticks=horizon,
+        )
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    if "ticks" not in keys and not table.empty:
+        table = table.drop(columns="ticks")
+    return table
+
+
+def to_markdown(table: pd.DataFrame) -> str:
+    """The table as Markdown: times in ticks, goodness to three decimals."""
+    worst = [c for c in table.columns if re.fullmatch(r"worst_t\d+", c)]
+    keys = [
+        c
+        for c in table.columns
+        if c not in {"runs", *worst} and not c.startswith("mean_") and c != "worst_goodness"
+    ]
+    head = [HEADERS.get(k, k) for k in keys] + ["runs"] + [f"worst t{c[7:]}" for c in worst]
+    head += ["worst-case goodness", "mean goodness [95 % CI]"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    for r in table.to_dict("records"):
+        ci = (
+            f" [{r['mean_goodness_lo']:.3f}, {r['mean_goodness_hi']:.3f}]"
+            if not math.isnan(r["mean_goodness_lo"])
+            else ""
+        )
+        cells = [str(r[k]) for k in keys] + [str(r["runs"])] + [str(r[c]) for c in worst]
+        cells += [f"{r['worst_goodness']:.3f}", f"{r['mean_goodness']:.3f}{ci}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- figures
+
+
+def _label(keys: Sequence[str], values: Sequence) -> str:
+    names = {"cluster_size": "N", "robots": "robots", "boxes": "boxes"}
+    return ", ".join(f"{names.get(k, k)} = {v}" for k, v in zip(keys, values, strict=True))
+
+
+def _figure(panels: int, width: float = 4.6, height: float = 3.4, cols: int = 3):
+    from matplotlib.figure import Figure  # no pyplot: leaves the user's backend alone
+
+    cols = max(1, min(cols, panels))
+    rows = max(1, math.ceil(panels / cols))
+    fig = Figure(figsize=(width * cols, height * rows))
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    for ax in axes[panels:]:
+        ax.axis("off")
+    return fig, axes
+
+
+def _save(fig, stem: Path) -> list[Path]:
+    fig.tight_layout()
+    out = []
+    for suffix in (".png", ".svg"):
+        path = stem.with_suffix(suffix)
+        fig.savefig(path, dpi=110)
+        out.append(path)
+    return out
+
+
+def plot_curves(frame: pd.DataFrame, stem: Path, by: str | None = None) -> list[Path]:
+    """E(t) per configuration, one line per value of ``by`` (swarm size by default).
+
+    Solid: the mean of E(t) over runs; dashed: the worst case's E(t).
+    """
+    runs = finished_runs(frame)
+    line = by or "robots"
+    keys = [k for k in group_keys(runs, by) if k != line]
+    panels = list(_groups(runs, keys)) if keys else [((), runs)]
+    fig, axes = _figure(len(panels))
+    colours = {v: f"C{i}" for i, v in enumerate(sorted(runs[line].unique(), key=str))}
+    for ax, (values, panel) in zip(axes, panels, strict=False):
+        values = values if isinstance(values, tuple) else (values,)
+        for value, group in panel.groupby(line, sort=True):
+            times, horizon = _times(group)
+            t = np.arange(horizon + 1)
+            mean = np.mean([explored_curve(row, horizon) for row in times], axis=0)
+            worst = explored_curve(summarise_runs(times, horizon).worst_times, horizon)
+            colour = colours[value]
+            ax.step(t, mean, where="post", color=colour, label=f"{line} {value} (n={len(times)})")
+            ax.step(t, worst, where="post", color=colour, linestyle="--", linewidth=1)
+        ax.set_title(_label(keys, values), fontsize=9)
+        ax.set_xlabel("tick")
+        ax.set_ylabel("landmarks explored E(t)")
+        ax.set_ylim(0, times.shape[1] + 0.2)
+        ax.legend(
+            fontsize=7, loc="upper left", title="solid: mean, dashed: worst case", title_fontsize=7
+        )
+    return _save(fig, stem)
+
+
+def _series(table: pd.DataFrame) -> list[str]:
+    """The table's key columns beyond the study's axes (``by``, other varying parameters)."""
+    measures = ("runs", "worst_goodness", "mean_goodness", "mean_goodness_lo", "mean_goodness_hi")
+    return [
+        c
+        for c in table.columns
+        if c not in (*CONFIG_AXES, *measures) and not re.fullmatch(r"worst_t\d+", c)
+    ]
+
+
+def plot_bars(table: pd.DataFrame, stem: Path) -> list[Path]:
+    """Goodness per configuration, one panel per cluster size.
+
+    Bars: mean goodness with its 95 % interval; crosses: worst-case goodness. The
+    bars of one configuration are coloured by ``by`` (and other varying parameters).
+    """
+    hue = _series(table)
+    sizes = sorted(table["cluster_size"].unique())
+    fig, axes = _figure(len(sizes), width=6.0, height=3.6, cols=2)
+    hues = list(table.groupby(hue, sort=True).groups) if hue else [None]
+    width = 0.8 / len(hues)
+    for ax, size in zip(axes, sizes, strict=False):
+        block = table[table["cluster_size"] == size]
+        configs = sorted({(r, b) for r, b in zip(block["robots"], block["boxes"], strict=True)})
+        x = np.arange(len(configs))
+        for h, value in enumerate(hues):
+            part = (
+                block
+                if value is None
+                else block[
+                    (
+                        block[hue]
+                        == pd.Series(value if isinstance(value, tuple) else (value,), index=hue)
+                    ).all(axis=1)
+                ]
+            )
+            index = {(r, b): i for i, (r, b) in enumerate(configs)}
+            pos = np.array(
+                [index[(r, b)] for r, b in zip(part["robots"], part["boxes"], strict=True)]
+            )
+            if len(pos) == 0:
+                continue
+            mean = part["mean_goodness"].to_numpy()
+            err = np.vstack([mean - part["mean_goodness_lo"], part["mean_goodness_hi"] - mean])
+            label = (
+                None
+                if value is None
+                else _label(hue, value if isinstance(value, tuple) else (value,))
+            )
+            offset = (h - (len(hues) - 1) / 2) * width
+            ax.bar(
+                pos + offset,
+                mean,
+                width,
+                yerr=np.nan_to_num(err),
+                capsize=2,
+                color=f"C{h}",
+                label=label,
+            )
+            ax.plot(pos + offset, part["worst_goodness"], "kx", markersize=5)
+        ax.set_xticks(x, [f"{r} rob.\n{b} boxes" for r, b in configs], fontsize=7)
+        ax.set_ylim(0, 1)
+        ax.set_ylabel("goodness")
+        ax.set_title(f"cluster size N = {size} (bars: mean, 95 % CI; x: worst case)", fontsize=9)
+        if hue:
+            ax.legend(fontsize=7)
+    return _save(fig, stem)
+
+
+def plot_heatmap(table: pd.DataFrame, stem: Path) -> list[Path]:
+    """Mean goodness over robots x boxes, one panel per cluster size (and ``by`` value)."""
+    hue = _series(table)
+    panels = list(_groups(table, [*hue, "cluster_size"]))
+    fig, axes = _figure(len(panels), width=4.0, height=3.4, cols=3)
+    image = None
+    for ax, (values, block) in zip(axes, panels, strict=False):
+        wide = block.pivot_table(index="robots", columns="boxes", values="mean_goodness")
+        image = ax.imshow(
+            wide.to_numpy(), vmin=0, vmax=1, cmap="viridis", origin="lower", aspect="auto"
+        )
+        ax.set_xticks(range(len(wide.columns)), [str(c) for c in wide.columns])
+        ax.set_yticks(range(len(wide.index)), [str(r) for r in wide.index])
+        ax.set_xlabel("boxes")
+        ax.set_ylabel("robots")
+        for (i, j), v in np.ndenumerate(wide.to_numpy()):
+            if not math.isnan(v):
+                ax.text(
+                    j,
+                    i,
+                    f"{v:.2f}",
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color="white" if v < 0.5 else "black",
+                )
+        values = values if isinstance(values, tuple) else (values,)
+        ax.set_title(_label([*hue, "cluster_size"], values) + ": mean goodness", fontsize=9)
+    if image is not None:
+        fig.colorbar(image, ax=list(axes[: len(panels)]), shrink=0.8)
+        fig.set_layout_engine("compressed")
+    for suffix in (".png", ".svg"):
+        fig.savefig(stem.with_suffix(suffix), dpi=110)
+    return [stem.with_suffix(".png"), stem.with_suffix(".svg")]
+
+
+@dataclass
+class Report:
+    """A results table, its Markdown, and the files written."""
+
+    table: pd.DataFrame
+    markdown: str
+    failed: int = 0
+    files: list[Path] = field(default_factory=list)
+
+
+def make_report(
+    frame: pd.DataFrame, out_dir: str | Path | None = None, by: str | None = None, seed: int = 0
+) -> Report:
+    """The table (and, with ``out_dir``, results.md, results.csv and the figures).
+
+    Raises:
+        SwarmConfigError: if there is no finished run, or ``by`` is not a column.
+
+    """
+    failed = int(frame["error"].notna().sum()) if "error" in frame.columns else 0
+    runs = finished_runs(frame)
+    if runs.empty:
+        raise SwarmConfigError(
+            "no finished run in the results",
+            key="RESULTS",
+            value=f"{failed} failed runs" if failed else "empty",
+        )
+    missing = [c for c in (*CONFIG_AXES, "ticks") if c not in runs.columns]
+    if missing or not time_columns(runs):
+        raise SwarmConfigError(
+            "not a results table of swarm-abm runs",
+            key="RESULTS",
+            value=f"missing {', '.join(missing) or 't1..tM'}",
+            allowed="a store written by swarm-abm sweep or compare",
+        )
+    table = results_table(runs, by, seed)
+    report = Report(table, to_markdown(table), failed)
+    if out_dir is not None:
+        out = Path(out_dir)
+        (out / "results.md").write_text(report.markdown + "\n")
+        table.to_csv(out / "results.csv", index=False)
+        report.files = [out / "results.md", out / "results.csv"]
+        report.files += plot_curves(runs, out / "et", by)
+        report.files += plot_bars(table, out / "goodness_bars")
+        report.files += plot_heatmap(table, out / "goodness_heatmap")
+    return report
+
+
+__all__ = [
+    "Report",
+    "finished_runs",
+    "group_keys",
+    "make_report",
+    "plot_bars",
+    "plot_curves",
+    "plot_heatmap",
+    "results_table",
+    "to_markdown",
+]
