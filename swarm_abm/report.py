@@ -174,8 +174,9 @@ def _figure(panels: int, width: float = 4.6, height: float = 3.4, cols: int = 3)
     return fig, axes
 
 
-def _save(fig, stem: Path) -> list[Path]:
-    fig.tight_layout()
+def save_figure(fig, stem: str | Path) -> list[Path]:
+    """Write ``fig`` as ``stem.png`` and ``stem.svg``."""
+    stem = Path(stem)
     out = []
     for suffix in (".png", ".svg"):
         path = stem.with_suffix(suffix)
@@ -184,7 +185,7 @@ def _save(fig, stem: Path) -> list[Path]:
     return out
 
 
-def plot_curves(frame: pd.DataFrame, stem: Path, by: str | None = None) -> list[Path]:
+def curves_figure(frame: pd.DataFrame, by: str | None = None):
     """E(t) per configuration, one line per value of ``by`` (swarm size by default).
 
     Solid: the mean of E(t) over runs; dashed: the worst case's E(t).
@@ -212,7 +213,8 @@ def plot_curves(frame: pd.DataFrame, stem: Path, by: str | None = None) -> list[
         ax.legend(
             fontsize=7, loc="upper left", title="solid: mean, dashed: worst case", title_fontsize=7
         )
-    return _save(fig, stem)
+    fig.tight_layout()
+    return fig
 
 
 def _series(table: pd.DataFrame) -> list[str]:
@@ -225,7 +227,7 @@ def _series(table: pd.DataFrame) -> list[str]:
     ]
 
 
-def plot_bars(table: pd.DataFrame, stem: Path) -> list[Path]:
+def bars_figure(table: pd.DataFrame):
     """Goodness per configuration, one panel per cluster size.
 
     Bars: mean goodness with its 95 % interval; crosses: worst-case goodness. The
@@ -281,10 +283,11 @@ def plot_bars(table: pd.DataFrame, stem: Path) -> list[Path]:
         ax.set_title(f"cluster size N = {size} (bars: mean, 95 % CI; x: worst case)", fontsize=9)
         if hue:
             ax.legend(fontsize=7)
-    return _save(fig, stem)
+    fig.tight_layout()
+    return fig
 
 
-def plot_heatmap(table: pd.DataFrame, stem: Path) -> list[Path]:
+def heatmap_figure(table: pd.DataFrame):
     """Mean goodness over robots x boxes, one panel per cluster size (and ``by`` value)."""
     hue = _series(table)
     panels = list(_groups(table, [*hue, "cluster_size"]))
@@ -315,9 +318,7 @@ def plot_heatmap(table: pd.DataFrame, stem: Path) -> list[Path]:
     if image is not None:
         fig.colorbar(image, ax=list(axes[: len(panels)]), shrink=0.8)
         fig.set_layout_engine("compressed")
-    for suffix in (".png", ".svg"):
-        fig.savefig(stem.with_suffix(suffix), dpi=110)
-    return [stem.with_suffix(".png"), stem.with_suffix(".svg")]
+    return fig
 
 
 @dataclass
@@ -362,9 +363,9 @@ def make_report(
         (out / "results.md").write_text(report.markdown + "\n")
         table.to_csv(out / "results.csv", index=False)
         report.files = [out / "results.md", out / "results.csv"]
-        report.files += plot_curves(runs, out / "et", by)
-        report.files += plot_bars(table, out / "goodness_bars")
-        report.files += plot_heatmap(table, out / "goodness_heatmap")
+        report.files += save_figure(curves_figure(runs, by), out / "et")
+        report.files += save_figure(bars_figure(table), out / "goodness_bars")
+        report.files += save_figure(heatmap_figure(table), out / "goodness_heatmap")
     return report
 
 
@@ -373,9 +374,10 @@ __all__ = [
     "finished_runs",
     "group_keys",
     "make_report",
-    "plot_bars",
-    "plot_curves",
-    "plot_heatmap",
+    "bars_figure",
+    "curves_figure",
+    "heatmap_figure",
     "results_table",
+    "save_figure",
     "to_markdown",
 ]

@@ -87,7 +87,18 @@ def test_plugin_notebook_runs_top_to_bottom_and_leaves_the_registry_as_it_was(
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("name", ["analysis.ipynb", "plugin_authoring.ipynb"])
+def test_study_notebook_runs_a_sweep_reads_the_store_with_pandas_and_draws_the_report(
+    tmp_path, monkeypatch
+):
+    ns = run_notebook(NOTEBOOKS / "study.ipynb", tmp_path, monkeypatch)
+    assert ns["outcome"].succeeded == 16 and ns["outcome"].failed == 0
+    assert ns["again"].skipped == 16 and ns["again"].succeeded == 0  # resumed: nothing to run
+    assert len(ns["frame"]) == 16 and ns["frame"]["run_key"].is_unique
+    assert len(ns["report"].table) == 8 and "worst-case goodness" in ns["report"].markdown
+    assert list(tmp_path.iterdir()) == []  # the store was in a temporary folder
+
+
+@pytest.mark.parametrize("name", ["analysis.ipynb", "plugin_authoring.ipynb", "study.ipynb"])
 def test_notebook_is_saved_with_its_figures_and_no_errors(name):
     nb = read_notebook(NOTEBOOKS / name)
     outputs = [out for cell in nb["cells"] if cell["cell_type"] == "code"
