@@ -456,7 +456,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     import dataclasses
     import os
 
-    from swarm_abm.experiment import load_experiment
+    from swarm_abm.experiment import PARAMETERS, load_experiment
     from swarm_abm.store import ResultsStore
     from swarm_abm.sweep import run_sweep
 
@@ -468,16 +468,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             allowed="--jobs or --scheduler, not both",
         )
     experiment = load_experiment(args.experiment or "study")
-    experiment = experiment.with_values(
-        arena=args.arena,
-        robots=args.robots,
-        cluster_size=args.cluster_size,
-        boxes=args.boxes,
-        ticks=args.ticks,
-        join=args.join,
-        walk=args.walk,
-        controller=args.controller,
-    )
+    experiment = experiment.with_values(**{name: getattr(args, name) for name in PARAMETERS})
     if args.seeds is not None:
         experiment = dataclasses.replace(experiment, seeds=args.seeds)
     if args.root_seed is not None:

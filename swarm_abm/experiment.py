@@ -197,12 +197,16 @@ def resolve(config: RunConfig) -> RunConfig:
 # ---------------------------------------------------------------- reading and checking
 
 
+def _did_you_mean(name: str, names) -> str:
+    close = difflib.get_close_matches(name, list(names), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple:
     """One parameter's values, checked and normalised (walks in their canonical form)."""
     param = PARAMETERS.get(name)
     if param is None:
-        close = difflib.get_close_matches(name, list(PARAMETERS), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = _did_you_mean(name, list(PARAMETERS))
         raise InvalidFileError(
             f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(PARAMETERS)
         )
@@ -286,8 +290,7 @@ def experiment_from_dict(
     """
     for key in data:
         if key not in TOP_KEYS:
-            close = difflib.get_close_matches(key, TOP_KEYS, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = _did_you_mean(key, TOP_KEYS)
             raise InvalidFileError(
                 f"unknown key{hint}", source=source, key=key, allowed=", ".join(TOP_KEYS)
             )
@@ -391,8 +394,7 @@ def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
         entry = _builtin_dir().joinpath(f"{text}.toml")
         if not entry.is_file():
             names = [e.name[:-5] for e in _builtin_dir().iterdir() if e.name.endswith(".toml")]
-            close = difflib.get_close_matches(text, names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = _did_you_mean(text, names)
             raise UnknownNameError(
                 f"unknown experiment{hint}",
                 key="--experiment",
