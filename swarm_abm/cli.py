@@ -468,7 +468,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             allowed="--jobs or --scheduler, not both",
         )
     experiment = load_experiment(args.experiment or "study")
-    experiment = experiment.with_values(**{name: getattr(args, name) for name in PARAMETERS})
+    experiment = experiment.with_values(**{n: getattr(args, n, None) for n in PARAMETERS})
     if args.seeds is not None:
         experiment = dataclasses.replace(experiment, seeds=args.seeds)
     if args.root_seed is not None:

@@ -17,10 +17,12 @@ An experiment file::
     boxes = [0, 10, 20]
 
 Any parameter of a run (:data:`PARAMETERS`: the fields of
-:class:`~swarm_abm.runner.RunConfig` but ``agent_every``) may be fixed or a
-grid axis; a walk's own parameters are part of its value
-(``walk = ["levy:alpha=1.2", "levy:alpha=1.6"]``). Walks are *paired*: every
-walk of a grid cell runs on the cell's seeds, as in ``swarm-abm compare``.
+:class:`~swarm_abm.runner.RunConfig` but ``agent_every``, and every number of
+the state machine, :class:`~swarm_abm.controller.ControllerParams`, e.g.
+``p_return = [0.001, 0.002]``) may be fixed or a grid axis; a walk's own
+parameters are part of its value (``walk = ["levy:alpha=1.2", "levy:alpha=1.6"]``).
+Walks are *paired*: every walk of a grid cell runs on the cell's seeds, as in
+``swarm-abm compare``.
 Cells are numbered in a fixed axis order (that of :data:`PARAMETERS`, whatever
 the file's order) and cell ``c``, replicate ``r`` gets seed
 ``paired_seeds(root_seed, cells, seeds)[c, r]``, so a run's seed depends on
@@ -46,6 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from swarm_abm import defaults
+from swarm_abm.controller import ControllerParams
 from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, paired_seeds
@@ -60,14 +63,30 @@ class Parameter:
     doc: str
     minimum: int | None = None
     choices: tuple[str, ...] | None = None
+    state_machine: bool = False
 
     def allowed(self) -> str:
         """What a value may be, in words."""
         if self.choices:
             return " or ".join(repr(c) for c in self.choices)
         if self.kind is int:
-            return f"a whole number >= {self.minimum}"
+            return f"a whole number >= {self.minimum or 0}"
+        if self.kind is float:
+            return "a number"
         return f"text: {self.doc}"
+
+
+def _state_machine_parameters() -> tuple[Parameter, ...]:
+    """Every number of the state machine (ControllerParams) but those a run sets itself."""
+    out = []
+    for f in dataclasses.fields(ControllerParams):
+        if f.name in ("cluster_size", "join") or not isinstance(f.default, int | float | str):
+            continue
+        kind = type(f.default)
+        doc = "a state-machine parameter (docs/model.md section 5)"
+        out.append(Parameter(f.name, kind, doc, minimum=0 if kind is int else None,
+                             state_machine=True))  # fmt: skip
+    return tuple(out)
 
 
 #: The parameters a grid can vary, in the order cells are numbered.
@@ -81,6 +100,7 @@ PARAMETERS: dict[str, Parameter] = {
         Parameter("ticks", int, "horizon in ticks", minimum=1),
         Parameter("join", str, "join rule", choices=defaults.JOIN_RULES),
         Parameter("controller", str, "a controller file"),
+        *_state_machine_parameters(),
         Parameter("walk", str, "an exploration walk NAME[:param=value,...]"),
     )
 }
@@ -133,7 +153,7 @@ class Experiment:
         seeds = paired_seeds(self.root_seed, len(cells), self.seeds)
         jobs = []
         for c, cell in enumerate(cells):
-            configs = [(walk, resolve(RunConfig(**cell, walk=walk))) for walk in self.walks()]
+            configs = [(walk, resolve(_config(cell, walk))) for walk in self.walks()]
             for r in range(self.seeds):
                 for walk, config in configs:
                     jobs.append(Job(config, int(seeds[c, r]), c, r, walk or "default"))
@@ -159,6 +179,13 @@ class Experiment:
             if len(vals) > 1
         ]
         return " x ".join(axes) or "one configuration"
+
+
+def _config(cell: Mapping[str, Any], walk: str | None) -> RunConfig:
+    """A cell's run: its run fields, and its state-machine parameters as ``params``."""
+    fields = {k: v for k, v in cell.items() if not PARAMETERS[k].state_machine}
+    params = tuple((k, v) for k, v in cell.items() if PARAMETERS[k].state_machine)
+    return RunConfig(**fields, walk=walk, params=params)
 
 
 # ---------------------------------------------------------------- defaults made explicit
@@ -224,6 +251,9 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
     for value in values:
         if param.kind is int:
             ok = isinstance(value, int) and not isinstance(value, bool) and value >= param.minimum
+        elif param.kind is float:
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            value = float(value) if ok else value
         else:
             ok = isinstance(value, str) and value != ""
             ok = ok and (param.choices is None or value in param.choices)
@@ -246,6 +276,8 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
 def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
     """A walk in its canonical spelling; an arena or controller that can be loaded."""
     try:
+        if PARAMETERS[name].state_machine:
+            ControllerParams(**{name: value})  # its own checks: ranges, allowed rules
         if name == "walk":
             from swarm_abm.composition import parse_walk
 
@@ -259,9 +291,10 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
 
             load_composition(value)
     except SwarmConfigError as err:
-        where = ": ".join(p for p in (err.source, err.key) if p and p != "--walk")
+        where = ": ".join(p for p in (err.source, err.key) if p and p not in ("--walk", name))
         problem = f"{where}: {err.problem}" if where else err.problem
-        raise type(err)(
+        kind = InvalidFileError if type(err) is SwarmConfigError else type(err)
+        raise kind(
             problem, source=source, key=key, value=err.value or value, allowed=err.allowed
         ) from None
     return value

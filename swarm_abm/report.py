@@ -27,12 +27,14 @@ import numpy as np
 import pandas as pd
 
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.experiment import PARAMETERS
 from swarm_abm.metrics import bootstrap_ci, explored_curve, summarise_runs
 
 #: The study's configuration axes, in the table's order.
 CONFIG_AXES = ("robots", "cluster_size", "boxes")
-#: Other parameters of a run: a column of the table whenever it varies in the results.
-OTHER_AXES = ("arena", "ticks", "join", "walk", "controller")
+#: Other parameters of a run (state-machine numbers included): a column of the table
+#: whenever it varies in the results.
+OTHER_AXES = tuple(name for name in PARAMETERS if name not in CONFIG_AXES)
 #: Headers of the Markdown table.
 HEADERS = {
     "robots": "robots",

@@ -13,6 +13,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -36,6 +37,10 @@ class RunConfig:
         walk: exploration walk ``NAME[:param=value,...]`` (None: the controller's).
         controller: controller file (None: the built-in study composition).
         agent_every: agent-level data every k ticks (0: off).
+        params: state-machine parameters set for this run, as ``(name, value)`` pairs
+            of :class:`~swarm_abm.controller.ControllerParams` fields over the
+            controller file's, e.g. ``(("p_return", 0.002),)``; a results row has a
+            column of each name.
 
     """
 
@@ -48,14 +53,27 @@ class RunConfig:
     walk: str | None = None
     controller: str | None = None
     agent_every: int = 0
+    params: tuple[tuple[str, Any], ...] = ()
 
     def build(self, seed: int) -> SwarmModel:
         """The model of this configuration for one seed."""
+        params = None
+        if self.params:
+            from swarm_abm.composition import load_composition
+
+            params = load_composition(self.controller).controller_params(**dict(self.params))
         return SwarmModel(
             arena=self.arena, robots=self.robots, cluster_size=self.cluster_size,
             boxes=self.boxes, ticks=self.ticks, join=self.join, walk=self.walk,
-            controller=self.controller, agent_every=self.agent_every, rng=seed,
+            controller=self.controller, params=params, agent_every=self.agent_every,
+            rng=seed,
         )  # fmt: skip
+
+    def row(self) -> dict:
+        """The configuration as flat columns: one per field, one per set parameter."""
+        row = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        row.update(row.pop("params"))
+        return row
 
 
 @dataclass
@@ -79,7 +97,7 @@ class RunRecord:
 
     def row(self) -> dict:
         """A flat dict: one row of a results table."""
-        row = dict(dataclasses.asdict(self.config))
+        row = self.config.row()
         row.update(seed=self.seed, version=self.version, goodness=self.goodness,
                    coverage=self.coverage, collisions=self.collisions,
                    distance_m=self.distance_m, wall_seconds=self.wall_seconds,

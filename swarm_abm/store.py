@@ -69,25 +69,43 @@ _WHOLE = (
     "replicate",
     "root_seed",
 )
+_NUMBER = ("goodness", "coverage", "distance_m", "wall_seconds")
 _PART = re.compile(r"^part-(\d+)-(\d+)-(\d+)\.parquet$")
 _TMP = re.compile(r"^\.part-(\d+)-(\d+)-(\d+)\.parquet\.tmp$")
 
 
 def run_key(config: RunConfig, seed: int) -> str:
-    """The identity of a run: a hash of every configuration field and the seed.
+    """The identity of a run: a hash of the configuration and the seed.
 
     Two runs with the same key compute the same thing (whatever their labels,
     the machine or the order they ran in), so a store holds at most one of them.
+    Fields at their default are left out of the hash, so a field added to
+    :class:`RunConfig` later leaves the keys of the runs stored before it alone.
     """
-    fields = dataclasses.asdict(config)
+    fields = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)
+              if getattr(config, f.name) != f.default}  # fmt: skip
     text = json.dumps({**fields, "seed": int(seed)}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def _dtype(column: str) -> str:
+def _dtype(column: str, values: pd.Series) -> str:
     if column in _TEXT:
         return "string"
     if column in _WHOLE or column.startswith("n_") or re.fullmatch(r"t\d+", column):
+        return "Int64"
+    if column.startswith("share_") or column in _NUMBER:
+        return "float64"
+    # another column (a controller parameter): typed from its values
+    if pd.api.types.is_bool_dtype(values.dtype):
+        return "boolean"
+    if pd.api.types.is_integer_dtype(values.dtype):
+        return "Int64"
+    if pd.api.types.is_float_dtype(values.dtype):
+        return "float64"
+    known = values.dropna()
+    if len(known) and all(isinstance(v, str) for v in known):
+        return "string"
+    if len(known) and all(isinstance(v, int) and not isinstance(v, bool) for v in known):
         return "Int64"
     return "float64"
 
@@ -96,7 +114,7 @@ def _typed(frame: pd.DataFrame) -> pd.DataFrame:
     """``frame`` with the store's column types (nullable, so a failed run fits)."""
     frame = frame.copy()
     for column in frame.columns:
-        kind = _dtype(column)
+        kind = _dtype(column, frame[column])
         if kind == "float64":
             frame[column] = pd.to_numeric(frame[column], errors="coerce").astype("float64")
         else:

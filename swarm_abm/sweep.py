@@ -20,7 +20,6 @@ store has finished already (``swarm-abm sweep``).
 
 from __future__ import annotations
 
-import dataclasses
 import multiprocessing as mp
 import os
 import signal
@@ -375,7 +374,7 @@ def stored_row(job: Job, record: RunRecord | None, error: str | None,
     if record is not None:
         row = record.row()
     else:
-        row = dict(dataclasses.asdict(job.config), seed=job.seed, version=__version__)
+        row = dict(job.config.row(), seed=job.seed, version=__version__)
     row.update(variant=job.variant, cell=job.cell, replicate=job.replicate,
                root_seed=root_seed, run_key=run_key(job.config, job.seed),
                error=error)  # fmt: skip

@@ -96,3 +96,30 @@ def test_the_cli_says_how_to_install_dask_when_it_is_missing(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert 'pip install "swarm-abm[dask]"' in res.stderr.splitlines()[-1]
+
+
+def test_a_state_machine_parameter_can_be_a_grid_axis_and_is_a_column_of_its_name(tmp_path):
+    from swarm_abm.report import make_report
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import run_sweep
+
+    e = experiment_from_dict({"seeds": 1, "fixed": {"robots": 4, "boxes": 0, "ticks": 20},
+                              "grid": {"p_return": [0.001, 0.5]}})  # fmt: skip
+    jobs = e.jobs()
+    assert [j.config.params for j in jobs] == [(("p_return", 0.001),), (("p_return", 0.5),)]
+    assert jobs[1].config.build(0).params.p_return == 0.5
+    assert run_sweep(jobs, tmp_path, processes=1, progress=False).succeeded == 2
+    frame = ResultsStore(tmp_path).read()
+    assert sorted(frame["p_return"]) == [0.001, 0.5]
+    assert list(make_report(frame).table["p_return"]) == [0.001, 0.5]
+    with pytest.raises(InvalidFileError, match="grid.p_return: invalid controller parameter"):
+        experiment_from_dict({"grid": {"p_return": [2.0]}})
+
+
+def test_a_run_key_leaves_out_fields_at_their_default():
+    from swarm_abm.runner import RunConfig
+
+    assert run_key(RunConfig(robots=4), 1) == run_key(RunConfig(robots=4, params=()), 1)
+    assert run_key(RunConfig(robots=4), 1) != run_key(
+        RunConfig(robots=4, params=(("p_return", 0.5),)), 1
+    )
