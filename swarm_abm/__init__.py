@@ -68,19 +68,25 @@ _API = {
 }
 
 
+#: Modules that are called as functions: ``swarm_abm.compare(["levy", "ballistic"])``.
+_CALLABLE_MODULES = ("compare",)
+
+
 def __getattr__(name: str):
     module = _API.get(name)
-    if module is None:
+    if module is None and name not in _CALLABLE_MODULES:
         raise AttributeError(f"module 'swarm_abm' has no attribute {name!r}")
     import importlib
 
+    if module is None:
+        return importlib.import_module(f"swarm_abm.{name}")  # the import binds it here
     value = getattr(importlib.import_module(module), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *_API])
+    return sorted([*globals(), *_API, *_CALLABLE_MODULES])
 
 
-__all__ = ["__version__", *_API]
+__all__ = ["__version__", *_API, *_CALLABLE_MODULES]

@@ -49,6 +49,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.runner import RunConfig
@@ -240,10 +241,11 @@ class ResultsStore:
         wanted = None if columns is None else list(dict.fromkeys([*columns, "run_key"]))
         frames = []
         for part in self.parts():
-            frame = pd.read_parquet(part)
-            if wanted is not None:
-                frame = frame[[c for c in wanted if c in frame.columns]]
-            frames.append(frame)
+            present = None
+            if wanted is not None:  # only the columns asked for (and that this part has)
+                names = pq.read_schema(part).names
+                present = [c for c in wanted if c in names]
+            frames.append(pd.read_parquet(part, columns=present))
         frames = [f for f in frames if not f.empty]
         if not frames:
             return pd.DataFrame(columns=wanted or ["run_key"])

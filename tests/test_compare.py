@@ -117,3 +117,13 @@ def test_swarm_abm_compare_returns_frames_and_tests_writes_them_and_resumes_from
     assert [p.name for p in written] == ["results.csv", "summary.csv", "tests.csv", "et.png",
                                          "compare.json"]  # fmt: skip
     assert "levy vs ballistic" in result.text()
+
+
+def test_swarm_abm_compare_is_callable_straight_after_import_swarm_abm():
+    code = ("import swarm_abm\n"
+            "assert callable(swarm_abm.compare) and swarm_abm.compare.Comparison\n"
+            "from swarm_abm import compare\n"
+            "from swarm_abm.compare import Cell\n"
+            "assert compare is swarm_abm.compare and Cell\n")  # fmt: skip
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
