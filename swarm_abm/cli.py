@@ -449,7 +449,7 @@ def _add_store_arguments(p: argparse.ArgumentParser, default_store: str) -> None
 
 
 def _count(n: int, noun: str) -> str:
-    return f"{n} {noun}" + ("" if n == 1 else "s")
+    return f"{n} {noun}" + ("" if n == 1 else "es" if noun.endswith("s") else "s")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -458,7 +458,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from swarm_abm.experiment import PARAMETERS, load_experiment
     from swarm_abm.store import ResultsStore
-    from swarm_abm.sweep import run_sweep
+    from swarm_abm.sweep import pending_jobs, run_sweep
 
     if args.scheduler is not None and args.jobs is not None:
         raise SwarmConfigError(
@@ -480,7 +480,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     where = (
         f"the Dask cluster at {args.scheduler}"
         if args.scheduler is not None
-        else f"{min(args.jobs or os.cpu_count() or 1, len(jobs))} local processes"
+        else _count(min(args.jobs or os.cpu_count() or 1, len(jobs)), "local process")
     )
     print(
         f"swarm-abm sweep: {experiment.name} ({experiment.describe()}): "
@@ -491,6 +491,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         file=sys.stderr,
         flush=True,
     )
+    todo = len(pending_jobs(jobs, store, args.force))
+    if todo < len(jobs):
+        print(f"swarm-abm sweep: {len(jobs) - todo} runs already in the store, {todo} to run",
+              file=sys.stderr, flush=True)  # fmt: skip
     outcome = run_sweep(
         jobs,
         store,
