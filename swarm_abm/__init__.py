@@ -67,6 +67,8 @@ _API = {
     "UnknownNameError": "swarm_abm.errors",
     "InvalidFileError": "swarm_abm.errors",
     "LayoutError": "swarm_abm.errors",
+    "compare": "swarm_abm.comparison",
+    "Comparison": "swarm_abm.comparison",
 }
 
 

@@ -266,6 +266,254 @@ def _add_many_runs_arguments(p: argparse.ArgumentParser, *, controller_help: str
                    help="worker processes (default: all cores)")  # fmt: skip
 
 
+EPILOG_SWEEP = """\
+examples:
+  swarm-abm sweep                                the study's grid: 27 configurations x 10 seeds
+  swarm-abm sweep --robots 20 40 --boxes 0 --seeds 5
+  swarm-abm sweep --experiment random_layouts    a shipped experiment (also: arena_6x6)
+  swarm-abm sweep --experiment my_grid.toml --store runs/my_grid
+  swarm-abm sweep --walk ballistic levy:alpha=1.2 --cluster-size 3
+  swarm-abm sweep --scheduler tcp://10.0.0.5:8786   on a Dask cluster
+
+A flag given replaces that axis of the experiment (the study's by default); every
+other axis keeps the experiment's values. Walks are paired: every walk of a grid
+cell runs on the cell's seeds. Each run is written to the store as it finishes: run
+the same command again after Ctrl-C or a crash and only the missing runs run.
+Read the store with pandas.read_parquet(DIR) or 'swarm-abm report DIR'.
+"""
+
+
+def _add_sweep_parsers(sub) -> None:
+    """The ``sweep`` subcommand."""
+    sweep = _one_line_errors(
+        sub.add_parser(
+            "sweep",
+            help="run a grid of configurations into a durable results store",
+            description="Run every configuration of a grid with paired seeds from one root, on "
+            "all local cores or a Dask cluster, writing each run to a Parquet results "
+            "store as it finishes (resumable). With no grid: the study's 27 "
+            "configurations (robots 20/30/40 x cluster size 1/3/5 x boxes 0/10/20, side "
+            "layout, 3000 ticks) with 10 seeds each.",
+            epilog=EPILOG_SWEEP,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+    )
+    sweep.add_argument(
+        "--experiment",
+        default=None,
+        metavar="NAME|FILE",
+        help="experiment file (TOML: grid, fixed parameters, seeds, root seed) or a shipped "
+        "one: study (the default), random_layouts, arena_6x6",
+    )
+    axes = (
+        ("--arena", "NAME|FILE", str, "arenas"),
+        ("--robots", "N", _positive, "swarm sizes"),
+        ("--cluster-size", "N", _positive, "cluster sizes"),
+        ("--boxes", "N", _non_negative, "box counts"),
+        ("--ticks", "T", _positive, "horizons in ticks"),
+        ("--walk", "NAME[:k=v,...]", str, "walks, paired on each cell's seeds"),
+        ("--controller", "FILE", str, "controller files"),
+    )
+    for flag, metavar, kind, text in axes:
+        sweep.add_argument(
+            flag,
+            nargs="+",
+            type=kind,
+            default=None,
+            metavar=metavar,
+            help=f"{text} (default: the experiment's)",
+        )
+    sweep.add_argument(
+        "--join",
+        nargs="+",
+        choices=defaults.JOIN_RULES,
+        default=None,
+        help="join rules (default: the experiment's, else the controller's)",
+    )
+    sweep.add_argument(
+        "--seeds",
+        type=_positive,
+        default=None,
+        metavar="K",
+        help="runs per configuration (default: the experiment's, 10)",
+    )
+    sweep.add_argument(
+        "--root-seed",
+        type=_non_negative,
+        default=None,
+        metavar="S",
+        help="root of every seed (default: the experiment's, 1)",
+    )
+    _add_store_arguments(sweep, default_store="results/EXPERIMENT_NAME")
+    sweep.add_argument(
+        "--jobs",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: all cores)",
+    )
+    sweep.add_argument(
+        "--batch",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="runs per Dask task (default: about 4 tasks per worker thread, at most 16 runs)",
+    )
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _add_report_parser(sub) -> None:
+    """The ``report`` subcommand."""
+    report = _one_line_errors(
+        sub.add_parser(
+            "report",
+            help="the study's results table and figures from a results store",
+            description="Read a results store (or a .parquet / .csv results file) and print "
+            "the study's results table as Markdown: per configuration (robots, cluster size, "
+            "boxes, and any other parameter that varies) the runs, the four worst-case "
+            "exploration times, the worst-case goodness and the mean goodness with its 95% "
+            "bootstrap interval. Writes it as results.md and results.csv with the figures "
+            "(PNG and SVG): E(t) per configuration comparing swarm sizes (mean and worst "
+            "case), goodness bars per cluster size, and a goodness heatmap over robots x "
+            "boxes per cluster size.",
+            epilog="examples:\n  swarm-abm report results/study\n"
+            "  swarm-abm report results/walks --by walk --out-dir report-walks",
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+    )
+    report.add_argument(
+        "results", type=Path, metavar="RESULTS", help="results store folder or file"
+    )
+    report.add_argument(
+        "--by",
+        default=None,
+        metavar="AXIS",
+        help="group by this column too and compare its values in the figures, e.g. walk "
+        "(default: the figures compare swarm sizes)",
+    )
+    report.add_argument(
+        "--out-dir",
+        type=Path,
+        default=Path("report"),
+        metavar="DIR",
+        help="where results.md, results.csv and the figures go (default: ./report)",
+    )
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from swarm_abm.report import make_report
+    from swarm_abm.store import read_results
+
+    frame = read_results(args.results)
+    if args.out_dir.resolve() == args.results.resolve():
+        raise SwarmConfigError(
+            "the report would go inside the results store",
+            key="--out-dir",
+            value=str(args.out_dir),
+            allowed="another folder",
+        )
+    make_output_dir(args.out_dir)
+    report = make_report(frame, args.out_dir, by=args.by)
+    print(report.markdown)
+    failed = f"; {report.failed} failed runs left out" if report.failed else ""
+    print(
+        f"\n{int(report.table['runs'].sum())} runs in {len(report.table)} configurations"
+        f"{failed}; worst case: for each rank the latest time over the runs (ticks; "
+        f"the horizon means never explored)"
+    )
+    print(f"wrote {', '.join(p.name for p in report.files)} in {args.out_dir}")
+    return 0
+
+
+def _add_store_arguments(p: argparse.ArgumentParser, default_store: str) -> None:
+    """The flags of commands that write runs to a results store (sweep, compare)."""
+    p.add_argument(
+        "--store",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"results store folder; finished runs in it are not run again "
+        f"(default: {default_store})",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="run again the runs already finished in the store"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on this Dask scheduler instead of local processes (needs pip "
+        "install 'swarm-abm[dask]'; swarm-abm installed on the workers)",
+    )
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "es" if noun.endswith("s") else "s")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import dataclasses
+    import os
+
+    from swarm_abm.experiment import PARAMETERS, load_experiment
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import pending_jobs, run_sweep
+
+    if args.scheduler is not None and args.jobs is not None:
+        raise SwarmConfigError(
+            "--jobs is for local processes; a Dask cluster has its own workers",
+            key="--jobs",
+            value=args.jobs,
+            allowed="--jobs or --scheduler, not both",
+        )
+    experiment = load_experiment(args.experiment or "study")
+    experiment = experiment.with_values(**{n: getattr(args, n, None) for n in PARAMETERS})
+    if args.seeds is not None:
+        experiment = dataclasses.replace(experiment, seeds=args.seeds)
+    if args.root_seed is not None:
+        experiment = dataclasses.replace(experiment, root_seed=args.root_seed)
+    jobs = experiment.jobs()
+    for job in {j.config: j for j in jobs}.values():  # every configuration builds before any runs
+        job.config.build(0)
+    store = ResultsStore(args.store or Path("results") / experiment.name)
+    where = (
+        f"the Dask cluster at {args.scheduler}"
+        if args.scheduler is not None
+        else _count(min(args.jobs or os.cpu_count() or 1, len(jobs)), "local process")
+    )
+    print(
+        f"swarm-abm sweep: {experiment.name} ({experiment.describe()}): "
+        f"{_count(len(experiment.cells()), 'configuration')} x "
+        f"{_count(len(experiment.walks()), 'walk')} x "
+        f"{experiment.seeds} seeds = {len(jobs)} runs, root seed {experiment.root_seed}, "
+        f"store {store.path}, on {where}",
+        file=sys.stderr,
+        flush=True,
+    )
+    todo = len(pending_jobs(jobs, store, args.force))
+    if todo < len(jobs):
+        print(f"swarm-abm sweep: {len(jobs) - todo} runs already in the store, {todo} to run",
+              file=sys.stderr, flush=True)  # fmt: skip
+    outcome = run_sweep(
+        jobs,
+        store,
+        root_seed=experiment.root_seed,
+        force=args.force,
+        processes=args.jobs,
+        scheduler=args.scheduler,
+        batch=args.batch,
+        progress=not args.quiet,
+    )
+    print(outcome.summary())
+    print(
+        f"results in {store.path} (pandas.read_parquet('{store.path}'); "
+        f"swarm-abm report {store.path})"
+    )
+    if outcome.interrupted:
+        return 130
+    return 1 if outcome.failed else 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(
         prog="swarm-abm",
@@ -428,6 +676,7 @@ def _build_parser() -> argparse.ArgumentParser:
         default="csv",
         help="per-run results file format (default: csv)",
     )
+    _add_store_arguments(compare, default_store="OUT_DIR/runs")
 
     validate = sub.add_parser(
         "validate", help="compare the model with runs of a reference simulator",
@@ -504,6 +753,8 @@ def _build_parser() -> argparse.ArgumentParser:
     )
 
     _add_picture_parsers(sub)
+    _add_sweep_parsers(sub)
+    _add_report_parser(sub)
 
     schema = sub.add_parser(
         "schema",
@@ -750,76 +1001,38 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    import numpy as np
+    from swarm_abm import comparison as cmp
 
-    from swarm_abm import compare as cmp
-    from swarm_abm.arena import load_arena
-    from swarm_abm.composition import load_composition, parse_walk
-    from swarm_abm.runner import RunConfig
-    from swarm_abm.sweep import run_jobs
-
-    uses = [parse_walk(w) for w in args.walk]
-    walks = [use.label() for use in uses]
-    if len(walks) < 2:
-        raise SwarmConfigError(
-            "compare needs at least two walks",
-            key="--walk",
-            value=args.walk,
-            allowed="two or more walk names, e.g. --walk levy ballistic",
-        )
-    if len(set(walks)) < len(walks):
-        raise SwarmConfigError("the same walk is given twice", key="--walk", value=args.walk,
-                               allowed="distinct walks")  # fmt: skip
-    composition = load_composition(args.controller)
-    for use in uses:  # each walk must fit the controller file before anything runs
-        composition.with_walk(use)
-    cells = [cmp.Cell(str(a), r, n, b) for a in args.arena for r in args.robots
-             for n in args.cluster_size for b in args.boxes]  # fmt: skip
-    base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller)
-    for cell in cells:  # every layout must be placeable before anything runs
-        load_arena(cell.arena)
-        cell.config(base).build(0)
+    cmp.check_walks(args.walk, args.controller)
     make_output_dir(args.out_dir)
-    root = (
-        args.root_seed
-        if args.root_seed is not None
-        else int(np.random.SeedSequence().entropy % 2**32)
-    )
-    jobs = cmp.make_jobs(walks, cells, args.seeds, root, base)
+    store = args.store or args.out_dir / "runs"
+    n_cells = len(args.arena) * len(args.robots) * len(args.cluster_size) * len(args.boxes)
+    runs = len(args.walk) * n_cells * args.seeds
+    root = _fresh_seed(args.root_seed)
     print(
-        f"swarm-abm compare: {len(walks)} walks x {len(cells)} cell(s) x {args.seeds} seeds "
-        f"= {len(jobs)} runs, root seed {root}",
+        f"swarm-abm compare: {len(args.walk)} walks x {n_cells} cell(s) x {args.seeds} seeds "
+        f"= {runs} runs, root seed {root}, store {store}",
         file=sys.stderr,
         flush=True,
     )
-    result = run_jobs(jobs, args.jobs)
-    frame = cmp.results_frame(result, root)
+    result = cmp.compare(
+        args.walk, arena=args.arena, robots=args.robots, cluster_size=args.cluster_size,
+        boxes=args.boxes, seeds=args.seeds, root_seed=root, ticks=args.ticks, join=args.join,
+        controller=args.controller, store=store, force=args.force, jobs=args.jobs,
+        scheduler=args.scheduler,
+    )  # fmt: skip
+    written = result.write(args.out_dir, args.format)
     results_path = args.out_dir / f"results.{args.format}"
-    if not frame.empty:
-        frame.to_csv(results_path, index=False) if args.format == "csv" else frame.to_parquet(
-            results_path, index=False
-        )
     if not result.complete:
-        print(f"swarm-abm: error: {result.summary(len(jobs))}; the finished runs are in "
-              f"{results_path}", file=sys.stderr)  # fmt: skip
-        return 130 if result.interrupted else 1
-    rng = np.random.default_rng(root)
-    summary = cmp.summary_table(frame, rng)
-    tests = cmp.paired_tests(frame)
-    summary.to_csv(args.out_dir / "summary.csv", index=False)
-    tests.to_csv(args.out_dir / "tests.csv", index=False)
-    cmp.plot_curves(frame, cells, args.out_dir / "et.png")
-    (args.out_dir / "compare.json").write_text(json.dumps({
-        "version": __version__, "root_seed": root, "walks": walks, "seeds": args.seeds,
-        "ticks": args.ticks, "join": args.join, "controller": args.controller,
-        "cells": [c.__dict__ for c in cells],
-        "summary": summary.to_dict(orient="records"), "tests": tests.to_dict(orient="records"),
-    }, indent=2, default=float))  # fmt: skip
+        print(f"swarm-abm: error: {result.outcome.summary()}; the finished runs are in "
+              f"{results_path} and {store} (--root-seed {root} resumes)",
+              file=sys.stderr)  # fmt: skip
+        return 130 if result.outcome.interrupted else 1
     print(
         f"swarm-abm {__version__} compare  root seed {root}  ticks {args.ticks}  join {args.join}"
     )
-    print(cmp.format_summary(summary, tests, cells))
-    print(f"\nwrote {results_path}, summary.csv, tests.csv, et.png, compare.json in {args.out_dir}")
+    print(result.text())
+    print(f"\nwrote {', '.join(p.name for p in written)} in {args.out_dir}; runs in {store}")
     return 0
 
 
@@ -1002,7 +1215,7 @@ def _cmd_viz(args: argparse.Namespace) -> int:
 COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
             "arenas": _cmd_arenas, "compare": _cmd_compare, "plugins": _cmd_plugins,
             "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa,
-            "schema": _cmd_schema}  # fmt: skip
+            "schema": _cmd_schema, "sweep": _cmd_sweep, "report": _cmd_report}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -312,7 +312,7 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
             *(f"{r[f'{t}_reference']:.0f}/{r[f'{t}_model']:.0f}" for t in times),
             ("DIFFERS" if r["flagged"] else "") + ("" if r["times_ok"] else " times"),
         ])  # fmt: skip
-    from swarm_abm.compare import format_rows
+    from swarm_abm.comparison import format_rows
 
     note = (
         f"DIFFERS: Mann-Whitney p < {alpha:g}; times: a mean exploration time off by more "
@@ -325,7 +325,7 @@ def format_states(states: pd.DataFrame) -> str:
     """The states comparison as a text table, one column per configuration."""
     if states.empty:
         return ""
-    from swarm_abm.compare import format_rows
+    from swarm_abm.comparison import format_rows
 
     states = states.assign(config=[f"{r}/{n}/{b}" for r, n, b in
                                    zip(states["robots"], states["cluster_size"],
