@@ -59,57 +59,73 @@ _non_negative = _whole_at_least(0)
 _positive = _whole_at_least(1)
 
 
+#: What a flag is wherever it appears; each command adds its default and help.
+_FLAGS: dict[str, dict] = {
+    "--robots": {"type": _positive, "metavar": "N"},
+    "--cluster-size": {"type": _positive, "metavar": "N"},
+    "--boxes": {"type": _non_negative, "metavar": "N"},
+    "--ticks": {"type": _positive, "metavar": "T"},
+    "--join": {"choices": defaults.JOIN_RULES},
+    "--controller": {"metavar": "FILE"},
+    "--seeds": {"metavar": "K"},
+    "--root-seed": {"type": _non_negative, "metavar": "S"},
+    "--jobs": {"type": _positive, "metavar": "N"},
+    "--arena": {"metavar": "NAME|FILE"},
+}
+
+
+def _flag(p: argparse.ArgumentParser, name: str, **kwargs) -> None:
+    """Add flag ``name`` to ``p``: its shared spec (``_FLAGS``) with ``kwargs`` over it."""
+    p.add_argument(name, **{**_FLAGS[name], **kwargs})
+
+
 def _add_run_arguments(p: argparse.ArgumentParser) -> None:
 
-    p.add_argument(
+    _flag(
+        p,
         "--arena",
         default=defaults.ARENA,
-        metavar="NAME|FILE",
         help="built-in arena name (see 'swarm-abm arenas') or path to an arena "
         "TOML file (default: side, the study's basic arena)",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--robots",
-        type=_positive,
         default=defaults.ROBOTS,
-        metavar="N",
         help=f"swarm size (default: {defaults.ROBOTS})",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--cluster-size",
-        type=_positive,
         default=None,
-        metavar="N",
         help="robots needed to explore a landmark (default: the controller "
         f"file's, else {defaults.CLUSTER_SIZE})",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--boxes",
-        type=_non_negative,
         default=None,
-        metavar="N",
         help="random 0.2 x 0.2 m boxes (default: the arena file's count, 10 in the study's arenas)",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--ticks",
-        type=_positive,
         default=defaults.TICKS,
-        metavar="T",
         help=f"horizon in ticks of 0.1 s (default: {defaults.TICKS})",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--join",
-        choices=defaults.JOIN_RULES,
         default=None,
         help="join rule: 'always' (the study's controller code: join at once "
         "within 0.30 m of a landmark; the default) or 'formula' (the paper's "
         "equation P2 = f(t) tanh(n/lambda)/(lambda kappa), which the study's "
         "code did not use)",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--controller",
         default=None,
-        metavar="FILE",
         help="controller file (TOML): behaviours, weights and parameters of each "
         "state's motor schema (default: the study's, see 'swarm-abm plugins')",
     )
@@ -225,39 +241,37 @@ def _add_picture_parsers(sub) -> None:
     nfa.add_argument(
         "--out", type=Path, required=True, metavar="FILE", help="the diagram: FILE.png or FILE.svg"
     )
-    nfa.add_argument(
+    _flag(
+        nfa,
         "--controller",
         default=None,
-        metavar="FILE",
         help="controller file (TOML) whose state machine to draw (default: the study's)",
     )
-    nfa.add_argument(
+    _flag(
+        nfa,
         "--join",
-        choices=defaults.JOIN_RULES,
         default=None,
         help=f"join rule to draw (default: the controller's, {defaults.JOIN})",
     )
-    nfa.add_argument(
+    _flag(
+        nfa,
         "--cluster-size",
-        type=_positive,
         default=None,
-        metavar="N",
         help="cluster size N to draw (default: the controller's, 3)",
     )
 
 
 def _add_many_runs_arguments(p: argparse.ArgumentParser, *, controller_help: str) -> None:
     """The flags of commands that run many simulations on all cores (compare, validate)."""
-    p.add_argument(
+    _flag(
+        p,
         "--ticks",
-        type=_positive,
         default=defaults.TICKS,
-        metavar="T",
         help=f"horizon of every run in ticks (default: {defaults.TICKS})",
     )
-    p.add_argument(
+    _flag(
+        p,
         "--join",
-        choices=defaults.JOIN_RULES,
         default=None,
         help="join rule (default: the controller's, 'always')",
     )
@@ -323,33 +337,31 @@ def _add_sweep_parsers(sub) -> None:
             metavar=metavar,
             help=f"{text} (default: the experiment's)",
         )
-    sweep.add_argument(
+    _flag(
+        sweep,
         "--join",
         nargs="+",
-        choices=defaults.JOIN_RULES,
         default=None,
         help="join rules (default: the experiment's, else the controller's)",
     )
-    sweep.add_argument(
+    _flag(
+        sweep,
         "--seeds",
         type=_positive,
         default=None,
-        metavar="K",
         help="runs per configuration (default: the experiment's, 10)",
     )
-    sweep.add_argument(
+    _flag(
+        sweep,
         "--root-seed",
-        type=_non_negative,
         default=None,
-        metavar="S",
         help="root of every seed (default: the experiment's, 1)",
     )
     _add_store_arguments(sweep, default_store="results/EXPERIMENT_NAME")
-    sweep.add_argument(
+    _flag(
+        sweep,
         "--jobs",
-        type=_positive,
         default=None,
-        metavar="N",
         help="local worker processes (default: all cores)",
     )
     sweep.add_argument(
@@ -614,37 +626,14 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="NAME[:k=v,...]",
         help="two or more walks (see 'swarm-abm plugins')",
     )
-    compare.add_argument(
-        "--arena",
-        nargs="+",
-        default=[defaults.ARENA],
-        metavar="NAME|FILE",
-        help="arenas / landmark layouts (default: side)",
-    )
-    compare.add_argument(
-        "--robots",
-        nargs="+",
-        type=_positive,
-        default=[defaults.ROBOTS],
-        metavar="N",
-        help=f"swarm sizes (default: {defaults.ROBOTS})",
-    )
-    compare.add_argument(
-        "--cluster-size",
-        nargs="+",
-        type=_positive,
-        default=[defaults.CLUSTER_SIZE],
-        metavar="N",
-        help=f"cluster sizes (default: {defaults.CLUSTER_SIZE})",
-    )
-    compare.add_argument(
-        "--boxes",
-        nargs="+",
-        type=_non_negative,
-        default=[None],
-        metavar="N",
-        help="box counts (default: the arena file's, 10 in the study's arenas)",
-    )
+    for flag, default, text in (
+        ("--arena", [defaults.ARENA], "arenas / landmark layouts (default: side)"),
+        ("--robots", [defaults.ROBOTS], f"swarm sizes (default: {defaults.ROBOTS})"),
+        ("--cluster-size", [defaults.CLUSTER_SIZE],
+         f"cluster sizes (default: {defaults.CLUSTER_SIZE})"),
+        ("--boxes", [None], "box counts (default: the arena file's, 10 in the study's arenas)"),
+    ):  # fmt: skip
+        _flag(compare, flag, nargs="+", default=default, help=text)
     compare.add_argument(
         "--seeds",
         type=_positive,
@@ -652,11 +641,10 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="paired seeds per grid cell (default: 20)",
     )
-    compare.add_argument(
+    _flag(
+        compare,
         "--root-seed",
-        type=_non_negative,
         default=None,
-        metavar="S",
         help="root of all seeds (default: a fresh one, printed and saved)",
     )
     _add_many_runs_arguments(
@@ -711,18 +699,17 @@ def _build_parser() -> argparse.ArgumentParser:
         help="optional per-run state shares and transition counts of the "
         "reference ('study': the shipped file)",
     )
-    validate.add_argument(
+    _flag(
+        validate,
         "--seeds",
         type=_positive,
         default=None,
-        metavar="K",
         help="model runs per configuration (default: as many as the reference has)",
     )
-    validate.add_argument(
+    _flag(
+        validate,
         "--root-seed",
-        type=_non_negative,
         default=1,
-        metavar="S",
         help="root of the model's seeds (default: 1, so the table is reproducible)",
     )
     validate.add_argument(
@@ -737,10 +724,10 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="NAME[:k=v,...]",
         help="exploration walk of the model (default: the controller's)",
     )
-    validate.add_argument(
+    _flag(
+        validate,
         "--arena",
         default=None,
-        metavar="NAME|FILE",
         help="arena for every configuration instead of the file's layout "
         "column (e.g. a variant of the basic arena)",
     )
