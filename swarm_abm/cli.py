@@ -131,17 +131,6 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _one_line_errors(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Make ``p`` report a bad flag as one ``swarm-abm: error: ...`` line, exit status 2."""
-
-    def error(message: str):
-        sys.stderr.write(f"swarm-abm: error: {message}\n")
-        sys.exit(2)
-
-    p.error = error
-    return p
-
-
 def _add_walk_and_seed(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--walk",
@@ -160,7 +149,7 @@ def _add_walk_and_seed(p: argparse.ArgumentParser) -> None:
 
 def _add_picture_parsers(sub) -> None:
     """The ``viz``, ``animate`` and ``nfa`` subcommands."""
-    viz = _one_line_errors(sub.add_parser(
+    viz = sub.add_parser(
         "viz", help="watch a run in the browser (Mesa SolaraViz app)",
         description="Serve the browser app on HOST:PORT: the arena to scale with robots "
                     "coloured by state, live plots of E(t) and of the robots per state, the "
@@ -170,7 +159,7 @@ def _add_picture_parsers(sub) -> None:
         epilog="example:\n  swarm-abm viz --join always --robots 40 --seed 7\n"
                "then open the printed address (default http://127.0.0.1:8765).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-    ))  # fmt: skip
+    )  # fmt: skip
     _add_run_arguments(viz)
     _add_walk_and_seed(viz)
     viz.add_argument("--host", default="127.0.0.1", help="address to listen on "
@@ -182,7 +171,7 @@ def _add_picture_parsers(sub) -> None:
         help="port to listen on; 0 picks a free one (default: 8765)",
     )
 
-    anim = _one_line_errors(sub.add_parser(
+    anim = sub.add_parser(
         "animate", help="record a run as an animated GIF or MP4",
         description="Run one simulation and draw every K-th tick (the app's picture, with the "
                     "tick, landmarks explored and goodness so far) into a GIF (Pillow) or an "
@@ -191,7 +180,7 @@ def _add_picture_parsers(sub) -> None:
         epilog="examples:\n  swarm-abm animate --ticks 3000 --every 10 --out run.gif\n"
                "  swarm-abm animate --join always --seed 7 --every 20 --out run.mp4",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-    ))  # fmt: skip
+    )  # fmt: skip
     _add_run_arguments(anim)
     _add_walk_and_seed(anim)
     anim.add_argument(
@@ -229,7 +218,7 @@ def _add_picture_parsers(sub) -> None:
     )
     anim.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    nfa = _one_line_errors(sub.add_parser(
+    nfa = sub.add_parser(
         "nfa", help="draw the controller's state machine (PNG or SVG)",
         description="Draw the state machine the robots execute, from the controller's own "
                     "graph: every state in its LED colour, every transition labelled with its "
@@ -237,7 +226,7 @@ def _add_picture_parsers(sub) -> None:
         epilog="examples:\n  swarm-abm nfa --out nfa.svg\n"
                "  swarm-abm nfa --controller my_controller.toml --join always --out nfa.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-    ))  # fmt: skip
+    )  # fmt: skip
     nfa.add_argument(
         "--out", type=Path, required=True, metavar="FILE", help="the diagram: FILE.png or FILE.svg"
     )
@@ -299,18 +288,16 @@ Read the store with pandas.read_parquet(DIR) or 'swarm-abm report DIR'.
 
 def _add_sweep_parsers(sub) -> None:
     """The ``sweep`` subcommand."""
-    sweep = _one_line_errors(
-        sub.add_parser(
-            "sweep",
-            help="run a grid of configurations into a durable results store",
-            description="Run every configuration of a grid with paired seeds from one root, on "
-            "all local cores or a Dask cluster, writing each run to a Parquet results "
-            "store as it finishes (resumable). With no grid: the study's 27 "
-            "configurations (robots 20/30/40 x cluster size 1/3/5 x boxes 0/10/20, side "
-            "layout, 3000 ticks) with 10 seeds each.",
-            epilog=EPILOG_SWEEP,
-            formatter_class=argparse.RawDescriptionHelpFormatter,
-        )
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a grid of configurations into a durable results store",
+        description="Run every configuration of a grid with paired seeds from one root, on "
+        "all local cores or a Dask cluster, writing each run to a Parquet results "
+        "store as it finishes (resumable). With no grid: the study's 27 "
+        "configurations (robots 20/30/40 x cluster size 1/3/5 x boxes 0/10/20, side "
+        "layout, 3000 ticks) with 10 seeds each.",
+        epilog=EPILOG_SWEEP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sweep.add_argument(
         "--experiment",
@@ -376,22 +363,20 @@ def _add_sweep_parsers(sub) -> None:
 
 def _add_report_parser(sub) -> None:
     """The ``report`` subcommand."""
-    report = _one_line_errors(
-        sub.add_parser(
-            "report",
-            help="the study's results table and figures from a results store",
-            description="Read a results store (or a .parquet / .csv results file) and print "
-            "the study's results table as Markdown: per configuration (robots, cluster size, "
-            "boxes, and any other parameter that varies) the runs, the four worst-case "
-            "exploration times, the worst-case goodness and the mean goodness with its 95% "
-            "bootstrap interval. Writes it as results.md and results.csv with the figures "
-            "(PNG and SVG): E(t) per configuration comparing swarm sizes (mean and worst "
-            "case), goodness bars per cluster size, and a goodness heatmap over robots x "
-            "boxes per cluster size.",
-            epilog="examples:\n  swarm-abm report results/study\n"
-            "  swarm-abm report results/walks --by walk --out-dir report-walks",
-            formatter_class=argparse.RawDescriptionHelpFormatter,
-        )
+    report = sub.add_parser(
+        "report",
+        help="the study's results table and figures from a results store",
+        description="Read a results store (or a .parquet / .csv results file) and print "
+        "the study's results table as Markdown: per configuration (robots, cluster size, "
+        "boxes, and any other parameter that varies) the runs, the four worst-case "
+        "exploration times, the worst-case goodness and the mean goodness with its 95% "
+        "bootstrap interval. Writes it as results.md and results.csv with the figures "
+        "(PNG and SVG): E(t) per configuration comparing swarm sizes (mean and worst "
+        "case), goodness bars per cluster size, and a goodness heatmap over robots x "
+        "boxes per cluster size.",
+        epilog="examples:\n  swarm-abm report results/study\n"
+        "  swarm-abm report results/walks --by walk --out-dir report-walks",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     report.add_argument(
         "results", type=Path, metavar="RESULTS", help="results store folder or file"
