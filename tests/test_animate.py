@@ -163,4 +163,6 @@ def test_bad_input_from_the_command_line_has_no_traceback(tmp_path):
         cwd=tmp_path,
     )
     assert res.returncode == 2
-    assert res.stderr == "swarm-abm: error: argument --every: must be >= 1, got 0\n"
+    assert res.stderr == (
+        "swarm-abm: error: argument --every: must be >= 1, got 0 (see 'swarm-abm animate --help')\n"
+    )
