@@ -50,6 +50,13 @@ SCENARIOS = (
         repeats=1,
         note="1000 robots, 20 x 20 m, 200 boxes",
     ),
+    Scenario(
+        "swarm-10000",
+        RunConfig(arena="open_60x60", robots=10000, cluster_size=3, boxes=2000, ticks=300),
+        repeats=1,
+        target_seconds=6.0,
+        note="10,000 robots, 60 x 60 m, 2000 boxes (target: 50 ticks/s)",
+    ),
 )
 
 
