@@ -80,7 +80,7 @@ class RobotView:
     @cached_property
     def near_obstacle(self) -> np.ndarray:
         """Whether some proximity reading exceeds the robot's near-obstacle threshold."""
-        return np.logical_or.reduce(self.proximity > self.spec.near_obstacle, axis=1)
+        return self.model.sensors.near_obstacle(self.idx)
 
     @property
     def t(self) -> np.ndarray:

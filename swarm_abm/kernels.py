@@ -209,43 +209,83 @@ def proximity(
     to the nearest hit within ``ray_len`` the reading is 1 if d < near_value
     else ``k_num / (d + k_off)``; 0 when nothing is in range.
     """
+    _proximity_rays(robots, pos, heading, radius, angles, ray_len, ray_len, discs, segs,
+                    near_value, k_num, k_off, 0.0, out, np.zeros(0, np.bool_))  # fmt: skip
+
+
+@njit(cache=True)
+def near_obstacle(
+    robots, pos, heading, radius, angles, ray_len, discs, segs, near_value, k_num, k_off,
+    threshold, out,
+):  # fmt: skip
+    """Whether some proximity reading of each robot exceeds ``threshold``, into ``out[robots]``.
+
+    The same answer as reading :func:`proximity` and comparing, for a reading
+    that never grows with the distance (``near_value > 0``, ``k_off > 0``,
+    ``0 <= k_num / (near_value + k_off) <= 1``: the caller checks): then a ray
+    reads above the threshold only if something is closer than the distance
+    where the reading falls to it, so only bodies that close are looked at
+    (about a centimetre with the study's numbers instead of the rays' 10 cm).
+    """
+    # the distance from which on every reading is <= threshold, with a margin for rounding
+    reach = ray_len
+    if threshold > 0.0:
+        beyond = k_num / threshold - k_off
+        if threshold < 1.0:  # closer than near_value a ray reads 1
+            beyond = max(beyond, near_value)
+        reach = min(max(beyond, 0.0) * (1.0 + 1e-6) + 1e-9, ray_len)
+    _proximity_rays(robots, pos, heading, radius, angles, ray_len, reach, discs, segs,
+                    near_value, k_num, k_off, threshold, np.zeros((0, 0)), out)  # fmt: skip
+
+
+@njit(cache=True)
+def _proximity_rays(
+    robots, pos, heading, radius, angles, ray_len, reach, discs, segs, near_value, k_num, k_off,
+    threshold, readings, near,
+):  # fmt: skip
+    """:func:`proximity` into ``readings``, or, when ``near`` is not empty, :func:`near_obstacle`.
+
+    Only bodies whose surface comes within ``reach`` of a robot's are looked
+    at. The per-robot work is written out here rather than in a helper: an
+    inlined helper taking arrays costs reference counts per call, as much as
+    the geometry itself.
+    """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    k = robots.shape[0]
+    flags = near.shape[0] > 0
     na = angles.shape[0]
-    rmax = radius.max()
     ca = np.cos(angles)
     sa = np.sin(angles)
     ux = np.empty(na)
     uy = np.empty(na)
     best = np.empty(na)
-    near = np.empty(pos.shape[0], np.int64)
+    found = np.empty(pos.shape[0], np.int64)
+    rmax = radius.max()
     step = 2.0 * math.pi / na  # the rays are evenly spaced from angles[0]
-    for q in range(k):
+    for q in range(robots.shape[0]):
         i = robots[q]
-        out[i, :] = 0.0
         px = pos[i, 0]
         py = pos[i, 1]
         ri = radius[i]
-        reach = ri + ray_len + rmax
         ready = False  # ray directions are computed once something is in reach
         # discs: other robots and landmarks
-        for t in range(_discs_near(px, py, reach, d_start, d_items, d_grid, near)):
-            j = near[t]
+        for t in range(_discs_near(px, py, ri + reach + rmax, d_start, d_items, d_grid, found)):
+            j = found[t]
             if j == i:
                 continue
             dx = pos[j, 0] - px
             dy = pos[j, 1] - py
-            lim = ri + ray_len + radius[j]
+            lim = ri + reach + radius[j]
             d2 = dx * dx + dy * dy
             if d2 > lim * lim:
                 continue
             if not ready:
                 ready = _ray_directions(heading[i], ca, sa, ux, uy, best)
             # only rays within the disc's angular span seen from the centre can
-            # hit it (a ray from the body surface is part of the ray from the centre)
+            # hit it (a ray from the body surface is part of the ray from the centre),
+            # unless the bodies overlap: then a ray starts inside the disc
             dist = math.sqrt(d2)
-            if dist <= radius[j] + ri + 1e-3:  # touching: test every ray
+            if dist <= radius[j] + ri + 1e-7:  # overlapping (or within rounding): every ray
                 lo, hi = 0, na - 1
             else:
                 span = math.asin(radius[j] / dist) + 1e-9
@@ -261,7 +301,7 @@ def proximity(
                     best[a] = s
         # static segments listed for the robot's cell, if within reach of the robot
         lo, hi = _segments_at(px, py, s_start, s_grid)
-        lim = ri + ray_len
+        lim = ri + reach
         for t in range(lo, hi):
             g = s_items[t]
             qx, qy = _closest_on_segment(px, py, xy, g)
@@ -273,12 +313,27 @@ def proximity(
                 s = _ray_segment(px + ri * ux[a], py + ri * uy[a], ux[a], uy[a], xy, g)
                 if s < best[a]:
                     best[a] = s
-        if not ready:
-            continue  # nothing within reach: every reading is 0
-        for a in range(na):
-            d = best[a]
-            if d <= ray_len:
-                out[i, a] = 1.0 if d < near_value else k_num / (d + k_off)
+        if flags:
+            hit = threshold < 0.0  # then even a reading of 0 exceeds it
+            if ready:
+                for a in range(na):
+                    if _reading(best[a], ray_len, near_value, k_num, k_off) > threshold:
+                        hit = True
+                        break
+            near[i] = hit
+        elif not ready:
+            readings[i, :] = 0.0  # nothing within reach: every reading is 0
+        else:
+            for a in range(na):
+                readings[i, a] = _reading(best[a], ray_len, near_value, k_num, k_off)
+
+
+@njit(cache=True, inline="always")
+def _reading(d, ray_len, near_value, k_num, k_off):
+    """A proximity reading for a hit at distance d from the body surface (inf: none)."""
+    if not d <= ray_len:
+        return 0.0
+    return 1.0 if d < near_value else k_num / (d + k_off)
 
 
 @njit(cache=True, inline="always")
@@ -294,31 +349,73 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
 
 
 @njit(cache=True, inline="always")
-def _segment_blocked_by_discs(
-    ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d_start, d_items, d_grid, near
-):
-    """True if a disc (other than skip1, skip2) crosses segment a-b (``near``: scratch)."""
-    mx = 0.5 * (ax + bx)
-    my = 0.5 * (ay + by)
+def _band(cy, ax, ay, ux, uy, width, grid, cx0, cx1):
+    """Columns ``lo .. hi`` of row ``cy`` whose cell centres may lie within ``width`` of a line.
+
+    The line passes through (ax, ay) with unit direction (ux, uy); the result is
+    clipped to ``cx0 .. cx1`` and widened by a cell on each side, so every cell
+    whose centre is within ``width`` of the line is in it (a few more may be).
+    A walk along a line visits the cells near it row by row: O(length / cell)
+    cells instead of the O((length / cell)²) of its bounding box.
+    """
+    x0, y0, cell = grid[0], grid[1], grid[2]
+    if abs(uy) < 1e-6:  # (nearly) along the row: the whole row may be near
+        return cx0, cx1
+    # centre distance to the line: |(ccx - ax) uy - (ccy - ay) ux| <= width, solved for ccx
+    ccy = y0 + (cy + 0.5) * cell
+    e1 = ax + ((ccy - ay) * ux - width) / uy
+    e2 = ax + ((ccy - ay) * ux + width) / uy
+    c1 = max((min(e1, e2) - x0) / cell - 0.5, cx0 - 2.0)
+    c2 = min((max(e1, e2) - x0) / cell - 0.5, cx1 + 2.0)
+    return max(int(math.floor(c1)) - 1, cx0), min(int(math.ceil(c2)) + 1, cx1)
+
+
+@njit(cache=True, inline="always")
+def _segment_blocked_by_discs(ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d_start, d_items,
+                              d_grid):  # fmt: skip
+    """True if a disc (other than skip1, skip2) crosses segment a-b.
+
+    A disc that crosses the segment has its centre within ``rmax`` of it, so
+    only the cells of the disc grid near the segment are searched (row by row,
+    :func:`_band`), unless the segment comes within ``rmax`` of the grid's
+    border: a body outside the grid is kept in a border cell, then every cell
+    of the box around the segment is.
+    """
+    x0, y0, cell, nx, ny = d_grid
     half = 0.5 * math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
     length = 2.0 * half
     if length < _EPS:
         return False
     ux = (bx - ax) / length
     uy = (by - ay) / length
-    for t in range(_discs_near(mx, my, half + rmax, d_start, d_items, d_grid, near)):
-        j = near[t]
-        if j == skip1 or j == skip2:
-            continue
-        s = _ray_circle(ax, ay, ux, uy, pos[j, 0], pos[j, 1], radius[j])
-        if s < length:
-            return True
+    xmin = min(ax, bx) - rmax
+    xmax = max(ax, bx) + rmax
+    ymin = min(ay, by) - rmax
+    ymax = max(ay, by) + rmax
+    cx0, cx1, cy0, cy1 = _cell_box(xmin, xmax, ymin, ymax, d_grid)
+    inside = xmin >= x0 and ymin >= y0 and xmax <= x0 + nx * cell and ymax <= y0 + ny * cell
+    width = rmax + 0.7072 * cell
+    for cy in range(cy0, cy1 + 1):
+        lo, hi = cx0, cx1
+        if inside:
+            lo, hi = _band(cy, ax, ay, ux, uy, width, d_grid, cx0, cx1)
+        for t in range(d_start[cy * nx + lo], d_start[cy * nx + hi + 1]):
+            j = d_items[t]
+            if j == skip1 or j == skip2:
+                continue
+            if _ray_circle(ax, ay, ux, uy, pos[j, 0], pos[j, 1], radius[j]) < length:
+                return True
     return False
 
 
 @njit(cache=True, inline="always")
 def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_smax):
-    """True if a static segment g crosses a-b at a fraction below seg_smax[g]."""
+    """True if a static segment g crosses a-b at a fraction below seg_smax[g].
+
+    The cells searched are those of the segment's bounding box whose centre is
+    within ``0.7072 * cell`` of its line (every crossing lies in one of them),
+    found row by row (:func:`_band`).
+    """
     x0, y0, cell, nx = grid[0], grid[1], grid[2], grid[3]
     length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
     if length < _EPS:
@@ -330,7 +427,8 @@ def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_sma
     slack = cell * 0.7072
     for cy in range(cy0, cy1 + 1):
         ccy = y0 + (cy + 0.5) * cell
-        for cx in range(cx0, cx1 + 1):
+        lo, hi = _band(cy, ax, ay, ux, uy, slack, grid, cx0, cx1)
+        for cx in range(lo, hi + 1):
             ccx = x0 + (cx + 0.5) * cell
             if abs((ccx - ax) * uy - (ccy - ay) * ux) > slack:
                 continue
@@ -343,39 +441,29 @@ def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_sma
     return False
 
 
-@njit(cache=True, inline="always")
-def _links_at(i, emitters, r2, pos, radius, rmax, discs, segs, ones, near, heard, dist):
-    """The emitters heard at body i: bodies into ``heard``, centre distances into ``dist``.
+@njit(cache=True)
+def _emitter_grid(emitters, pos, grid, reach):
+    """The emitters in a grid over the disc grid's area, for searches within ``reach``.
 
-    An emitter j is heard when it is another body, its centre is within
-    ``sqrt(r2)`` and no other disc nor a static segment crosses the segment
-    between the centres. ``ones`` is 1 per segment (a segment blocks the whole
-    line); ``near`` is scratch for the neighbour search.
+    Its cells are a whole number of the disc grid's, about ``reach`` wide, or
+    wider when the emitters are few (about one emitter per cell), so building
+    it costs O(emitters) and a search looks at a few cells.
 
     Returns:
-        How many were heard: ``heard[:m]``, ``dist[:m]``, in the emitters' order.
+        ``(start, items, grid)`` as :func:`build_grid`; ``items`` are positions
+        in ``emitters``.
 
     """
-    d_start, d_items, d_grid = discs
-    xy, _, s_start, s_items, s_grid = segs
-    ax = pos[i, 0]
-    ay = pos[i, 1]
-    m = 0
-    for w in range(emitters.shape[0]):
-        j = emitters[w]
-        bx = pos[j, 0]
-        by = pos[j, 1]
-        d2 = (bx - ax) ** 2 + (by - ay) ** 2
-        if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
-            continue
-        if _segment_blocked_by_discs(
-            ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid, near
-        ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
-            continue
-        heard[m] = j
-        dist[m] = math.sqrt(d2)
-        m += 1
-    return m
+    x0, y0, cell, nx, ny = grid
+    e = emitters.shape[0]
+    wide = max(reach, cell * math.sqrt(nx * ny / max(e, 1)))
+    f = max(1, min(int(wide / cell), max(nx, ny)))
+    coarse = (x0, y0, cell * f, (nx + f - 1) // f, (ny + f - 1) // f)
+    points = np.empty((e, 2))
+    for w in range(e):
+        points[w, 0] = pos[emitters[w], 0]
+        points[w, 1] = pos[emitters[w], 1]
+    return build_grid(points, coarse)
 
 
 @njit(cache=True)
@@ -385,20 +473,7 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     The same links as :func:`line_of_sight_pairs`, summarised instead of listed
     (the range is inf when there is no link).
     """
-    ones = np.ones(segs[0].shape[0])
-    near = np.empty(pos.shape[0], np.int64)
-    heard = np.empty(emitters.shape[0], np.int64)
-    dist = np.empty(emitters.shape[0])
-    rmax = radius.max()
-    r2 = max_range * max_range
-    for q in range(receivers.shape[0]):
-        i = receivers[q]
-        count = _links_at(i, emitters, r2, pos, radius, rmax, discs, segs, ones, near, heard, dist)
-        nearest = np.inf
-        for t in range(count):
-            nearest = min(nearest, dist[t])
-        out[i, 0] = count
-        out[i, 1] = nearest
+    _links(receivers, emitters, max_range, pos, radius, discs, segs, out)
 
 
 @njit(cache=True)
@@ -406,37 +481,95 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     """Range-and-bearing links from emitters to receivers (docs/model.md §4, RAB).
 
     A link exists when the centres are within ``max_range`` and no other body
-    (disc or static segment) crosses the segment between them.
+    (disc or static segment) crosses the segment between them. Only the
+    emitters near each receiver are looked at (an emitter grid), and only the
+    links found are kept: the work and the memory grow with the receivers and
+    their links, not with receivers × emitters.
 
     Returns:
         ``(ids, geo)``: per link, ``ids[m] = (position of the receiver in
         receivers, emitter body index)`` and ``geo[m] = (centre distance,
-        world-frame angle from receiver to emitter)``.
+        world-frame angle from receiver to emitter)``; a receiver's links in
+        the order of ``emitters``.
 
     """
-    k = receivers.shape[0]
-    e = emitters.shape[0]
-    cap = k * e
+    return _links(receivers, emitters, max_range, pos, radius, discs, segs, np.zeros((0, 2)))
+
+
+@njit(cache=True)
+def _links(receivers, emitters, max_range, pos, radius, discs, segs, summary):
+    """:func:`line_of_sight_pairs`, or :func:`line_of_sight_summary` into a non-empty ``summary``.
+
+    An emitter j is heard at receiver i when it is another body, its centre is
+    within ``max_range`` and no other disc nor a static segment crosses the
+    segment between the centres. Only the emitters of the emitter grid
+    (:func:`_emitter_grid`) near each receiver are looked at. Per receiver the
+    work is written out here (see :func:`_proximity_rays`).
+
+    Returns:
+        The links ``(ids, geo)`` (empty when summarising).
+
+    """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
+    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
+    listing = summary.shape[0] == 0
+    ones = np.ones(xy.shape[0])  # a segment blocks the whole line
+    found = np.empty(emitters.shape[0], np.int64)
+    heard = np.empty(emitters.shape[0], np.int64)
+    cap = max(16, receivers.shape[0]) if listing else 0
     ids = np.empty((cap, 2), np.int64)
     geo = np.empty((cap, 2))
-    ones = np.ones(segs[0].shape[0])
-    near = np.empty(pos.shape[0], np.int64)
-    heard = np.empty(e, np.int64)
-    dist = np.empty(e)
     rmax = radius.max()
     r2 = max_range * max_range
     m = 0
-    for q in range(k):
+    for q in range(receivers.shape[0]):
         i = receivers[q]
-        for t in range(_links_at(i, emitters, r2, pos, radius, rmax, discs, segs, ones, near,
-                                 heard, dist)):  # fmt: skip
-            j = heard[t]
+        ax = pos[i, 0]
+        ay = pos[i, 1]
+        count = 0
+        nearest = np.inf
+        for t in range(_discs_near(ax, ay, max_range, e_start, e_items, e_grid, found)):
+            j = emitters[found[t]]
+            bx = pos[j, 0]
+            by = pos[j, 1]
+            d2 = (bx - ax) ** 2 + (by - ay) ** 2
+            if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
+                continue
+            if _segment_blocked_by_discs(
+                ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
+            ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
+                continue
+            heard[count] = found[t]
+            count += 1
+            nearest = min(nearest, math.sqrt(d2))
+        if not listing:
+            summary[i, 0] = count
+            summary[i, 1] = nearest
+            continue
+        if m + count > cap:  # grow the buffers: only the links found are ever held
+            cap = max(2 * cap, m + count)
+            ids = _grown(ids, m, cap)
+            geo = _grown(geo, m, cap)
+        heard[:count].sort()  # a receiver's links in the order of emitters
+        for t in range(count):
+            j = emitters[heard[t]]
+            dx = pos[j, 0] - ax
+            dy = pos[j, 1] - ay
             ids[m, 0] = q
             ids[m, 1] = j
-            geo[m, 0] = dist[t]
-            geo[m, 1] = math.atan2(pos[j, 1] - pos[i, 1], pos[j, 0] - pos[i, 0])
+            geo[m, 0] = math.sqrt(dx**2 + dy**2)
+            geo[m, 1] = math.atan2(dy, dx)
             m += 1
-    return ids[:m], geo[:m]
+    return ids[:m].copy(), geo[:m].copy()
+
+
+@njit(cache=True)
+def _grown(rows, m, cap):
+    """A ``(cap, w)`` copy of ``rows`` whose first ``m`` rows are kept."""
+    out = np.empty((cap, rows.shape[1]), rows.dtype)
+    out[:m] = rows[:m]
+    return out
 
 
 @njit(cache=True)
@@ -460,7 +593,6 @@ def light(
     k = robots.shape[0]
     na = angles.shape[0]
     rmax = radius.max()
-    near = np.empty(pos.shape[0], np.int64)
     for q in range(k):
         out[robots[q], :] = 0.0
     for li in range(lights.shape[0]):
@@ -487,7 +619,7 @@ def light(
             ex = px + cut * (lx - px)
             ey = py + cut * (ly - py)
             if cut > 0.0 and _segment_blocked_by_discs(
-                px, py, ex, ey, i, -1, pos, radius, rmax, d_start, d_items, d_grid, near
+                px, py, ex, ey, i, -1, pos, radius, rmax, d_start, d_items, d_grid
             ):
                 continue
             if _segment_blocked_by_segments(px, py, lx, ly, xy, s_start, s_items, s_grid, seg_smax):
@@ -506,14 +638,13 @@ def light(
 
 
 @njit(cache=True, inline="always")
-def _overlaps(i, pos, radius, tol, discs, segs, reach, near):
+def _overlaps(i, pos, radius, tol, reach, d_start, d_items, d_grid, xy, s_start, s_items, s_grid,
+              near):  # fmt: skip
     """True if body i overlaps another disc or a static segment by more than tol.
 
     ``reach`` bounds the centre distance of a disc that can overlap body i;
     ``near`` is scratch for the neighbour search.
     """
-    d_start, d_items, d_grid = discs
-    xy, _, s_start, s_items, s_grid = segs
     px = pos[i, 0]
     py = pos[i, 1]
     ri = radius[i]
@@ -535,6 +666,20 @@ def _overlaps(i, pos, radius, tol, discs, segs, reach, near):
     return False
 
 
+@njit(cache=True, inline="always")
+def _mark_near(c, ring, n, start, items, grid, dirty):
+    """Flag the robots (bodies below ``n``) listed within ``ring`` cells of cell ``c``."""
+    nx, ny = grid[3], grid[4]
+    cx = c % nx
+    cy = c // nx
+    lo = max(cx - ring, 0)
+    hi = min(cx + ring, nx - 1)
+    for row in range(max(cy - ring, 0), min(cy + ring, ny - 1) + 1):
+        for t in range(start[row * nx + lo], start[row * nx + hi + 1]):
+            if items[t] < n:
+                dirty[items[t]] = True
+
+
 @njit(cache=True)
 def move_and_collide(
     pos, heading, v, omega, dt, moving, radius, iterations, tol, distance, contacts, grid, segs
@@ -554,6 +699,14 @@ def move_and_collide(
     indexed in it here, after the move. ``distance`` (per robot, m) grows by
     how far each robot moved, and ``contacts`` (per robot) by one for each
     robot that touched another body.
+
+    Only robots that may find an overlap are visited again (``dirty``): a visit
+    that found none finds none again until a body its search can see (one
+    listed within ``ring`` cells of its own) has moved, so every move flags
+    the robots around the mover's cell. A robot pushed out of its cell is
+    visited every time. The sweeps and the checks are those of visiting every
+    robot in index order each time, with the same result, at a cost that
+    follows the contacts instead of the swarm.
     """
     xy, _, s_start, s_items, s_grid = segs
     n = v.shape[0]
@@ -569,13 +722,23 @@ def move_and_collide(
     near = np.empty(pos.shape[0], np.int64)
     contact = np.zeros(n, np.int8)
     pad = 0.05
+    home = np.empty(n, np.int64)  # each robot's cell, where the searches find it
+    dirty = np.zeros(n, np.bool_)  # may find an overlap on its next visit
+    grazing = np.zeros(n, np.bool_)  # centre on a segment: no push, yet an overlap
+    reach = 0.0
+    for i in range(n):
+        home[i] = _cell(pos[i, 0], pos[i, 1], grid)
+        dirty[i] = moving[i]
+        reach = max(reach, 2.0 * radius[i] + pad)
+    ring = int(math.ceil(reach / grid[2] + 1e-6))
     clean = False
     for _ in range(iterations):
         pushed = False
         for i in range(n):
-            if not moving[i]:
+            if not moving[i] or not dirty[i]:
                 continue
             ri = radius[i]
+            moved = False
             m = _discs_near(pos[i, 0], pos[i, 1], 2.0 * ri + pad, d_start, d_items, grid, near)
             for t in range(m):
                 j = near[t]
@@ -597,7 +760,7 @@ def move_and_collide(
                     depth = lim - d
                 depth += 1e-6
                 contact[i] = 1
-                pushed = True
+                moved = True
                 if j < n:
                     contact[j] = 1
                 share = 0.5 if (j < n and moving[j]) else 1.0
@@ -606,14 +769,18 @@ def move_and_collide(
                 if share < 1.0:
                     pos[j, 0] -= share * depth * dx / d
                     pos[j, 1] -= share * depth * dy / d
+                    _mark_near(home[j], ring, n, d_start, d_items, grid, dirty)
             px = pos[i, 0]
             py = pos[i, 1]
             lo, hi = _segments_at(px, py, s_start, s_grid)
+            graze = False
             for t in range(lo, hi):
                 qx, qy = _closest_on_segment(px, py, xy, s_items[t])
                 dx = px - qx
                 dy = py - qy
                 d2 = dx * dx + dy * dy
+                if d2 < _EPS:
+                    graze = True
                 if d2 >= ri * ri or d2 < _EPS:
                     continue
                 d = math.sqrt(d2)
@@ -621,9 +788,15 @@ def move_and_collide(
                 px += push * dx / d
                 py += push * dy / d
                 contact[i] = 1
-                pushed = True
+                moved = True
             pos[i, 0] = px
             pos[i, 1] = py
+            if moved:
+                pushed = True
+                _mark_near(home[i], ring, n, d_start, d_items, grid, dirty)
+            else:  # visited again only when something near moves, or if it left its cell
+                dirty[i] = _cell(px, py, grid) != home[i]
+                grazing[i] = graze
         if not pushed:  # a sweep found no overlap at all: nothing left to resolve
             clean = True
             break
@@ -634,10 +807,17 @@ def move_and_collide(
         for i in range(n):
             if pos[i, 0] == old[i, 0] and pos[i, 1] == old[i, 1]:
                 continue
-            if _overlaps(i, pos, radius, tol, discs, segs, 2.0 * radius[i] + pad, near):
+            if not dirty[i] and not grazing[i]:
+                continue  # found clear, and nothing near it has moved since
+            if _overlaps(i, pos, radius, tol, 2.0 * radius[i] + pad, d_start, d_items, grid, xy,
+                         s_start, s_items, s_grid, near):  # fmt: skip
                 pos[i, 0] = old[i, 0]
                 pos[i, 1] = old[i, 1]
                 changed = True
+                _mark_near(home[i], ring, n, d_start, d_items, grid, dirty)
+            else:
+                dirty[i] = _cell(pos[i, 0], pos[i, 1], grid) != home[i]
+                grazing[i] = False
     for i in range(n):
         distance[i] += math.sqrt((pos[i, 0] - old[i, 0]) ** 2 + (pos[i, 1] - old[i, 1]) ** 2)
         contacts[i] += contact[i]

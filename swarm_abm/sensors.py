@@ -69,10 +69,10 @@ class Links:
 
 
 class _Cache:
-    """Per-tick cache of one per-robot reading."""
+    """Per-tick cache of one per-robot reading (``width`` None: one value per robot)."""
 
-    def __init__(self, n: int, width: int) -> None:
-        self.values = np.zeros((n, width))
+    def __init__(self, n: int, width: int | None, dtype=np.float64) -> None:
+        self.values = np.zeros(n if width is None else (n, width), dtype=dtype)
         self.valid = np.zeros(n, dtype=bool)
 
     def reset(self) -> None:
@@ -135,6 +135,10 @@ class Sensors:
         self._prox = _Cache(self.n, spec.proximity_rays)
         self._light = _Cache(self.n, spec.light_sensors)
         self._ground = _Cache(self.n, len(spec.ground_points))
+        self._near = _Cache(self.n, None, dtype=bool)
+        # near_obstacle's kernel needs a reading that never grows with the distance
+        sat, num, off = spec.proximity_saturation, spec.proximity_numerator, spec.proximity_offset
+        self._near_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
         g = world.disc_grid
@@ -149,6 +153,7 @@ class Sensors:
         self._prox.reset()
         self._light.reset()
         self._ground.reset()
+        self._near.reset()
         for cache in self._summaries.values():
             cache.reset()
         self._emitters = [None] * N_CHANNELS
@@ -156,6 +161,16 @@ class Sensors:
     def proximity(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
         return self._prox.get(idx, self._compute_proximity)
+
+    def near_obstacle(self, idx: np.ndarray) -> np.ndarray:
+        """Whether some proximity reading of each robot exceeds ``spec.near_obstacle``.
+
+        The same as comparing :meth:`proximity`, at a fraction of its cost: only
+        the bodies close enough to give such a reading are looked at.
+        """
+        if not self._near_kernel:
+            return np.logical_or.reduce(self.proximity(idx) > self.spec.near_obstacle, axis=1)
+        return self._near.get(idx, self._compute_near)
 
     def light(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
@@ -237,6 +252,15 @@ class Sensors:
             idx, self.positions, self.heading, self.radius, self._prox_angles,
             s.proximity_range, self._discs, self.world.segs,
             s.proximity_saturation, s.proximity_numerator, s.proximity_offset, out,
+        )  # fmt: skip
+
+    def _compute_near(self, idx: np.ndarray, out: np.ndarray) -> None:
+        s = self.spec
+        kernels.near_obstacle(
+            idx, self.positions, self.heading, self.radius, self._prox_angles,
+            s.proximity_range, self._discs, self.world.segs,
+            s.proximity_saturation, s.proximity_numerator, s.proximity_offset,
+            s.near_obstacle, out,
         )  # fmt: skip
 
     def _compute_light(self, idx: np.ndarray, out: np.ndarray) -> None:
