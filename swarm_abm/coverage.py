@@ -72,16 +72,20 @@ class CoverageGrid:
         coverable.setflags(write=False)  # a fixed property of the arena
         self._coverable = coverable
         # Visits are recorded in a grid padded by one cell on every side: a point
-        # outside the grid (or NaN) is clamped into the padding, which is never read.
-        # That keeps update() branch-free: a handful of ufuncs, ~5 us for 40 points.
+        # outside the grid (or NaN) is clamped into the padding, which is never read
+        # and never coverable. That keeps update() branch-free: a handful of ufuncs.
         self._padded = np.zeros((ny + 2, nx + 2), dtype=bool)
         self._padded_flat = self._padded.reshape(-1)  # a view: writes land in _padded
         self._visited = self._padded[1:-1, 1:-1]  # a view of the real cells
+        padded_coverable = np.zeros_like(self._padded)
+        padded_coverable[1:-1, 1:-1] = coverable
+        self._coverable_flat = padded_coverable.reshape(-1)
+        self._n_visited = 0  # visited coverable cells, counted as they are first visited
         self._inv_cell = 1.0 / self.cell
         # padded cell coordinate = xy / cell - (lo / cell - 1)
         self._offset = np.array([xmin, ymin]) * self._inv_cell - 1.0
         self._clamp_hi = np.array([nx + 1.0, ny + 1.0])
-        self._stride = np.array([1, nx + 2], dtype=np.intp)
+        self._stride = nx + 2
 
     def update(self, xy: np.ndarray) -> None:
         """Mark the cells containing the given points as visited.
@@ -99,16 +103,23 @@ class CoverageGrid:
         # fmin/fmax (unlike clip) send NaN to the bound, i.e. into the padding
         np.fmin(q, self._clamp_hi, out=q)
         np.fmax(q, 0.0, out=q)
-        self._padded_flat[q.astype(np.intp) @ self._stride] = True
+        cells = q.astype(np.intp).reshape(-1, 2)
+        cells = cells[:, 1] * self._stride + cells[:, 0]
+        fresh = cells[~self._padded_flat[cells]]
+        if fresh.size:  # a few cells a tick: count the coverable ones among them once each
+            fresh = np.unique(fresh)
+            self._padded_flat[fresh] = True
+            self._n_visited += int(np.count_nonzero(self._coverable_flat[fresh]))
 
     def reset(self) -> None:
         """Forget every visit."""
         self._padded[...] = False
+        self._n_visited = 0
 
     @property
     def fraction(self) -> float:
         """Visited coverable cells over coverable cells, in [0, 1]."""
-        return np.count_nonzero(self._visited & self._coverable) / self._n_coverable
+        return self._n_visited / self._n_coverable
 
     @property
     def visited(self) -> np.ndarray:

@@ -235,7 +235,10 @@ class SwarmModel(mesa.Model):
         self._v = np.zeros(n_robots)
         self._omega = np.zeros(n_robots)
         self._moving = np.zeros(n_robots, dtype=bool)
-        self._rows = np.arange(n_robots)
+        # state_ticks[i, s] is entry i * S + s of its flat view
+        self._state_ticks_flat = self.state_ticks.reshape(-1)
+        self._row_starts = np.arange(n_robots) * len(self.machine.names)
+        self._sent_state = None  # the states the robots' broadcasts were last set from
         self._broadcast()
         self.sensors.begin_tick()  # readings are valid before the first step too
         self.counts = self.state_counts().tolist()
@@ -267,7 +270,7 @@ class SwarmModel(mesa.Model):
         self._move(changed)
         self.t_in_state += 1
         self.t_in_state[changed] = 1
-        self.state_ticks[self._rows, new] += 1
+        self._state_ticks_flat[self._row_starts + new] += 1
         self._broadcast()
         self.coverage.update(self.positions)
         self.counts = self.state_counts().tolist()
@@ -315,8 +318,16 @@ class SwarmModel(mesa.Model):
     def _broadcast(self) -> None:
         """What every body sends this tick, heard by the others next tick."""
         b = self.sensors.broadcast
-        b[: self.n_robots] = self.machine.broadcast[self.state]
-        b[self.n_robots :] = 0
+        sent = self._sent_state
+        if sent is None:
+            b[: self.n_robots] = self.machine.broadcast[self.state]
+            b[self.n_robots :] = 0
+            self._sent_state = self.state.copy()
+        else:  # only the robots whose state changed since the last broadcast
+            robots = np.flatnonzero(self.state != sent)
+            if robots.size:
+                b[robots] = self.machine.broadcast[self.state[robots]]
+                sent[robots] = self.state[robots]
         b[self.n_robots :, LANDMARK_SIGNAL] = ~self.landmark_explored
 
     def place(

@@ -31,7 +31,9 @@ RuleFn = Callable[[RobotView], np.ndarray]
 
 def group_by_state(state: np.ndarray, n_states: int) -> list[np.ndarray]:
     """Robot indices per state, in increasing index order (one sort for all states)."""
-    order = state.argsort(kind="stable")
+    # a stable sort of small integers is a radix sort: a few times faster than of int64
+    small = np.int8 if n_states <= 127 else np.int16 if n_states <= 32767 else state.dtype
+    order = state.astype(small).argsort(kind="stable")
     groups, start = [], 0
     for end in np.bincount(state, minlength=n_states).cumsum().tolist():
         groups.append(order[start:end])
