@@ -7,23 +7,28 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from swarm_abm.behaviour import Behaviour, Param, RobotView, polar
+from swarm_abm.behaviour import Behaviour, Param, RobotView
 
 if TYPE_CHECKING:
     from swarm_abm.robot import RobotSpec
 
 
 @lru_cache(maxsize=16)
-def _basis(spec: RobotSpec, offset: float) -> np.ndarray:
-    """``(24, 2)``: unit vectors at each proximity sensor's angle + offset, / sensor count."""
+def basis(spec: RobotSpec, offset: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors at each proximity sensor's angle + offset, divided by the sensor count."""
     a = spec.proximity_angles + offset
-    return np.column_stack([np.cos(a), np.sin(a)]) / spec.proximity_rays
+    return np.cos(a) / spec.proximity_rays, np.sin(a) / spec.proximity_rays
 
 
 def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
-    """Sum of the readings as vectors at (sensor angle + offset), / sensors, × gain."""
-    x, y = (gain * (view.proximity @ _basis(view.spec, offset))).T
-    return polar(np.hypot(x, y), np.arctan2(y, x))
+    """Sum of the readings as vectors at (sensor angle + offset), / sensors, × gain.
+
+    Computed by :func:`swarm_abm.kernels.ring_field`, the compiled tick's own code.
+    """
+    from swarm_abm import kernels  # Numba: loaded by the first tick, not by listing plugins
+
+    bx, by = basis(view.spec, offset)
+    return kernels.ring_field(view.proximity, bx, by, gain)
 
 
 class TangentialAvoidance(Behaviour):
@@ -42,6 +47,10 @@ class TangentialAvoidance(Behaviour):
         """The tangential field of each robot."""
         return field(view, self.values["gain"], -0.5 * np.pi)
 
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel: the ring field at sensor angle − π/2 (swarm_abm.tick)."""
+        return "ring_field", (self.values["gain"], -0.5 * np.pi)
+
 
 class WallField(Behaviour):
     """Perpendicular (repulsive) field: push straight away from what the rays see.
@@ -59,3 +68,7 @@ class WallField(Behaviour):
     def forces(self, view: RobotView) -> np.ndarray:
         """The repulsive field of each robot."""
         return field(view, self.values["gain"], np.pi)
+
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel: the ring field at sensor angle + π (swarm_abm.tick)."""
+        return "ring_field", (self.values["gain"], np.pi)

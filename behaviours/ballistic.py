@@ -40,6 +40,10 @@ class Ballistic(Behaviour):
             angle[near] = self.turn_angles(view.rng, n_near)
         return polar(self.values["speed"], angle)
 
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel of this walk (swarm_abm.tick)."""
+        return "ballistic", (self.values["speed"],)
+
 
 class BallisticUniform(Ballistic):
     """Ballistic walk turning either way: at obstacles a fresh angle uniform in [−π, π).
@@ -54,3 +58,7 @@ class BallisticUniform(Ballistic):
     def turn_angles(rng: np.random.Generator, count: int) -> np.ndarray:
         """``count`` angles uniform in [−π, π) (rad)."""
         return rng.uniform(-np.pi, np.pi, count)
+
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel of this walk (swarm_abm.tick)."""
+        return "ballistic_uniform", (self.values["speed"],)

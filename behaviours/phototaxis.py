@@ -26,3 +26,7 @@ class Phototaxis(Behaviour):
         value = light[np.arange(view.size), best]
         angle = np.where(value > 0.0, view.spec.light_angles[best], 0.0)
         return polar(1.0 - value, angle)
+
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel of phototaxis (swarm_abm.tick)."""
+        return "phototaxis", ()

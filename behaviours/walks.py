@@ -193,6 +193,11 @@ class StableWalk(Behaviour):
         angle = np.where(straight, 0.0, np.clip(error / dt, -MAX_TURN_ANGLE, MAX_TURN_ANGLE))
         return polar(np.where(straight, speed, 0.0), angle)
 
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel of the walk family (swarm_abm.tick): α, ρ, scale, speed."""
+        v = self.values
+        return "walk", (float(self.alpha), float(self.rho), v["step_scale"], v["speed"])
+
 
 #: The Lévy-modulated correlated walk under its registry name's spelling.
 LevyCorrelatedWalk = StableWalk

@@ -221,6 +221,17 @@ class Behaviour:
         """Forces ``(view.size, 2)``: rows ``(length in m/s, angle in rad)``, robot frame."""
         raise NotImplementedError
 
+    def compiled_form(self) -> tuple[str, tuple[float, ...]] | None:
+        """The compiled implementation of :meth:`forces`, for the compiled tick, or None.
+
+        Built-in behaviours return the name of their kernel in :mod:`swarm_abm.tick`
+        and its parameters; when every behaviour of a model has one, the model runs
+        each tick in one compiled call, with the same results. Plugins leave this
+        alone: their NumPy :meth:`forces` runs. A subclass of a built-in behaviour
+        that overrides one of its methods runs its own code too.
+        """
+        return None
+
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v:g}" for k, v in self.values.items())
         return f"{self.name}({args})"
@@ -257,7 +268,9 @@ def resultant(terms: list[tuple[np.ndarray, float]], k: int) -> np.ndarray:
         length = scale * force[:, 0]
         x += length * np.cos(force[:, 1])
         y += length * np.sin(force[:, 1])
-    return np.column_stack([np.hypot(x, y), np.arctan2(y, x)])
+    from swarm_abm import kernels  # Numba: loaded by the first tick, not by listing plugins
+
+    return kernels.polar_of(x, y)
 
 
 @dataclass

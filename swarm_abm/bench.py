@@ -13,46 +13,53 @@ import multiprocessing as mp
 import resource
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from swarm_abm.model import warm_up
-from swarm_abm.runner import RunConfig
+# This module imports nothing heavy at load time, so ``swarm-abm bench --help``
+# can list the scenarios; the model is imported in the worker that times them.
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A benchmark scenario: a configuration, how many seeds, and a target."""
+    """A benchmark scenario: a run configuration, how many seeds, and a target."""
 
     name: str
-    config: RunConfig
-    repeats: int
+    settings: dict = field(hash=False)
+    repeats: int = 1
     target_seconds: float | None = None
     note: str = ""
+
+    @property
+    def config(self):
+        """The scenario's :class:`~swarm_abm.runner.RunConfig`."""
+        from swarm_abm.runner import RunConfig
+
+        return RunConfig(**self.settings)
 
 
 SCENARIOS = (
     Scenario(
         "study-heaviest",
-        RunConfig(arena="side", robots=40, cluster_size=3, boxes=20, ticks=3000),
+        dict(arena="side", robots=40, cluster_size=3, boxes=20, ticks=3000),
         repeats=5,
         target_seconds=1.5,
         note="the study's heaviest run: side layout, 40 robots, N=3, 20 boxes, 3000 ticks",
     ),
     Scenario(
         "swarm-200",
-        RunConfig(arena="open_10x10", robots=200, cluster_size=3, boxes=40, ticks=1000),
+        dict(arena="open_10x10", robots=200, cluster_size=3, boxes=40, ticks=1000),
         repeats=2,
         note="200 robots, 10 x 10 m, 40 boxes",
     ),
     Scenario(
         "swarm-1000",
-        RunConfig(arena="open_20x20", robots=1000, cluster_size=3, boxes=200, ticks=300),
+        dict(arena="open_20x20", robots=1000, cluster_size=3, boxes=200, ticks=300),
         repeats=1,
         note="1000 robots, 20 x 20 m, 200 boxes",
     ),
     Scenario(
         "swarm-10000",
-        RunConfig(arena="open_60x60", robots=10000, cluster_size=3, boxes=2000, ticks=300),
+        dict(arena="open_60x60", robots=10000, cluster_size=3, boxes=2000, ticks=300),
         repeats=1,
         target_seconds=6.0,
         note="10,000 robots, 60 x 60 m, 2000 boxes (target: 50 ticks/s)",
@@ -60,9 +67,11 @@ SCENARIOS = (
 )
 
 
-def _measure(config: RunConfig, seeds: list[int]) -> dict:
+def _measure(config, seeds: list[int]) -> dict:
     """Worker: warm up, then time one run per seed."""
-    warm_up()
+    from swarm_abm.model import warm_up
+
+    warm_up(config.build(0).compiled)
     build, wall = [], []
     for seed in seeds:
         t0 = time.perf_counter()
@@ -79,15 +88,16 @@ def run_scenario(scenario: Scenario, repeats: int | None = None) -> dict:
     """Time one scenario in a fresh process and summarise it."""
     n = repeats or scenario.repeats
     ctx = mp.get_context("spawn")
+    config = scenario.config
     with ctx.Pool(1) as pool:
-        raw = pool.apply(_measure, (scenario.config, list(range(n))))
+        raw = pool.apply(_measure, (config, list(range(n))))
     wall = statistics.median(raw["wall"])
-    ticks = scenario.config.ticks
+    ticks = config.ticks
     return {
         "scenario": scenario.name,
-        "robots": scenario.config.robots,
-        "boxes": scenario.config.boxes,
-        "arena": scenario.config.arena,
+        "robots": config.robots,
+        "boxes": config.boxes,
+        "arena": config.arena,
         "ticks": ticks,
         "runs": n,
         "median_s": wall,

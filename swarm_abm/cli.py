@@ -558,6 +558,8 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    from swarm_abm.bench import SCENARIOS
+
     bench = sub.add_parser("bench", help="time the standard scenarios",
                            description="Time standard scenarios, each in a fresh process "
                                        "after a warm-up, and print ticks per second, "
@@ -567,14 +569,16 @@ def _build_parser() -> argparse.ArgumentParser:
         nargs="+",
         metavar="NAME",
         default=None,
-        help="run only these scenarios (study-heaviest, swarm-200, swarm-1000)",
+        help=f"run only these scenarios ({', '.join(s.name for s in SCENARIOS)})",
     )
     bench.add_argument(
         "--repeats",
         type=_positive,
         default=None,
         metavar="N",
-        help="runs per scenario (default: 5, 2 and 1)",
+        help="runs per scenario (default: "
+        + ", ".join(f"{s.repeats} for {s.name}" for s in SCENARIOS)
+        + ")",
     )
     bench.add_argument(
         "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
@@ -800,7 +804,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
                        controller=args.controller, agent_every=args.agent_every)  # fmt: skip
     model = config.build(seed)
-    compile_seconds = warm_up()  # so that the wall time below is the simulation's own
+    compile_seconds = warm_up(model.compiled)  # so that the wall time below is the run's own
     bar, progress = _progress(config.ticks, args.quiet)
     start = time.perf_counter()
     interrupted = False

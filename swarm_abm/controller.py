@@ -144,23 +144,28 @@ class ControllerParams(StateMachineNumbers):
         return self.join_distance
 
 
+def _tanh(x):
+    """The tanh the compiled tick computes (:func:`swarm_abm.kernels.tanh_of`), bit for bit."""
+    from swarm_abm import kernels  # Numba: loaded by the first tick, not by --help
+
+    a = np.asarray(x, dtype=np.float64)
+    out = kernels.tanh_of(a.reshape(-1)).reshape(a.shape)
+    return out if out.ndim else float(out)
+
+
 def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> np.ndarray:
     """Time response of the state machine: tanh((t − shift)/patience) + 1 (docs/model.md §5)."""
-    return np.tanh((t - shift) * (1.0 / patience)) + 1.0
+    return _tanh((t - shift) * (1.0 / patience)) + 1.0
 
 
 def p_join(t, n, params: ControllerParams) -> np.ndarray:
     """P2 = f(t) · tanh(n/λ) / (λ·κ): an explorer near a landmark starts waiting."""
-    return (
-        f(t, params.shift, params.patience) * np.tanh(n / params.lam) / (params.lam * params.kappa)
-    )
+    return f(t, params.shift, params.patience) * _tanh(n / params.lam) / (params.lam * params.kappa)
 
 
 def p_leave(t, n, params: ControllerParams) -> np.ndarray:
     """P4 = f(t) / tanh(n/λ) / (λ·κ): a waiting robot gives up."""
-    return (
-        f(t, params.shift, params.patience) / np.tanh(n / params.lam) / (params.lam * params.kappa)
-    )
+    return f(t, params.shift, params.patience) / _tanh(n / params.lam) / (params.lam * params.kappa)
 
 
 def study_controller(

@@ -73,7 +73,8 @@ class CoverageGrid:
         self._coverable = coverable
         # Visits are recorded in a grid padded by one cell on every side: a point
         # outside the grid (or NaN) is clamped into the padding, which is never read
-        # and never coverable. That keeps update() branch-free: a handful of ufuncs.
+        # and never coverable, so marking a point needs no bounds test
+        # (swarm_abm.kernels.mark_visited).
         self._padded = np.zeros((ny + 2, nx + 2), dtype=bool)
         self._padded_flat = self._padded.reshape(-1)  # a view: writes land in _padded
         self._visited = self._padded[1:-1, 1:-1]  # a view of the real cells
@@ -98,18 +99,21 @@ class CoverageGrid:
                 is accepted).
 
         """
-        q = np.multiply(xy, self._inv_cell)
-        q -= self._offset
-        # fmin/fmax (unlike clip) send NaN to the bound, i.e. into the padding
-        np.fmin(q, self._clamp_hi, out=q)
-        np.fmax(q, 0.0, out=q)
-        cells = q.astype(np.intp).reshape(-1, 2)
-        cells = cells[:, 1] * self._stride + cells[:, 0]
-        fresh = cells[~self._padded_flat[cells]]
-        if fresh.size:  # a few cells a tick: count the coverable ones among them once each
-            fresh = np.unique(fresh)
-            self._padded_flat[fresh] = True
-            self._n_visited += int(np.count_nonzero(self._coverable_flat[fresh]))
+        from swarm_abm import kernels
+
+        xy = np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2)
+        self._n_visited += kernels.mark_visited(xy, *self.kernel_args)
+
+    @property
+    def kernel_args(self) -> tuple:
+        """The arguments of :func:`swarm_abm.kernels.mark_visited` after the points."""
+        return (self._inv_cell, self._offset[0], self._offset[1], self._clamp_hi[0],
+                self._clamp_hi[1], self._stride, self._padded_flat,
+                self._coverable_flat)  # fmt: skip
+
+    def add_visited(self, count: int) -> None:
+        """Count ``count`` coverable cells newly marked by the compiled tick."""
+        self._n_visited += count
 
     def reset(self) -> None:
         """Forget every visit."""

@@ -45,7 +45,7 @@ def goodness_so_far(model: SwarmModel) -> float:
 
 def exploration_times(model: SwarmModel) -> tuple[int, ...]:
     """Tick each landmark was explored, the horizon T for those not (yet) explored."""
-    return tuple(model.exploration_times.tolist())
+    return model._so_far()[0]
 
 
 def seed(model: SwarmModel) -> int:

@@ -90,26 +90,26 @@ def fill_grid(points, discs):
         fill[c] += 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wrap(a):
     """Angle wrapped to [-π, π)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _index(v, v0, cell, n):
     """Column (or row) of a grid holding coordinate ``v``, clamped to ``0 .. n - 1``."""
     return min(max(int((v - v0) / cell), 0), n - 1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cell(x, y, grid):
     """Number of the grid cell holding (x, y)."""
     x0, y0, cell, nx, ny = grid
     return _index(y, y0, cell, ny) * nx + _index(x, x0, cell, nx)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cell_box(xmin, xmax, ymin, ymax, grid):
     """Columns ``cx0 .. cx1`` and rows ``cy0 .. cy1`` of the cells overlapping a box."""
     x0, y0, cell, nx, ny = grid
@@ -120,7 +120,7 @@ def _cell_box(xmin, xmax, ymin, ymax, grid):
     return cx0, cx1, cy0, cy1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _discs_near(x, y, reach, start, items, grid, near):
     """The bodies listed in the cells within ``reach`` of (x, y), into ``near``.
 
@@ -143,14 +143,14 @@ def _discs_near(x, y, reach, start, items, grid, near):
     return m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _segments_at(x, y, start, grid):
     """Range ``lo, hi`` of the segment grid's items listing the segments near (x, y)."""
     c = _cell(x, y, grid)
     return start[c], start[c + 1]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _closest_on_segment(px, py, xy, g):
     """Point of segment ``xy[g]`` closest to (px, py)."""
     x1 = xy[g, 0]
@@ -165,7 +165,7 @@ def _closest_on_segment(px, py, xy, g):
     return x1 + t * dx, y1 + t * dy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     """Smallest s >= 0 with |o + s u - c| = r (u unit); inf if none; 0 if o is inside."""
     fx = ox - cx
@@ -180,7 +180,7 @@ def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     return -b - math.sqrt(disc)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ray_segment(ox, oy, ux, uy, xy, g):
     """Distance s >= 0 along the ray o + s u to segment ``xy[g]``; inf if missed."""
     x1 = xy[g, 0]
@@ -328,7 +328,7 @@ def _proximity_rays(
                 readings[i, a] = _reading(best[a], ray_len, near_value, k_num, k_off)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _reading(d, ray_len, near_value, k_num, k_off):
     """A proximity reading for a hit at distance d from the body surface (inf: none)."""
     if not d <= ray_len:
@@ -336,7 +336,7 @@ def _reading(d, ray_len, near_value, k_num, k_off):
     return 1.0 if d < near_value else k_num / (d + k_off)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ray_directions(heading, ca, sa, ux, uy, best):
     """World-frame unit vectors of the rays (rotating the ring by the heading); reset best."""
     ch = math.cos(heading)
@@ -348,7 +348,7 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _band(cy, ax, ay, ux, uy, width, grid, cx0, cx1):
     """Columns ``lo .. hi`` of row ``cy`` whose cell centres may lie within ``width`` of a line.
 
@@ -370,7 +370,7 @@ def _band(cy, ax, ay, ux, uy, width, grid, cx0, cx1):
     return max(int(math.floor(c1)) - 1, cx0), min(int(math.ceil(c2)) + 1, cx1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _segment_blocked_by_discs(ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d_start, d_items,
                               d_grid):  # fmt: skip
     """True if a disc (other than skip1, skip2) crosses segment a-b.
@@ -408,7 +408,7 @@ def _segment_blocked_by_discs(ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d
     return False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_smax):
     """True if a static segment g crosses a-b at a fraction below seg_smax[g].
 
@@ -637,7 +637,7 @@ def light(
                 out[i, a] = 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _overlaps(i, pos, radius, tol, reach, d_start, d_items, d_grid, xy, s_start, s_items, s_grid,
               near):  # fmt: skip
     """True if body i overlaps another disc or a static segment by more than tol.
@@ -666,7 +666,7 @@ def _overlaps(i, pos, radius, tol, reach, d_start, d_items, d_grid, xy, s_start,
     return False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mark_near(c, ring, n, start, items, grid, dirty):
     """Flag the robots (bodies below ``n``) listed within ``ring`` cells of cell ``c``."""
     nx, ny = grid[3], grid[4]
@@ -840,7 +840,7 @@ def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
                 out[i, p] = 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wheels(length, theta, half_separation, max_wheel_speed):
     """The wheel mapping: ``v_l = ℓ − (L/2)·θ``, ``v_r = ℓ + (L/2)·θ``, θ as given, clamped."""
     turn = half_separation * theta
@@ -868,7 +868,7 @@ def drive(force, idx, v, omega, separation, max_wheel_speed):
         v[idx[q]], omega[idx[q]] = _unicycle(vl, vr, separation)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _unicycle(v_left, v_right, separation):
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
     return 0.5 * (v_right + v_left), (v_right - v_left) / separation
@@ -883,3 +883,117 @@ def unicycle(v_left, v_right, separation):
     for q in range(k):
         v[q], omega[q] = _unicycle(v_left[q], v_right[q], separation)
     return v, omega
+
+
+# ----------------------------------------------------------- motor numerics
+# The transcendental functions of the built-in behaviours, shared by their NumPy
+# code and the compiled tick (swarm_abm.tick). NumPy's own atan2, tan, atan, pow,
+# tanh and exp are vectorised differently from the C library's and differ from
+# them in the last bit for some inputs; computing them here, once, is what lets
+# both paths give the same run for a seed, bit for bit.
+
+
+@njit(cache=True)
+def _polar(x, y):
+    """Length and angle of the vector ``(x, y)``."""
+    return math.hypot(x, y), math.atan2(y, x)
+
+
+@njit(cache=True)
+def polar_of(x, y):
+    """``(k, 2)`` rows ``(hypot(x, y), atan2(y, x))`` of vectors given by their coordinates."""
+    k = x.shape[0]
+    out = np.empty((k, 2))
+    for q in range(k):
+        out[q, 0], out[q, 1] = _polar(x[q], y[q])
+    return out
+
+
+@njit(cache=True)
+def _ring_vector(readings, q, bx, by, gain):
+    """``gain × Σ_i r_i (bx_i, by_i)`` over the readings of row ``q``, summed in ring order."""
+    x = 0.0
+    y = 0.0
+    for i in range(bx.shape[0]):
+        x += readings[q, i] * bx[i]
+        y += readings[q, i] * by[i]
+    return gain * x, gain * y
+
+
+@njit(cache=True)
+def ring_field(readings, bx, by, gain):
+    """``(k, 2)`` polar forces of :func:`_ring_vector` for each row of ``readings``."""
+    k = readings.shape[0]
+    out = np.empty((k, 2))
+    for q in range(k):
+        x, y = _ring_vector(readings, q, bx, by, gain)
+        out[q, 0], out[q, 1] = _polar(x, y)
+    return out
+
+
+@njit(cache=True)
+def _wrapped_cauchy(u, rho):
+    """The wrapped-Cauchy angle of the uniform ``u`` (inverse CDF), in [-π, π)."""
+    theta = 2.0 * math.atan(((1.0 - rho) / (1.0 + rho)) * math.tan(math.pi * (u - 0.5)))
+    return -math.pi if theta >= math.pi else theta
+
+
+@njit(cache=True)
+def wrapped_cauchy_angles(u, rho):
+    """:func:`_wrapped_cauchy` of each uniform in ``u``."""
+    out = np.empty(u.shape[0])
+    for q in range(u.shape[0]):
+        out[q] = _wrapped_cauchy(u[q], rho)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _stable(v, w, alpha):
+    """Chambers–Mallows–Stuck: S_α(β = 0) of ``V ~ U(−π/2, π/2)``, ``W ~ Exp(1)``."""
+    if alpha == 1.0:
+        return math.tan(v)
+    x = (math.sin(alpha * v) / math.cos(v) ** (1.0 / alpha)
+         * (math.cos(v - alpha * v) / w) ** ((1.0 - alpha) / alpha))  # fmt: skip
+    return 0.0 if x != x else x  # sin(αV) = 0 times inf: the symmetric limit is 0
+
+
+@njit(cache=True, error_model="numpy")
+def stable_variates(v, w, alpha):
+    """:func:`_stable` of each pair ``(v[q], w[q])`` (``w`` unused and may be empty for α = 1)."""
+    out = np.empty(v.shape[0])
+    for q in range(v.shape[0]):
+        out[q] = _stable(v[q], w[q] if alpha != 1.0 else 1.0, alpha)
+    return out
+
+
+@njit(cache=True)
+def tanh_of(x):
+    """``math.tanh`` of each value of the float64 array ``x`` (the state machine's f and P2, P4)."""
+    out = np.empty(x.shape[0])
+    for q in range(x.shape[0]):
+        out[q] = math.tanh(x[q])
+    return out
+
+
+@njit(cache=True)
+def mark_visited(xy, inv_cell, off_x, off_y, hi_x, hi_y, stride, visited, coverable):
+    """Mark the padded coverage cells of the points ``xy``; return how many coverable ones are new.
+
+    The cell coordinate is ``xy / cell − offset``, clamped to ``[0, hi]`` with
+    NaN sent to ``hi`` (the padding, never coverable): see
+    :class:`swarm_abm.coverage.CoverageGrid`.
+    """
+    added = 0
+    for q in range(xy.shape[0]):
+        cx = xy[q, 0] * inv_cell - off_x
+        cy = xy[q, 1] * inv_cell - off_y
+        cx = cx if cx < hi_x else hi_x
+        cy = cy if cy < hi_y else hi_y
+        cx = cx if cx > 0.0 else 0.0
+        cy = cy if cy > 0.0 else 0.0
+        c = int(cy) * stride + int(cx)
+        if not visited[c]:
+            visited[c] = True
+            if coverable[c]:
+                added += 1
+    return added

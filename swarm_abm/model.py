@@ -9,6 +9,9 @@ One tick (0.1 s), in order:
    become wheel speeds, and the kinematics move the robots and resolve contacts;
 5. robots and landmarks set what they broadcast (heard next tick), and the
    data collector records the tick.
+
+When every behaviour has a compiled form, steps 1 to 5 but the data collection
+run in one compiled call (:mod:`swarm_abm.tick`), with the same results.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from swarm_abm.schema import whole
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
 from swarm_abm.statemachine import StateMachine, group_by_state
+from swarm_abm.tick import CompiledTick
 
 TICK_SECONDS = 0.1
 DEFAULT_ARENA = defaults.ARENA
@@ -119,6 +123,10 @@ class SwarmModel(mesa.Model):
             ``numpy.random.Generator``; a fresh seed when None. The model always
             runs from an integer seed, recorded in ``model.seed``: a sequence
             gives its first 63-bit word, a generator its next draw.
+        compiled: run each tick in one compiled call (:mod:`swarm_abm.tick`): None
+            (the default) when every behaviour has a compiled form (the built-in
+            ones do), True to insist (an error otherwise), False for the NumPy
+            tick. Both give the same run for a seed.
 
     Attributes:
         seed: the seed the run can be reproduced with.
@@ -150,6 +158,7 @@ class SwarmModel(mesa.Model):
         model_reporters: dict | None = None,
         agent_reporters: dict | None = None,
         rng: int | np.random.SeedSequence | np.random.Generator | None = None,
+        compiled: bool | None = None,
     ) -> None:
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
@@ -244,6 +253,13 @@ class SwarmModel(mesa.Model):
         self.counts = self.state_counts().tolist()
         self.datacollector = make_datacollector(self, model_reporters, agent_reporters)
         self.datacollector.collect(self)
+        self._tick = None if compiled is False else CompiledTick.for_model(self)
+        if compiled and self._tick is None:
+            raise SwarmConfigError(
+                "this model cannot run the compiled tick", key="compiled", value=True,
+                allowed="None or False: a behaviour without a compiled form (a plugin), or "
+                "a base that is not a disc or an ellipse, runs the NumPy tick",
+            )  # fmt: skip
 
     # -- the tick -----------------------------------------------------------------
 
@@ -255,9 +271,27 @@ class SwarmModel(mesa.Model):
                 "agents were added to or removed from the model's space, so Mesa moved its "
                 "position array: a swarm-abm model has a fixed set of robots and landmarks"
             )
+        if self._tick is not None and not self._tick.current(self.machine):
+            self._tick = CompiledTick.for_model(self)  # a behaviour was swapped in
+        if self._tick is not None:
+            self.coverage.add_visited(self._tick.step(self.rng, tick))
+            self.sensors.expire()
+        else:
+            self._numpy_step(tick)
+        self.counts = self.state_counts().tolist()
+        self.datacollector.collect(self)
+        if tick >= self.horizon:
+            self.running = False
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the model runs the compiled tick (swarm_abm.tick) rather than the NumPy one."""
+        return self._tick is not None
+
+    def _numpy_step(self, tick: int) -> None:
+        """The tick in NumPy, for models with a behaviour that has no compiled form."""
         self.sensors.begin_tick()
         self._hear_explored(tick)
-
         old = self.state
         new = self.machine.step(self, old)
         changed = new != old
@@ -266,17 +300,13 @@ class SwarmModel(mesa.Model):
             self.transitions += np.bincount(
                 old[changed] * n_states + new[changed], minlength=n_states * n_states
             ).reshape(n_states, -1)
-        self.state = new
+        self.state[:] = new
         self._move(changed)
         self.t_in_state += 1
         self.t_in_state[changed] = 1
         self._state_ticks_flat[self._row_starts + new] += 1
         self._broadcast()
         self.coverage.update(self.positions)
-        self.counts = self.state_counts().tolist()
-        self.datacollector.collect(self)
-        if tick >= self.horizon:
-            self.running = False
 
     def _hear_explored(self, tick: int) -> None:
         """Unexplored landmarks that hear an explored notification become explored."""
@@ -390,27 +420,42 @@ class SwarmModel(mesa.Model):
     @property
     def goodness(self) -> float:
         """Goodness of the run so far (final once the horizon is reached; docs/model.md §7)."""
-        if not self.n_landmarks:
-            return 0.0
-        return float(goodness_rows(self.exploration_times, self.horizon))
+        return self._so_far()[1]
+
+    def _so_far(self) -> tuple[tuple[int, ...], float]:
+        """Exploration times and goodness, computed again only when a landmark was explored.
+
+        (Landmarks are explored once and keep their time: the data collector asks
+        for both every tick, and they change a few times a run.)
+        """
+        key = (int(np.count_nonzero(self.landmark_explored)), self.horizon)
+        cached = self.__dict__.get("_so_far_cache")
+        if cached is None or cached[0] != key:
+            times = self.exploration_times
+            value = float(goodness_rows(times, self.horizon)) if self.n_landmarks else 0.0
+            cached = self._so_far_cache = (key, tuple(times.tolist()), value)
+        return cached[1], cached[2]
 
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""
         return np.bincount(self.state, minlength=len(self.machine.names))
 
 
-def warm_up() -> float:
-    """Load (or, after an install, compile) every kernel; return the seconds it took.
+def warm_up(compiled: bool | None = None) -> float:
+    """Load (or, after an install, compile) the kernels a run needs; return the seconds it took.
 
     Numba compiles a kernel on its first call and caches the machine code on
-    disk; this runs a two-robot model through every sensor and the physics so
-    that a timed run afterwards measures simulation only.
+    disk; this runs a two-robot model through the tick (the compiled one unless
+    ``compiled`` is False, as :class:`SwarmModel` chooses) so that a timed run
+    afterwards measures simulation only. The NumPy tick also loads the
+    range-and-bearing listing plugins may ask for.
     """
     import time
 
     start = time.perf_counter()
-    model = SwarmModel(robots=2, cluster_size=1, boxes=1, ticks=2, rng=0)
+    model = SwarmModel(robots=2, cluster_size=1, boxes=1, ticks=2, rng=0, compiled=compiled)
     model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
     model.run()
-    model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)
+    if not model.compiled:
+        model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)
     return time.perf_counter() - start

@@ -88,10 +88,12 @@ def wrapped_cauchy(rng: np.random.Generator, rho: float, size: Size) -> np.ndarr
     """
     rng = _check_rng(rng)
     rho = _check_rho(rho)
+    from swarm_abm import kernels  # Numba: loaded when first needed
+
     u = rng.random(size)
-    theta = 2.0 * np.arctan(((1.0 - rho) / (1.0 + rho)) * np.tan(np.pi * (u - 0.5)))
-    # 2·arctan(±huge) can round to exactly ±π; keep the half-open interval.
-    return np.where(theta >= np.pi, -np.pi, theta)
+    # computed in swarm_abm.kernels (2·arctan(±huge) rounding to π is sent to −π there),
+    # so the compiled tick draws the very same angles
+    return kernels.wrapped_cauchy_angles(np.ravel(u), rho).reshape(np.shape(u))
 
 
 def wrapped_cauchy_cdf(theta: np.ndarray | float, rho: float) -> np.ndarray:
@@ -151,20 +153,12 @@ def symmetric_stable(
     alpha = _check_alpha(alpha)
     scale = _check_scale(scale)
     half = 0.5 * np.pi
+    from swarm_abm import kernels  # Numba: loaded when first needed
+
     v = rng.uniform(-half, half, size)
-    if alpha == 1.0:
-        x = np.tan(v)
-    else:
-        w = rng.standard_exponential(size)
-        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-            x = (
-                np.sin(alpha * v)
-                / np.cos(v) ** (1.0 / alpha)
-                * (np.cos(v - alpha * v) / w) ** ((1.0 - alpha) / alpha)
-            )
-        # sin(αV) = 0 with an infinite second factor (V = 0 and W = 0 together,
-        # practically never): the symmetric limit is 0.
-        x = np.where(np.isnan(x), 0.0, x)
+    w = np.ones(1) if alpha == 1.0 else rng.standard_exponential(size)
+    # the formula is computed in swarm_abm.kernels, as the compiled tick computes it
+    x = kernels.stable_variates(np.ravel(v), np.ravel(w), alpha).reshape(np.shape(v))
     return x * scale if scale != 1.0 else x
 
 

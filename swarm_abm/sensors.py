@@ -140,6 +140,7 @@ class Sensors:
         sat, num, off = spec.proximity_saturation, spec.proximity_numerator, spec.proximity_offset
         self._near_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
+        self._expired = True
         self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
         g = world.disc_grid
         #: the bodies' disc grid as the kernels take it, refilled each tick
@@ -147,8 +148,13 @@ class Sensors:
                        np.zeros(positions.shape[0], np.int64), g.packed)  # fmt: skip
         shapely.prepare(base)
 
+    def expire(self) -> None:
+        """Forget the readings: the next one indexes the bodies afresh (after a compiled tick)."""
+        self._expired = True
+
     def begin_tick(self) -> None:
         """Index the bodies at their current positions and forget cached readings."""
+        self._expired = False
         kernels.fill_grid(self.positions, self._discs)
         self._prox.reset()
         self._light.reset()
@@ -160,6 +166,8 @@ class Sensors:
 
     def proximity(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
+        if self._expired:
+            self.begin_tick()
         return self._prox.get(idx, self._compute_proximity)
 
     def near_obstacle(self, idx: np.ndarray) -> np.ndarray:
@@ -168,16 +176,22 @@ class Sensors:
         The same as comparing :meth:`proximity`, at a fraction of its cost: only
         the bodies close enough to give such a reading are looked at.
         """
+        if self._expired:
+            self.begin_tick()
         if not self._near_kernel:
             return np.logical_or.reduce(self.proximity(idx) > self.spec.near_obstacle, axis=1)
         return self._near.get(idx, self._compute_near)
 
     def light(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
+        if self._expired:
+            self.begin_tick()
         return self._light.get(idx, self._compute_light)
 
     def ground(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 4)`` floor grey levels under the ground sensors (0 black … 1 white)."""
+        if self._expired:
+            self.begin_tick()
         return self._ground.get(idx, self._compute_ground)
 
     def in_base(self, idx: np.ndarray) -> np.ndarray:
@@ -196,6 +210,8 @@ class Sensors:
                 only saves work, it changes no reading.
 
         """
+        if self._expired:
+            self.begin_tick()
         rng = self._range(max_range)
         emitters = self._sent(channel)
         if receivers.size == 0 or emitters.size == 0:
@@ -221,6 +237,8 @@ class Sensors:
     def _rab_summary(
         self, receivers: np.ndarray, channel: int, max_range: float | None
     ) -> np.ndarray:
+        if self._expired:
+            self.begin_tick()
         cache = self._summaries.get((channel, max_range))
         if cache is None:
             cache = self._summaries[(channel, max_range)] = _Cache(self.positions.shape[0], 2)

@@ -1,0 +1,119 @@
+"""The compiled tick (swarm_abm.tick) gives the NumPy tick's runs exactly; plugins run NumPy."""
+
+import numpy as np
+import pytest
+
+from swarm_abm import register
+from swarm_abm.behaviour import Behaviour, polar
+from swarm_abm.behaviours.ballistic import Ballistic
+from swarm_abm.errors import SwarmConfigError
+from swarm_abm.model import SwarmModel
+from swarm_abm.tick import compiled_form
+
+WALKS = ["ballistic", "ballistic_uniform", "brownian", "levy", "correlated", "levy_correlated",
+         "levy:alpha=1.0", "levy_correlated:alpha=0.6,rho=0.9"]  # fmt: skip
+
+
+def ends(m):
+    """Everything a run ends with, bit for bit, and what the data collector recorded."""
+    return (m.exploration_times.tolist(), m.state.tolist(), m.t_in_state.tolist(),
+            m.transitions.tolist(), m.state_ticks.tolist(), m.collisions.tolist(),
+            m.distance.tolist(), m.positions.tolist(), m.heading.tolist(),
+            m.sensors.broadcast.tolist(), m.coverage.fraction,
+            m.datacollector.get_model_vars_dataframe().to_dict("list"))  # fmt: skip
+
+
+def both(**config):
+    runs = []
+    for compiled in (True, False):
+        m = SwarmModel(compiled=compiled, **config)
+        assert m.compiled is compiled
+        m.run()
+        runs.append(m)
+    return runs
+
+
+@pytest.mark.parametrize("walk", WALKS)
+@pytest.mark.parametrize("seed", range(4))
+def test_the_compiled_tick_gives_the_numpy_ticks_run_for_every_built_in_walk(walk, seed):
+    # crowded, with boxes and clusters of 2, so every state and every sensor is used
+    fast, slow = both(robots=25, cluster_size=2, boxes=20, ticks=500, walk=walk, rng=seed)
+    assert ends(fast) == ends(slow)
+    assert fast.transitions.sum() > 0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_study_controller_runs_the_same_compiled_over_a_whole_run(seed):
+    fast, slow = both(robots=30, cluster_size=3, boxes=10, rng=100 + seed, ticks=3000)
+    assert ends(fast) == ends(slow)
+    assert fast.transitions[fast.machine.code["waiting"]].sum() > 0  # robots joined
+
+
+@pytest.mark.parametrize(
+    "params",
+    [dict(join="formula"), dict(p_return_rule="time", p_return=0.004)],
+    ids=["paper's P2 formula", "P3 growing with time"],
+)
+def test_the_rules_options_run_the_same_compiled(params):
+    from swarm_abm.controller import ControllerParams
+
+    p = ControllerParams(cluster_size=2, shift=100.0, **params)
+    for seed in range(3):
+        fast, slow = both(robots=25, boxes=10, ticks=800, params=p, rng=seed)
+        assert ends(fast) == ends(slow)
+
+
+def test_a_wall_field_composition_runs_the_same_compiled(tmp_path):
+    path = tmp_path / "walls.toml"
+    path.write_text(
+        '[states.exploring]\nbehaviours = [{ name = "levy" }, '
+        '{ name = "wall_field", weight = 0.5, params = { gain = 2.0 } }]\n'
+        '[states.biased_exploration]\nbehaviours = [{ name = "ballistic" }]\n'
+        '[states.returning]\ngain = 0.1\nbehaviours = [{ name = "phototaxis" }, '
+        '{ name = "tangential_avoidance", weight = -0.5 }]\n'
+    )
+    for seed in range(3):
+        fast, slow = both(robots=20, cluster_size=2, boxes=20, ticks=600, controller=path,
+                          rng=seed)  # fmt: skip
+        assert ends(fast) == ends(slow)
+
+
+@register
+class _Spin(Behaviour):
+    """A plugin with NumPy forces only: turn in place."""
+
+    name = "test_tick_spin"
+    kind = "walk"
+
+    def forces(self, view):
+        return polar(0.05, np.full(view.size, 1.0))
+
+
+def test_a_plugin_without_a_compiled_form_runs_the_numpy_tick():
+    m = SwarmModel(robots=5, ticks=50, walk="test_tick_spin", rng=0)
+    assert not m.compiled
+    m.run()
+    with pytest.raises(SwarmConfigError, match="compiled"):
+        SwarmModel(robots=5, ticks=50, walk="test_tick_spin", rng=0, compiled=True)
+
+
+def test_a_subclass_that_overrides_a_built_in_behaviour_runs_its_own_code():
+    class Slower(Ballistic):
+        def forces(self, view):
+            return super().forces(view) * [0.5, 1.0]
+
+    class Renamed(Ballistic):
+        name = "renamed_ballistic"
+
+    assert compiled_form(Slower()) is None
+    assert compiled_form(Renamed()) == ("ballistic", (0.1,))
+    assert compiled_form(_Spin()) is None
+
+
+def test_sensor_readings_after_a_compiled_tick_are_taken_where_the_robots_are_now():
+    m = SwarmModel(robots=10, boxes=10, ticks=300, rng=4)
+    m.run()
+    every = np.arange(m.n_robots)
+    after = m.sensors.proximity(every).copy()
+    m.sensors.begin_tick()  # index the bodies afresh, as the next tick would
+    assert np.array_equal(after, m.sensors.proximity(every))
