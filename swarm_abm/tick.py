@@ -197,7 +197,27 @@ class CompiledTick:
 
     def step(self, rng, tick: int) -> int:
         """Run tick ``tick``; return the coverable cells it newly visited."""
-        return run_tick(rng, tick, *self.args)
+        call = self.__dict__.get("_call")
+        if call is None:
+            added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
+            self._call = _entry_point(run_tick, (rng, tick, *self.args))
+            return added
+        return call(rng, tick, *self.args)
+
+
+def _entry_point(dispatcher, args):
+    """The machine code a dispatcher runs for these argument types, called without dispatch.
+
+    Numba's dispatcher types every argument on every call; for a ``Generator``
+    that takes about 20 µs, a tenth of a study tick. The types of a model's
+    arguments never change, so they are resolved once here. Falls back to the
+    dispatcher itself if Numba's internals are not as expected.
+    """
+    try:
+        types = tuple(dispatcher.typeof_pyval(a) for a in args)
+        return dispatcher.overloads[types].entry_point
+    except (AttributeError, KeyError, TypeError):
+        return dispatcher
 
 
 def _check_walk_constants() -> None:
