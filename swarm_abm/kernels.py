@@ -473,7 +473,17 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     The same links as :func:`line_of_sight_pairs`, summarised instead of listed
     (the range is inf when there is no link).
     """
-    _links(receivers, emitters, max_range, pos, radius, discs, segs, out)
+    near = _emitter_grid(emitters, pos, discs[2], max_range)
+    found = np.empty(emitters.shape[0], np.int64)
+    heard = np.empty(emitters.shape[0], np.int64)
+    ones = np.ones(segs[0].shape[0])
+    rmax = radius.max()
+    for q in range(receivers.shape[0]):
+        i = receivers[q]
+        count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, discs, segs, near,
+                                ones, found, heard)  # fmt: skip
+        out[i, 0] = count
+        out[i, 1] = nearest
 
 
 @njit(cache=True)
@@ -493,82 +503,83 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
         the order of ``emitters``.
 
     """
-    return _links(receivers, emitters, max_range, pos, radius, discs, segs, np.zeros((0, 2)))
-
-
-@njit(cache=True)
-def _links(receivers, emitters, max_range, pos, radius, discs, segs, summary):
-    """:func:`line_of_sight_pairs`, or :func:`line_of_sight_summary` into a non-empty ``summary``.
-
-    An emitter j is heard at receiver i when it is another body, its centre is
-    within ``max_range`` and no other disc nor a static segment crosses the
-    segment between the centres. Only the emitters of the emitter grid
-    (:func:`_emitter_grid`) near each receiver are looked at. Per receiver the
-    work is written out here (see :func:`_proximity_rays`).
-
-    Returns:
-        The links ``(ids, geo)`` (empty when summarising).
-
-    """
-    d_start, d_items, d_grid = discs
-    xy, _, s_start, s_items, s_grid = segs
-    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
-    listing = summary.shape[0] == 0
-    ones = np.ones(xy.shape[0])  # a segment blocks the whole line
+    near = _emitter_grid(emitters, pos, discs[2], max_range)
     found = np.empty(emitters.shape[0], np.int64)
     heard = np.empty(emitters.shape[0], np.int64)
-    cap = max(16, receivers.shape[0]) if listing else 0
+    ones = np.ones(segs[0].shape[0])
+    rmax = radius.max()
+    cap = max(16, receivers.shape[0])
     ids = np.empty((cap, 2), np.int64)
     geo = np.empty((cap, 2))
-    rmax = radius.max()
-    r2 = max_range * max_range
     m = 0
     for q in range(receivers.shape[0]):
         i = receivers[q]
-        ax = pos[i, 0]
-        ay = pos[i, 1]
-        count = 0
-        nearest = np.inf
-        for t in range(_discs_near(ax, ay, max_range, e_start, e_items, e_grid, found)):
-            j = emitters[found[t]]
-            bx = pos[j, 0]
-            by = pos[j, 1]
-            d2 = (bx - ax) ** 2 + (by - ay) ** 2
-            if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
-                continue
-            if _segment_blocked_by_discs(
-                ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
-            ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
-                continue
-            heard[count] = found[t]
-            count += 1
-            nearest = min(nearest, math.sqrt(d2))
-        if not listing:
-            summary[i, 0] = count
-            summary[i, 1] = nearest
-            continue
+        count, _ = _heard(i, emitters, max_range, pos, radius, rmax, discs, segs, near, ones,
+                          found, heard)  # fmt: skip
         if m + count > cap:  # grow the buffers: only the links found are ever held
             cap = max(2 * cap, m + count)
             ids = _grown(ids, m, cap)
             geo = _grown(geo, m, cap)
-        heard[:count].sort()  # a receiver's links in the order of emitters
+        for t in range(1, count):  # a receiver's links in the order of emitters (few: insertion)
+            h = heard[t]
+            u = t - 1
+            while u >= 0 and heard[u] > h:
+                heard[u + 1] = heard[u]
+                u -= 1
+            heard[u + 1] = h
         for t in range(count):
             j = emitters[heard[t]]
-            dx = pos[j, 0] - ax
-            dy = pos[j, 1] - ay
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
             ids[m, 0] = q
             ids[m, 1] = j
             geo[m, 0] = math.sqrt(dx**2 + dy**2)
             geo[m, 1] = math.atan2(dy, dx)
             m += 1
-    return ids[:m].copy(), geo[:m].copy()
+    return _grown(ids, m, m), _grown(geo, m, m)
+
+
+@njit(cache=True)
+def _heard(i, emitters, max_range, pos, radius, rmax, discs, segs, near, ones, found, heard):
+    """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
+
+    An emitter j is heard at receiver i when it is another body, its centre is
+    within ``max_range`` and no other disc nor a static segment crosses the
+    segment between the centres. Only the emitters of the emitter grid
+    ``near`` (:func:`_emitter_grid`) close to the receiver are looked at.
+    """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
+    e_start, e_items, e_grid = near
+    r2 = max_range * max_range
+    ax = pos[i, 0]
+    ay = pos[i, 1]
+    count = 0
+    nearest = np.inf
+    for t in range(_discs_near(ax, ay, max_range, e_start, e_items, e_grid, found)):
+        j = emitters[found[t]]
+        bx = pos[j, 0]
+        by = pos[j, 1]
+        d2 = (bx - ax) ** 2 + (by - ay) ** 2
+        if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
+            continue
+        if _segment_blocked_by_discs(
+            ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
+        ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
+            continue
+        heard[count] = found[t]
+        count += 1
+        nearest = min(nearest, math.sqrt(d2))
+    return count, nearest
 
 
 @njit(cache=True)
 def _grown(rows, m, cap):
     """A ``(cap, w)`` copy of ``rows`` whose first ``m`` rows are kept."""
     out = np.empty((cap, rows.shape[1]), rows.dtype)
-    out[:m] = rows[:m]
+    for r in range(m):
+        for c in range(rows.shape[1]):
+            out[r, c] = rows[r, c]
     return out
 
 

@@ -338,7 +338,7 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
     new = state.copy()
     order, start = _groups(state, n_states)
     for s in range(n_states):
-        idx = order[start[s] : start[s + 1]]
+        idx = order[start[s] : start[s + 1]].copy()  # one array type for every callee
         k = idx.shape[0]
         if k == 0:
             continue
@@ -541,7 +541,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     order, bounds = _groups(state, n_states)
     for s in range(n_states):
         lo, hi = start[s], start[s + 1]
-        idx = order[bounds[s] : bounds[s + 1]]
+        idx = order[bounds[s] : bounds[s + 1]].copy()  # one array type for every callee
         k = idx.shape[0]
         if hi == lo or k == 0:
             continue
