@@ -20,6 +20,27 @@ except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0.0.0"
 
 
+def _kernel_sources() -> str:
+    """A digest of the compiled modules' sources: the kernel cache's folder name.
+
+    Numba checks a cached function against its own file only, so after an edit
+    of ``kernels.py`` the compiled tick (``tick.py``, which calls the kernels)
+    would load its old machine code; one folder per version of both files
+    keeps every cached function consistent with the code.
+    """
+    import hashlib
+
+    digest = hashlib.sha1()
+    here = os.path.dirname(__file__)
+    for name in ("kernels.py", "tick.py"):
+        try:
+            with open(os.path.join(here, name), "rb") as f:
+                digest.update(f.read())
+        except OSError:  # pragma: no cover - an install without sources
+            digest.update(name.encode())
+    return digest.hexdigest()[:12]
+
+
 def _use_user_kernel_cache() -> None:
     """Cache the compiled kernels in the user's cache folder, never inside the package.
 
@@ -33,7 +54,7 @@ def _use_user_kernel_cache() -> None:
         return
     from platformdirs import user_cache_dir
 
-    path = os.path.join(user_cache_dir("swarm-abm", appauthor=False), "kernels")
+    path = os.path.join(user_cache_dir("swarm-abm", appauthor=False), "kernels", _kernel_sources())
     os.environ["NUMBA_CACHE_DIR"] = path
     config = sys.modules.get("numba.core.config")
     if config is not None:  # numba was imported first: it read the environment already

@@ -473,14 +473,17 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     The same links as :func:`line_of_sight_pairs`, summarised instead of listed
     (the range is inf when there is no link).
     """
-    near = _emitter_grid(emitters, pos, discs[2], max_range)
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
+    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
     found = np.empty(emitters.shape[0], np.int64)
     heard = np.empty(emitters.shape[0], np.int64)
-    ones = np.ones(segs[0].shape[0])
+    ones = np.ones(xy.shape[0])
     rmax = radius.max()
     for q in range(receivers.shape[0]):
         i = receivers[q]
-        count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, discs, segs, near,
+        count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
+                                d_grid, xy, s_start, s_items, s_grid, e_start, e_items, e_grid,
                                 ones, found, heard)  # fmt: skip
         out[i, 0] = count
         out[i, 1] = nearest
@@ -503,10 +506,12 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
         the order of ``emitters``.
 
     """
-    near = _emitter_grid(emitters, pos, discs[2], max_range)
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
+    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
     found = np.empty(emitters.shape[0], np.int64)
     heard = np.empty(emitters.shape[0], np.int64)
-    ones = np.ones(segs[0].shape[0])
+    ones = np.ones(xy.shape[0])
     rmax = radius.max()
     cap = max(16, receivers.shape[0])
     ids = np.empty((cap, 2), np.int64)
@@ -514,8 +519,9 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     m = 0
     for q in range(receivers.shape[0]):
         i = receivers[q]
-        count, _ = _heard(i, emitters, max_range, pos, radius, rmax, discs, segs, near, ones,
-                          found, heard)  # fmt: skip
+        count, _ = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid,
+                          xy, s_start, s_items, s_grid, e_start, e_items, e_grid, ones, found,
+                          heard)  # fmt: skip
         if m + count > cap:  # grow the buffers: only the links found are ever held
             cap = max(2 * cap, m + count)
             ids = _grown(ids, m, cap)
@@ -540,17 +546,17 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
 
 
 @njit(cache=True)
-def _heard(i, emitters, max_range, pos, radius, rmax, discs, segs, near, ones, found, heard):
+def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, xy, s_start,
+           s_items, s_grid, e_start, e_items, e_grid, ones, found, heard):  # fmt: skip
     """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
 
     An emitter j is heard at receiver i when it is another body, its centre is
     within ``max_range`` and no other disc nor a static segment crosses the
     segment between the centres. Only the emitters of the emitter grid
-    ``near`` (:func:`_emitter_grid`) close to the receiver are looked at.
+    ``e_*`` (:func:`_emitter_grid`) close to the receiver are looked at. The
+    grids come as bare arrays (see the module docstring: a tuple of arrays
+    passed per receiver would cost reference counts).
     """
-    d_start, d_items, d_grid = discs
-    xy, _, s_start, s_items, s_grid = segs
-    e_start, e_items, e_grid = near
     r2 = max_range * max_range
     ax = pos[i, 0]
     ay = pos[i, 1]
