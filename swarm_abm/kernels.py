@@ -90,26 +90,26 @@ def fill_grid(points, discs):
         fill[c] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wrap(a):
     """Angle wrapped to [-π, π)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _index(v, v0, cell, n):
     """Column (or row) of a grid holding coordinate ``v``, clamped to ``0 .. n - 1``."""
     return min(max(int((v - v0) / cell), 0), n - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cell(x, y, grid):
     """Number of the grid cell holding (x, y)."""
     x0, y0, cell, nx, ny = grid
     return _index(y, y0, cell, ny) * nx + _index(x, x0, cell, nx)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cell_box(xmin, xmax, ymin, ymax, grid):
     """Columns ``cx0 .. cx1`` and rows ``cy0 .. cy1`` of the cells overlapping a box."""
     x0, y0, cell, nx, ny = grid
@@ -120,7 +120,7 @@ def _cell_box(xmin, xmax, ymin, ymax, grid):
     return cx0, cx1, cy0, cy1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _discs_near(x, y, reach, start, items, grid, near):
     """The bodies listed in the cells within ``reach`` of (x, y), into ``near``.
 
@@ -143,14 +143,14 @@ def _discs_near(x, y, reach, start, items, grid, near):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _segments_at(x, y, start, grid):
     """Range ``lo, hi`` of the segment grid's items listing the segments near (x, y)."""
     c = _cell(x, y, grid)
     return start[c], start[c + 1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _closest_on_segment(px, py, xy, g):
     """Point of segment ``xy[g]`` closest to (px, py)."""
     x1 = xy[g, 0]
@@ -165,7 +165,7 @@ def _closest_on_segment(px, py, xy, g):
     return x1 + t * dx, y1 + t * dy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     """Smallest s >= 0 with |o + s u - c| = r (u unit); inf if none; 0 if o is inside."""
     fx = ox - cx
@@ -180,7 +180,7 @@ def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     return -b - math.sqrt(disc)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ray_segment(ox, oy, ux, uy, xy, g):
     """Distance s >= 0 along the ray o + s u to segment ``xy[g]``; inf if missed."""
     x1 = xy[g, 0]
@@ -328,7 +328,7 @@ def _proximity_rays(
                 readings[i, a] = _reading(best[a], ray_len, near_value, k_num, k_off)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reading(d, ray_len, near_value, k_num, k_off):
     """A proximity reading for a hit at distance d from the body surface (inf: none)."""
     if not d <= ray_len:
@@ -857,7 +857,7 @@ def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
                 out[i, p] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wheels(length, theta, half_separation, max_wheel_speed):
     """The wheel mapping: ``v_l = ℓ − (L/2)·θ``, ``v_r = ℓ + (L/2)·θ``, θ as given, clamped."""
     turn = half_separation * theta
@@ -885,7 +885,7 @@ def drive(force, idx, v, omega, separation, max_wheel_speed):
         v[idx[q]], omega[idx[q]] = _unicycle(vl, vr, separation)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _unicycle(v_left, v_right, separation):
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
     return 0.5 * (v_right + v_left), (v_right - v_left) / separation
@@ -910,7 +910,7 @@ def unicycle(v_left, v_right, separation):
 # both paths give the same run for a seed, bit for bit.
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _polar(x, y):
     """Length and angle of the vector ``(x, y)``."""
     return math.hypot(x, y), math.atan2(y, x)
