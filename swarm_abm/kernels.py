@@ -467,6 +467,16 @@ def _emitter_grid(emitters, pos, grid, reach):
 
 
 @njit(cache=True)
+def _link_search(emitters, max_range, pos, radius, d_grid, xy):
+    """What a line-of-sight query needs once: the emitter grid, scratch lists, bounds."""
+    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
+    found = np.empty(emitters.shape[0], np.int64)
+    heard = np.empty(emitters.shape[0], np.int64)
+    ones = np.ones(xy.shape[0])  # a segment blocks the whole line
+    return e_start, e_items, e_grid, found, heard, ones, radius.max()
+
+
+@njit(cache=True)
 def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, out):
     """Per receiver: links and nearest link range, into ``out[receivers] = (count, range)``.
 
@@ -475,11 +485,8 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
-    found = np.empty(emitters.shape[0], np.int64)
-    heard = np.empty(emitters.shape[0], np.int64)
-    ones = np.ones(xy.shape[0])
-    rmax = radius.max()
+    search = _link_search(emitters, max_range, pos, radius, d_grid, xy)
+    e_start, e_items, e_grid, found, heard, ones, rmax = search
     for q in range(receivers.shape[0]):
         i = receivers[q]
         count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
@@ -508,11 +515,8 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
-    found = np.empty(emitters.shape[0], np.int64)
-    heard = np.empty(emitters.shape[0], np.int64)
-    ones = np.ones(xy.shape[0])
-    rmax = radius.max()
+    search = _link_search(emitters, max_range, pos, radius, d_grid, xy)
+    e_start, e_items, e_grid, found, heard, ones, rmax = search
     cap = max(16, receivers.shape[0])
     ids = np.empty((cap, 2), np.int64)
     geo = np.empty((cap, 2))

@@ -318,6 +318,22 @@ def _groups(state, n_states):
 
 
 @njit(cache=True)
+def _select(idx, mask, keep):
+    """The entries of ``idx`` where ``mask`` is ``keep``, in order."""
+    m = 0
+    for q in range(idx.shape[0]):
+        if mask[q] == keep:
+            m += 1
+    out = np.empty(m, np.int64)
+    m = 0
+    for q in range(idx.shape[0]):
+        if mask[q] == keep:
+            out[m] = idx[q]
+            m += 1
+    return out
+
+
+@njit(cache=True)
 def _chance(rng, idx, prob, fired):
     """One uniform per robot of ``idx``, in order: ``fired[q]`` where it is below ``prob[q]``."""
     u = rng.random(idx.shape[0])
@@ -362,17 +378,8 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
                     if near[q]:
                         prob[q] = 1.0
             else:
-                m = 0
-                for q in range(k):
-                    if near[q]:
-                        m += 1
-                if m:
-                    sub = np.empty(m, np.int64)
-                    m = 0
-                    for q in range(k):
-                        if near[q]:
-                            sub[m] = idx[q]
-                            m += 1
+                sub = _select(idx, near, True)
+                if sub.shape[0]:
                     heard = _rab(sub, _NEIGHBOUR, r_neighbour, body, world, broadcast)
                     for q in range(k):
                         if near[q]:
@@ -380,19 +387,12 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
                             f = math.tanh((t_in_state[i] - shift) * (1.0 / patience)) + 1.0
                             prob[q] = f * math.tanh((heard[i, 0] + 1) / lam) / (lam * kappa)
             _chance(rng, idx, prob, fired)
-            rest = 0
             for q in range(k):
                 if fired[q]:
                     new[idx[q]] = waiting
-                else:
-                    rest += 1
+            left = _select(idx, fired, False)
+            rest = left.shape[0]
             if rest:
-                left = np.empty(rest, np.int64)
-                rest = 0
-                for q in range(k):
-                    if not fired[q]:
-                        left[rest] = idx[q]
-                        rest += 1
                 prob = np.empty(rest)
                 for q in range(rest):
                     prob[q] = p_return
@@ -602,17 +602,8 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
                     f[q, 0] = 1.0 - value
                     f[q, 1] = light_angles[best] if value > 0.0 else 0.0
             elif c == _WALK:
-                m = 0
-                for q in range(k):
-                    if near[q]:
-                        m += 1
-                if m:
-                    sub = np.empty(m, np.int64)
-                    m = 0
-                    for q in range(k):
-                        if near[q]:
-                            sub[m] = idx[q]
-                            m += 1
+                sub = _select(idx, near, True)
+                if sub.shape[0]:
                     _need_proximity(sub, body, world, prox, prox_buf, prox_valid)
                 w = slot[t]
                 _walk_forces(rng, idx, near, heading, prox_buf, prox_angles, mem[w, 0], mem[w, 1],
