@@ -229,3 +229,19 @@ def test_bench_compare_with_a_bad_file_is_one_line_before_anything_runs(tmp_path
     assert main(["bench", "--compare", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(bad) in err
+
+
+def test_a_slow_start_says_what_it_is_doing_and_a_quick_one_says_nothing(capsys):
+    import time
+
+    from swarm_abm.cli import _NoticeIfSlow
+
+    with _NoticeIfSlow("compiling the simulation kernels", after=0.05):
+        time.sleep(0.3)
+    assert capsys.readouterr().err == "swarm-abm: compiling the simulation kernels\n"
+    with _NoticeIfSlow("compiling", after=0.5):
+        pass
+    with _NoticeIfSlow("compiling", after=0.05, quiet=True):
+        time.sleep(0.2)
+    time.sleep(0.6)
+    assert capsys.readouterr().err == ""
