@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from swarm_abm import __version__, defaults
+from swarm_abm.console import COMPILING, NoticeIfSlow
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.outputs import check_output_file, make_output_dir
 
@@ -782,34 +783,6 @@ def _progress(total: int, quiet: bool):
     return bar, lambda tick: bar.update(1)
 
 
-class _NoticeIfSlow:
-    """Print ``message`` to stderr if the block is still running after ``after`` seconds.
-
-    The first run after an install compiles the kernels for about a minute
-    before the first tick; without a word the command would look hung.
-    """
-
-    def __init__(self, message: str, after: float = 3.0, quiet: bool = False) -> None:
-        import threading
-
-        self._timer = None if quiet else threading.Timer(after, self._say, (message,))
-        if self._timer is not None:
-            self._timer.daemon = True
-
-    @staticmethod
-    def _say(message: str) -> None:
-        print(f"swarm-abm: {message}", file=sys.stderr, flush=True)
-
-    def __enter__(self) -> _NoticeIfSlow:
-        if self._timer is not None:
-            self._timer.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._timer is not None:
-            self._timer.cancel()
-
-
 def _write_frame(frame, path: Path) -> None:
     if path.suffix == ".parquet":
         frame.to_parquet(path)
@@ -831,9 +804,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
                        controller=args.controller, agent_every=args.agent_every)  # fmt: skip
-    compiling = ("compiling the simulation kernels (once after an install: about a minute "
-                 "on 2 cores; they are cached on disk)")  # fmt: skip
-    with _NoticeIfSlow(compiling, quiet=args.quiet):
+    with NoticeIfSlow(COMPILING, quiet=args.quiet):
         model = config.build(seed)
         compile_seconds = warm_up(model.compiled)  # so that the wall time below is the run's own
     bar, progress = _progress(config.ticks, args.quiet)

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from swarm_abm.console import FIRST_RUNS, NoticeIfSlow
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.runner import RunConfig, RunRecord, run_one
 
@@ -133,12 +134,15 @@ class _Progress:
         self.failed = 0
         self.start = self.last = time.monotonic()
         self.bar = None
+        # the first runs after an install compile the kernels in every worker first
+        self.notice = NoticeIfSlow(FIRST_RUNS, after=10.0, quiet=not enabled).start()
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
             self.bar = tqdm(total=total, unit="run", desc=desc, file=sys.stderr)
 
     def update(self, ok: bool) -> None:
+        self.notice.cancel()
         self.done += 1
         self.failed += not ok
         if self.bar is not None:
@@ -155,6 +159,7 @@ class _Progress:
                   f"{_duration(left)} left", file=sys.stderr, flush=True)  # fmt: skip
 
     def close(self) -> None:
+        self.notice.cancel()
         if self.bar is not None:
             self.bar.close()
 

@@ -234,7 +234,7 @@ def test_bench_compare_with_a_bad_file_is_one_line_before_anything_runs(tmp_path
 def test_a_slow_start_says_what_it_is_doing_and_a_quick_one_says_nothing(capsys):
     import time
 
-    from swarm_abm.cli import _NoticeIfSlow
+    from swarm_abm.console import NoticeIfSlow as _NoticeIfSlow
 
     with _NoticeIfSlow("compiling the simulation kernels", after=0.05):
         time.sleep(0.3)
