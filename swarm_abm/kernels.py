@@ -549,7 +549,7 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     return _grown(ids, m, m), _grown(geo, m, m)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, xy, s_start,
            s_items, s_grid, e_start, e_items, e_grid, ones, found, heard):  # fmt: skip
     """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
@@ -559,7 +559,9 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     segment between the centres. Only the emitters of the emitter grid
     ``e_*`` (:func:`_emitter_grid`) close to the receiver are looked at. The
     grids come as bare arrays (see the module docstring: a tuple of arrays
-    passed per receiver would cost reference counts).
+    passed per receiver would cost reference counts), and the helper is inlined:
+    called per receiver, a call with this many arguments cost 0.1 µs, a third of
+    a query with no emitter in range.
     """
     r2 = max_range * max_range
     ax = pos[i, 0]
