@@ -24,15 +24,16 @@ def _kernel_sources() -> str:
     """A digest of the compiled modules' sources: the kernel cache's folder name.
 
     Numba checks a cached function against its own file only, so after an edit
-    of ``kernels.py`` the compiled tick (``tick.py``, which calls the kernels)
-    would load its old machine code; one folder per version of both files
-    keeps every cached function consistent with the code.
+    of ``kernels.py`` the compiled tick (``tick.py``, which calls the kernels and
+    takes the RAB channel numbers of ``sensors.py`` as constants) would load its
+    old machine code; one folder per version of these files keeps every cached
+    function consistent with the code.
     """
     import hashlib
 
     digest = hashlib.sha1()
     here = os.path.dirname(__file__)
-    for name in ("kernels.py", "tick.py"):
+    for name in ("kernels.py", "tick.py", "sensors.py"):
         try:
             with open(os.path.join(here, name), "rb") as f:
                 digest.update(f.read())

@@ -39,6 +39,9 @@ from swarm_abm.kernels import (
     _wrap,
     _wrapped_cauchy,
 )
+from swarm_abm.sensors import EXPLORED_NOTIFICATION as _EXPLORED
+from swarm_abm.sensors import LANDMARK_SIGNAL as _LANDMARK
+from swarm_abm.sensors import NEIGHBOUR_SIGNAL as _NEIGHBOUR
 
 #: Kernel codes of the compiled behaviours (the names ``Behaviour.compiled_form`` returns).
 KERNELS = {"ballistic": 1, "ballistic_uniform": 2, "ring_field": 3, "phototaxis": 4, "walk": 5}
@@ -48,9 +51,6 @@ _BALLISTIC, _BALLISTIC_UNIFORM, _RING_FIELD, _PHOTOTAXIS, _WALK = 1, 2, 3, 4, 5
 _MAX_STEP = 1e3
 _MAX_TURN = 3.0
 _ALIGNED = 0.05
-
-# RAB channels (swarm_abm.sensors)
-_LANDMARK, _EXPLORED, _NEIGHBOUR = 0, 1, 2
 
 
 def compiled_form(behaviour):
@@ -333,12 +333,25 @@ def _select(idx, mask, keep):
     return out
 
 
+@njit(cache=True, inline="always")
+def _f(t, shift, patience):
+    """The time response f(t) = tanh((t − shift)/patience) + 1, as controller.f computes it."""
+    return math.tanh((t - shift) * (1.0 / patience)) + 1.0
+
+
 @njit(cache=True)
-def _chance(rng, idx, prob, fired):
-    """One uniform per robot of ``idx``, in order: ``fired[q]`` where it is below ``prob[q]``."""
+def _fire(rng, idx, prob, new, dest):
+    """A stochastic rule: one uniform per robot of ``idx``, in order; below ``prob[q]``: ``dest``.
+
+    Returns the robots that stayed, for the state's next rule.
+    """
     u = rng.random(idx.shape[0])
+    fired = np.zeros(idx.shape[0], np.bool_)
     for q in range(idx.shape[0]):
-        fired[q] = u[q] < prob[q]
+        if u[q] < prob[q]:
+            fired[q] = True
+            new[idx[q]] = dest
+    return _select(idx, fired, False)
 
 
 @njit(cache=True)
@@ -358,15 +371,11 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
         k = idx.shape[0]
         if k == 0:
             continue
-        fired = np.zeros(k, np.bool_)
         prob = np.empty(k)
         if s == resting:
             for q in range(k):
-                prob[q] = math.tanh((t_in_state[idx[q]] - shift) * (1.0 / patience)) + 1.0
-            _chance(rng, idx, prob, fired)
-            for q in range(k):
-                if fired[q]:
-                    new[idx[q]] = exploring
+                prob[q] = _f(t_in_state[idx[q]], shift, patience)
+            _fire(rng, idx, prob, new, exploring)
         elif s == exploring:
             nearest = _rab(idx, _LANDMARK, r_landmark, body, world, broadcast)
             near = np.zeros(k, np.bool_)
@@ -384,54 +393,34 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
                     for q in range(k):
                         if near[q]:
                             i = idx[q]
-                            f = math.tanh((t_in_state[i] - shift) * (1.0 / patience)) + 1.0
+                            f = _f(t_in_state[i], shift, patience)
                             prob[q] = f * math.tanh((heard[i, 0] + 1) / lam) / (lam * kappa)
-            _chance(rng, idx, prob, fired)
-            for q in range(k):
-                if fired[q]:
-                    new[idx[q]] = waiting
-            left = _select(idx, fired, False)
-            rest = left.shape[0]
-            if rest:
-                prob = np.empty(rest)
-                for q in range(rest):
-                    prob[q] = p_return
-                    if p_time:
-                        t_q = t_in_state[left[q]]
-                        prob[q] = p_return * (math.tanh((t_q - shift) * (1.0 / patience)) + 1.0)
-                fired = np.zeros(rest, np.bool_)
-                _chance(rng, left, prob, fired)
-                for q in range(rest):
-                    if fired[q]:
-                        new[left[q]] = returning
+            left = _fire(rng, idx, prob, new, waiting)
+            if left.shape[0]:
+                prob = np.full(left.shape[0], p_return)
+                if p_time:
+                    for q in range(left.shape[0]):
+                        prob[q] = p_return * _f(t_in_state[left[q]], shift, patience)
+                _fire(rng, left, prob, new, returning)
         elif s == biased:
             for q in range(k):
                 if t_in_state[idx[q]] >= biased_ticks:
                     new[idx[q]] = exploring
         elif s == waiting:
             heard = _rab(idx, _NEIGHBOUR, r_neighbour, body, world, broadcast)
-            rest = 0
+            complete = np.zeros(k, np.bool_)
             for q in range(k):
-                if heard[idx[q], 0] >= cluster_size - 1:
+                complete[q] = heard[idx[q], 0] >= cluster_size - 1
+                if complete[q]:
                     new[idx[q]] = recon
-                else:
-                    rest += 1
-            if rest:
-                left = np.empty(rest, np.int64)
-                prob = np.empty(rest)
-                rest = 0
-                for q in range(k):
-                    i = idx[q]
-                    if not heard[i, 0] >= cluster_size - 1:
-                        left[rest] = i
-                        f = math.tanh((t_in_state[i] - shift) * (1.0 / patience)) + 1.0
-                        prob[rest] = f / math.tanh((heard[i, 0] + 1) / lam) / (lam * kappa)
-                        rest += 1
-                fired = np.zeros(rest, np.bool_)
-                _chance(rng, left, prob, fired)
-                for q in range(rest):
-                    if fired[q]:
-                        new[left[q]] = biased
+            left = _select(idx, complete, False)
+            if left.shape[0]:
+                prob = np.empty(left.shape[0])
+                for q in range(left.shape[0]):
+                    i = left[q]
+                    f = _f(t_in_state[i], shift, patience)
+                    prob[q] = f / math.tanh((heard[i, 0] + 1) / lam) / (lam * kappa)
+                _fire(rng, left, prob, new, biased)
         elif s == recon:
             for q in range(k):
                 if t_in_state[idx[q]] >= recon_ticks:
@@ -644,17 +633,8 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
             any_sent = True
             break
     if any_sent:
-        m = 0
-        for j in range(explored.shape[0]):
-            if not explored[j]:
-                m += 1
-        if m:
-            pending = np.empty(m, np.int64)
-            m = 0
-            for j in range(explored.shape[0]):
-                if not explored[j]:
-                    pending[m] = n + j
-                    m += 1
+        pending = _select(np.arange(n, n + explored.shape[0]), explored, False)
+        if pending.shape[0]:
             heard = _rab(pending, _EXPLORED, rules[12], body, world, broadcast)
             for j in pending:
                 if heard[j, 0] > 0:
