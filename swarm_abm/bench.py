@@ -71,7 +71,7 @@ def _measure(config, seeds: list[int]) -> dict:
     """Worker: warm up, then time one run per seed."""
     from swarm_abm.model import warm_up
 
-    warm_up(config.build(0).compiled)
+    warm_up(walk=config.walk, controller=config.controller)  # the tick the runs will use
     build, wall = [], []
     for seed in seeds:
         t0 = time.perf_counter()

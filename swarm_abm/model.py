@@ -441,19 +441,21 @@ class SwarmModel(mesa.Model):
         return np.bincount(self.state, minlength=len(self.machine.names))
 
 
-def warm_up(compiled: bool | None = None) -> float:
+def warm_up(compiled: bool | None = None, walk: str | None = None, controller=None) -> float:
     """Load (or, after an install, compile) the kernels a run needs; return the seconds it took.
 
     Numba compiles a kernel on its first call and caches the machine code on
-    disk; this runs a two-robot model through the tick (the compiled one unless
-    ``compiled`` is False, as :class:`SwarmModel` chooses) so that a timed run
-    afterwards measures simulation only. The NumPy tick also loads the
-    range-and-bearing listing plugins may ask for.
+    disk; this runs a two-robot model through the tick so that a timed run
+    afterwards measures simulation only. ``compiled``, ``walk`` and
+    ``controller`` are :class:`SwarmModel`'s: pass a run's to load the tick it
+    will use (the compiled one when all its behaviours have a compiled form).
+    The NumPy tick also loads the range-and-bearing listing plugins may ask for.
     """
     import time
 
     start = time.perf_counter()
-    model = SwarmModel(robots=2, cluster_size=1, boxes=1, ticks=2, rng=0, compiled=compiled)
+    model = SwarmModel(robots=2, cluster_size=1, boxes=1, ticks=2, rng=0, compiled=compiled,
+                       walk=walk, controller=controller)  # fmt: skip
     model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
     model.run()
     if not model.compiled:
