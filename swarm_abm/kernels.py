@@ -703,10 +703,27 @@ def _mark_near(c, ring, n, start, items, grid, dirty):
                 dirty[items[t]] = True
 
 
+@njit(cache=True, inline="always")
+def _friction(rx, ry, nx, ny, limit):
+    """What Coulomb friction takes back of a displacement's slide along a surface.
+
+    The slide is the part of ``(rx, ry)`` along the tangent of the unit normal
+    ``(nx, ny)``; all of it is taken back up to length ``limit``, else ``limit`` of it.
+    """
+    along = rx * nx + ry * ny
+    tx = rx - along * nx
+    ty = ry - along * ny
+    length = math.sqrt(tx * tx + ty * ty)
+    if length <= limit:
+        return tx, ty
+    return tx * (limit / length), ty * (limit / length)
+
+
 @njit(cache=True)
 def move_and_collide(
-    pos, heading, v, omega, dt, moving, radius, iterations, tol, distance, contacts, grid, segs
-):
+    pos, heading, v, omega, dt, moving, radius, iterations, tol, friction, distance, contacts,
+    grid, segs
+):  # fmt: skip
     """Integrate unicycle kinematics and resolve contacts in place.
 
     Robots are bodies ``0..n-1`` of ``pos`` (``n = v.shape[0]``); the remaining
@@ -717,6 +734,13 @@ def move_and_collide(
     robot still overlapping by more than ``tol`` afterwards returns to where it
     started the tick (its heading change is kept), repeated until no overlap
     is left, so bodies never interpenetrate by more than ``tol``.
+
+    ``friction`` is ``(mu_bodies, mu_walls)``, Coulomb coefficients of
+    robot–disc and robot–segment contacts. A push of depth δ along a contact's
+    normal also takes back up to μ·δ of the tick's tangential displacement
+    relative to the other body (all of it when it is smaller: the robot
+    sticks), as position-based contact solvers model friction. Zero gives
+    frictionless sliding.
 
     ``grid`` is the disc grid's ``(x0, y0, cell, nx, ny)``: the bodies are
     indexed in it here, after the move. ``distance`` (per robot, m) grows by
@@ -732,6 +756,7 @@ def move_and_collide(
     follows the contacts instead of the swarm.
     """
     xy, _, s_start, s_items, s_grid = segs
+    mu_bodies, mu_walls = friction
     n = v.shape[0]
     old = pos[:n].copy()
     for i in range(n):
@@ -792,6 +817,19 @@ def move_and_collide(
                 if share < 1.0:
                     pos[j, 0] -= share * depth * dx / d
                     pos[j, 1] -= share * depth * dy / d
+                if mu_bodies > 0.0:  # the tick's tangential displacement relative to j
+                    rx = pos[i, 0] - old[i, 0]
+                    ry = pos[i, 1] - old[i, 1]
+                    if j < n:
+                        rx -= pos[j, 0] - old[j, 0]
+                        ry -= pos[j, 1] - old[j, 1]
+                    fx, fy = _friction(rx, ry, dx / d, dy / d, mu_bodies * depth)
+                    pos[i, 0] -= share * fx
+                    pos[i, 1] -= share * fy
+                    if share < 1.0:
+                        pos[j, 0] += share * fx
+                        pos[j, 1] += share * fy
+                if share < 1.0:
                     _mark_near(home[j], ring, n, d_start, d_items, grid, dirty)
             px = pos[i, 0]
             py = pos[i, 1]
@@ -810,6 +848,11 @@ def move_and_collide(
                 push = ri - d + 1e-6
                 px += push * dx / d
                 py += push * dy / d
+                if mu_walls > 0.0:
+                    fx, fy = _friction(px - old[i, 0], py - old[i, 1], dx / d, dy / d,
+                                       mu_walls * push)  # fmt: skip
+                    px -= fx
+                    py -= fy
                 contact[i] = 1
                 moved = True
             pos[i, 0] = px

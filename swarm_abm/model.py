@@ -342,7 +342,8 @@ class SwarmModel(mesa.Model):
             moving[idx] = True
         kernels.move_and_collide(
             self.bodies, self.heading, v, omega, self.dt, moving, self.radius, 4, 5e-4,
-            self.distance, self.collisions, self.world.disc_grid.packed, self.world.segs,
+            self.robot.friction, self.distance, self.collisions, self.world.disc_grid.packed,
+            self.world.segs,
         )  # fmt: skip
 
     def _broadcast(self) -> None:

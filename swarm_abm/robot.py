@@ -39,6 +39,9 @@ class RobotSpec:
         ground_points: the ground sensors' positions in the robot frame (m).
         ground_threshold: the robot is in the base when every ground reading is <= this.
         rab_range: range-and-bearing communication range, centre to centre (m).
+        friction_bodies: Coulomb friction of a contact with another robot or a
+            landmark (dimensionless; 0 slides freely).
+        friction_walls: Coulomb friction of a contact with a wall or a box.
 
     """
 
@@ -66,6 +69,13 @@ class RobotSpec:
     )
     ground_threshold: float = 0.5
     rab_range: float = 3.0
+    friction_bodies: float = 0.0
+    friction_walls: float = 0.0
+
+    @property
+    def friction(self) -> tuple[float, float]:
+        """``(friction_bodies, friction_walls)``, as the contact kernel takes them."""
+        return (float(self.friction_bodies), float(self.friction_walls))
 
     @cached_property
     def proximity_angles(self) -> np.ndarray:

@@ -190,7 +190,7 @@ class CompiledTick:
         radio = (sensors.broadcast, model._sent_state, machine.broadcast,
                  model.landmark_explored, model.landmark_time)  # fmt: skip
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
-                  float(spec.max_wheel_speed), float(model.dt))  # fmt: skip
+                  float(spec.max_wheel_speed), float(model.dt), spec.friction)  # fmt: skip
         args = (n, codes, rules, (model.bodies, model.body_heading, model.radius), world, prox,
                 light, ground, swarm, radio, motors, model.coverage.kernel_args)  # fmt: skip
         return cls(args, key)
@@ -513,7 +513,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     """Motor schemas → wheel speeds → kinematics with contacts (SwarmModel._move)."""
     state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
     distance, collisions = swarm[8], swarm[9]
-    start, code, par, scale, basis, mem, slot, separation, max_wheel, dt = motors
+    start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction = motors
     pos, heading, radius = body
     discs, segs, disc_grid = world
     prox_angles = prox[0]
@@ -612,8 +612,8 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
         kernels.drive(force, idx, v, omega, separation, max_wheel)
         for i in idx:
             moving[i] = True
-    kernels.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius, 4, 5e-4, distance,
-                             collisions, disc_grid, segs)  # fmt: skip
+    kernels.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius, 4, 5e-4, friction,
+                             distance, collisions, disc_grid, segs)  # fmt: skip
 
 
 @njit(cache=True)

@@ -72,3 +72,62 @@ def test_unicycle_moves_straight_at_cruise_speed_in_free_space(scene):
     m.step()  # exploring uses the ballistic walk: 0.10 m/s straight ahead for 0.1 s
     assert m.positions[0].tolist() == pytest.approx([-0.99, -1.0], abs=1e-12)
     assert m.heading[0] == 0.0
+
+
+def _slide(scene, mu_bodies, mu_walls, neighbour):
+    """One tick of a robot driving 30° off the normal into the east wall or into a standing robot.
+
+    Returns the robot's displacement along the surface (y) and how far it got into it (x).
+    """
+    from swarm_abm import kernels
+
+    if neighbour:  # a standing robot straight east of it, touching
+        m = scene([(0.0, 0.0, math.radians(30), "exploring"), (2 * R, 0.0, 0.0, "resting")])
+    else:  # touching the east wall (inner face at x = 1.85)
+        m = scene([(1.85 - R, 0.0, math.radians(30), "exploring")])
+    n = m.n_robots
+    start = m.positions[0].copy()
+    v, omega = np.zeros(n), np.zeros(n)
+    v[0] = 0.10
+    moving = np.zeros(n, dtype=bool)
+    moving[0] = True
+    kernels.move_and_collide(
+        m.bodies, m.heading, v, omega, 0.1, moving, m.radius, 4, 5e-4, (mu_bodies, mu_walls),
+        np.zeros(n), np.zeros(n, np.int64), m.world.disc_grid.packed, m.world.segs,
+    )  # fmt: skip
+    return m.positions[0] - start
+
+
+@pytest.mark.parametrize("neighbour", [False, True], ids=["wall", "standing robot"])
+def test_without_friction_a_robot_slides_along_what_it_drives_into(scene, neighbour):
+    step = _slide(scene, 0.0, 0.0, neighbour)
+    # 1 cm at 30° off the normal: 0.5 cm along a flat surface, nothing into it;
+    # around a disc the push out along the new normal adds a little to the slide
+    assert 0.005 - 1e-6 <= step[1] <= (0.007 if neighbour else 0.005 + 1e-6)
+    assert step[0] == pytest.approx(0.0, abs=2e-4)
+
+
+def test_wall_friction_takes_back_mu_times_the_push_from_the_slide(scene):
+    step = _slide(scene, 0.0, 0.07, neighbour=False)
+    # Coulomb: the slide 0.005 m loses 0.07 x the 0.00866 m push
+    assert step[1] == pytest.approx(0.005 - 0.07 * 0.01 * math.cos(math.radians(30)), abs=1e-5)
+    assert _slide(scene, 0.07, 0.0, neighbour=False)[1] == pytest.approx(0.005, abs=1e-9)
+
+
+@pytest.mark.parametrize("neighbour", [False, True], ids=["wall", "standing robot"])
+def test_a_robot_sticks_when_friction_exceeds_the_tangent_of_its_angle(scene, neighbour):
+    # tan 30° = 0.58 < 1: the slide is shorter than mu x push, so all of it is taken back
+    step = _slide(scene, 1.0, 1.0, neighbour)
+    assert abs(step[1]) < 2e-4
+    assert step[0] == pytest.approx(0.0, abs=1e-4)
+
+
+def test_friction_keeps_bodies_apart_in_a_dense_swarm():
+    from swarm_abm.robot import RobotSpec
+
+    spec = RobotSpec(friction_bodies=0.49, friction_walls=0.07)
+    m = SwarmModel(robots=40, cluster_size=5, boxes=20, rng=3, robot=spec)
+    m.t_in_state[:] = 10_000  # everybody leaves the base at once
+    for _ in range(600):
+        m.step()
+        assert_no_overlap(m)

@@ -49,6 +49,17 @@ def test_the_study_controller_runs_the_same_compiled_over_a_whole_run(seed):
     assert fast.transitions[fast.machine.code["waiting"]].sum() > 0  # robots joined
 
 
+def test_contact_friction_runs_the_same_compiled():
+    from swarm_abm.robot import RobotSpec
+
+    spec = RobotSpec(friction_bodies=0.49, friction_walls=0.07)
+    fast, slow = both(robots=25, cluster_size=2, boxes=20, ticks=500, robot=spec, rng=5)
+    assert ends(fast) == ends(slow)
+    plain = SwarmModel(robots=25, cluster_size=2, boxes=20, ticks=500, rng=5)
+    plain.run()
+    assert ends(plain) != ends(fast)  # friction changed the run
+
+
 @pytest.mark.parametrize(
     "params",
     [dict(join="formula"), dict(p_return_rule="time", p_return=0.004)],
