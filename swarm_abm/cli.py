@@ -557,6 +557,15 @@ def _build_parser() -> argparse.ArgumentParser:
         "--agent-every the agent data goes to FILE with '.agents' before "
         "the suffix",
     )
+    run.add_argument(
+        "--tick",
+        choices=("auto", "compiled", "numpy"),
+        default="auto",
+        help="which implementation runs the ticks; both give the same results for a seed. "
+        "auto (default): the compiled tick when its machine code is cached or the run is "
+        "long, else the NumPy tick, which needs less compiling after an install (any "
+        "sweep, validate, compare or bench compiles and caches the compiled tick)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
     from swarm_abm.bench import SCENARIOS
@@ -804,8 +813,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
                        controller=args.controller, agent_every=args.agent_every)  # fmt: skip
+    from swarm_abm import tick
+
+    compiled = {"compiled": True, "numpy": False}.get(args.tick)
+    if compiled is None and not tick.worth_compiling(config.robots, config.ticks):
+        compiled = False
     with NoticeIfSlow(COMPILING, quiet=args.quiet):
-        model = config.build(seed)
+        try:
+            model = config.build(seed, compiled=compiled)
+        except SwarmConfigError as e:
+            if e.key != "compiled":
+                raise
+            raise SwarmConfigError("this run cannot take the compiled tick", key="--tick",
+                                   value="compiled", allowed="auto or numpy: a behaviour "
+                                   "without a compiled form (a plugin) runs the NumPy tick",
+                                   ) from None  # fmt: skip
         compile_seconds = warm_up(model.compiled)  # so that the wall time below is the run's own
     bar, progress = _progress(config.ticks, args.quiet)
     start = time.perf_counter()
@@ -837,7 +859,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"  {i + 1:<8} ({x:+.2f}, {y:+.2f})    {when}")
     print(f"goodness   {rec.goodness:.3f}")
     print(f"coverage   {rec.coverage:.3f} of the free floor")
-    print(f"wall time  {rec.wall_seconds:.2f} s ({config.ticks / rec.wall_seconds:.0f} ticks/s)")
+    which = "compiled tick" if model.compiled else "NumPy tick"
+    print(f"wall time  {rec.wall_seconds:.2f} s ({config.ticks / rec.wall_seconds:.0f} ticks/s, "
+          f"{which})")  # fmt: skip
     if compile_seconds > 2.0:
         print(
             f"           (plus {compile_seconds:.0f} s compiling the kernels once after this "

@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 
 #: What a slow start says: the kernels are compiled once after an install.
-COMPILING = ("compiling the simulation kernels (once after an install: about a minute on "
-             "2 cores; they are cached on disk)")  # fmt: skip
+COMPILING = ("compiling the simulation kernels (once after an install: up to about a minute "
+             "on 2 cores; they are cached on disk)")  # fmt: skip
 #: What a sweep says when no run has finished after a while.
 FIRST_RUNS = ("no run has finished yet: after an install, each worker first spends about a "
               "minute compiling the simulation kernels (cached on disk afterwards)")  # fmt: skip

@@ -450,7 +450,8 @@ def warm_up(compiled: bool | None = None, walk: str | None = None, controller=No
     afterwards measures simulation only. ``compiled``, ``walk`` and
     ``controller`` are :class:`SwarmModel`'s: pass a run's to load the tick it
     will use (the compiled one when all its behaviours have a compiled form).
-    The NumPy tick also loads the range-and-bearing listing plugins may ask for.
+    A model with a plugin behaviour also loads the range-and-bearing listing
+    plugins may ask for.
     """
     import time
 
@@ -459,6 +460,6 @@ def warm_up(compiled: bool | None = None, walk: str | None = None, controller=No
                        walk=walk, controller=controller)  # fmt: skip
     model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
     model.run()
-    if not model.compiled:
-        model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)
+    if not model.compiled and CompiledTick.for_model(model) is None:
+        model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)  # a plugin may list messages
     return time.perf_counter() - start

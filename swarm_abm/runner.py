@@ -55,8 +55,8 @@ class RunConfig:
     agent_every: int = 0
     params: tuple[tuple[str, Any], ...] = ()
 
-    def build(self, seed: int) -> SwarmModel:
-        """The model of this configuration for one seed."""
+    def build(self, seed: int, compiled: bool | None = None) -> SwarmModel:
+        """The model of this configuration for one seed (``compiled`` as for SwarmModel)."""
         params = None
         if self.params:
             from swarm_abm.composition import load_composition
@@ -66,7 +66,7 @@ class RunConfig:
             arena=self.arena, robots=self.robots, cluster_size=self.cluster_size,
             boxes=self.boxes, ticks=self.ticks, join=self.join, walk=self.walk,
             controller=self.controller, params=params, agent_every=self.agent_every,
-            rng=seed,
+            rng=seed, compiled=compiled,
         )  # fmt: skip
 
     def row(self) -> dict:

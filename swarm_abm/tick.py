@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import os
 
 import numpy as np
 from numba import njit
@@ -201,8 +202,56 @@ class CompiledTick:
         if call is None:
             added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
             self._call = _entry_point(run_tick, (rng, tick, *self.args))
+            _mark_ready()
             return added
         return call(rng, tick, *self.args)
+
+
+#: The NumPy tick's cost, a76f10c's ``swarm-abm bench`` on the development machine:
+#: 0.87 ms a tick at 40 robots, 3.3 ms at 1000, i.e. about this fixed part ...
+NUMPY_TICK_SECONDS = 0.77e-3
+#: ... and this much per robot.
+NUMPY_ROBOT_TICK_SECONDS = 2.55e-6
+#: Compiling the tick once costs about 40-70 s on 2 cores (Numba, after an install), so
+#: a single run that the NumPy tick finishes sooner than this runs in NumPy.
+WORTH_COMPILING_SECONDS = 30.0
+
+
+def cached() -> bool:
+    """Whether this version's compiled tick has been compiled and cached on this machine."""
+    path = _ready_file()
+    return path is not None and os.path.exists(path)
+
+
+def worth_compiling(robots: int, ticks: int) -> bool:
+    """Whether one run of ``robots`` for ``ticks`` should take the compiled tick.
+
+    Yes when its machine code is cached (loading it takes a fraction of a
+    second), or when the NumPy tick would take longer than compiling. Both
+    ticks give the same run, so the choice changes the wall time only.
+    """
+    numpy_seconds = ticks * (NUMPY_TICK_SECONDS + NUMPY_ROBOT_TICK_SECONDS * robots)
+    return cached() or numpy_seconds > WORTH_COMPILING_SECONDS
+
+
+def _ready_file() -> str | None:
+    """The marker :class:`CompiledTick` leaves in the kernel cache once it compiled."""
+    from numba.core import config
+
+    folder = config.CACHE_DIR  # one folder per version of the sources (swarm_abm/__init__.py)
+    return os.path.join(folder, "compiled-tick.ready") if folder else None
+
+
+def _mark_ready() -> None:
+    path = _ready_file()
+    if path is None or os.path.exists(path):
+        return
+    try:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write("swarm_abm.tick.run_tick is compiled and cached in this folder\n")
+    except OSError:  # a read-only cache: the next run decides again, nothing is lost
+        pass
 
 
 def _entry_point(dispatcher, args):

@@ -245,3 +245,48 @@ def test_a_slow_start_says_what_it_is_doing_and_a_quick_one_says_nothing(capsys)
         time.sleep(0.2)
     time.sleep(0.6)
     assert capsys.readouterr().err == ""
+
+
+def _run_lines(capsys, *extra):
+    args = ["run", "--ticks", "300", "--seed", "4", "--robots", "12", "--quiet", *extra]
+    assert main(args) == 0
+    return capsys.readouterr().out.splitlines()
+
+
+def test_run_says_which_tick_ran_and_both_give_the_same_results(capsys):
+    fast = _run_lines(capsys, "--tick", "compiled")
+    slow = _run_lines(capsys, "--tick", "numpy")
+
+    def wall(lines):
+        return next(line for line in lines if line.startswith("wall time"))
+
+    def results(lines):  # every line but the wall time (and a first run's compile time)
+        return [ln for ln in lines if not ln.startswith("wall time") and "(plus" not in ln]
+
+    assert wall(fast).endswith("compiled tick)") and wall(slow).endswith("NumPy tick)")
+    assert results(fast) == results(slow)
+    assert sum(line.startswith(("goodness", "  ")) for line in results(fast)) == 5
+
+
+def test_run_tick_compiled_with_a_plugin_walk_is_one_line_naming_the_flag(capsys):
+    import numpy as np
+
+    from swarm_abm import register
+    from swarm_abm.behaviour import Behaviour, polar
+    from swarm_abm.registry import REGISTRY
+
+    @register
+    class _Drift(Behaviour):
+        name = "test_cli_drift"
+        kind = "walk"
+
+        def forces(self, view):
+            return polar(0.05, np.zeros(view.size))
+
+    try:
+        assert main(["run", "--walk", "test_cli_drift", "--tick", "compiled", "--quiet"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1
+        assert "--tick" in err and "compiled" in err and "numpy" in err
+    finally:
+        REGISTRY.unregister("test_cli_drift")

@@ -128,3 +128,30 @@ def test_sensor_readings_after_a_compiled_tick_are_taken_where_the_robots_are_no
     after = m.sensors.proximity(every).copy()
     m.sensors.begin_tick()  # index the bodies afresh, as the next tick would
     assert np.array_equal(after, m.sensors.proximity(every))
+
+
+@pytest.fixture
+def kernel_cache(tmp_path, monkeypatch):
+    """An empty kernel cache folder as far as the compiled-tick marker goes."""
+    from numba.core import config
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    return tmp_path
+
+
+def test_a_single_run_takes_the_compiled_tick_only_once_it_is_cached_or_when_long(kernel_cache):
+    from swarm_abm import tick
+
+    assert not tick.cached()
+    assert not tick.worth_compiling(30, 3000)  # the study's run: seconds in NumPy
+    assert tick.worth_compiling(10_000, 3000)  # minutes in NumPy: worth the compile
+    SwarmModel(robots=5, ticks=3, rng=0, compiled=True).run()  # compiles (or loads) and marks
+    assert (kernel_cache / "compiled-tick.ready").exists()
+    assert tick.cached() and tick.worth_compiling(30, 3000)
+
+
+def test_the_numpy_tick_does_not_mark_the_compiled_tick_cached(kernel_cache):
+    from swarm_abm import tick
+
+    SwarmModel(robots=5, ticks=3, rng=0, compiled=False).run()
+    assert not tick.cached()
