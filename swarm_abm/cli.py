@@ -826,9 +826,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 raise
             raise SwarmConfigError("this run cannot take the compiled tick", key="--tick",
                                    value="compiled", allowed="auto or numpy: a behaviour "
-                                   "without a compiled form (a plugin) runs the NumPy tick",
+                                   "without a compiled form (a plugin), or a base that is "
+                                   "not a disc or an ellipse, runs the NumPy tick",
                                    ) from None  # fmt: skip
-        compile_seconds = warm_up(model.compiled)  # so that the wall time below is the run's own
+        # so that the wall time below is the run's own
+        compile_seconds = warm_up(model.compiled, walk=config.walk, controller=config.controller)
     bar, progress = _progress(config.ticks, args.quiet)
     start = time.perf_counter()
     interrupted = False

@@ -212,7 +212,7 @@ class CompiledTick:
 NUMPY_TICK_SECONDS = 0.77e-3
 #: ... and this much per robot.
 NUMPY_ROBOT_TICK_SECONDS = 2.55e-6
-#: Compiling the tick once costs about 40-70 s on 2 cores (Numba, after an install), so
+#: Compiling the tick once costs about a minute on 2 cores (Numba, after an install), so
 #: a single run that the NumPy tick finishes sooner than this runs in NumPy.
 WORTH_COMPILING_SECONDS = 30.0
 
@@ -235,11 +235,25 @@ def worth_compiling(robots: int, ticks: int) -> bool:
 
 
 def _ready_file() -> str | None:
-    """The marker :class:`CompiledTick` leaves in the kernel cache once it compiled."""
+    """The marker :class:`CompiledTick` leaves in the kernel cache once it compiled.
+
+    Numba's cache files are per Python version and dropped by another Numba; a
+    cache folder the user sets (``NUMBA_CACHE_DIR``) also outlives an edit of the
+    sources. So the marker's name holds all three.
+    """
+    import sys
+
+    import numba
     from numba.core import config
 
-    folder = config.CACHE_DIR  # one folder per version of the sources (swarm_abm/__init__.py)
-    return os.path.join(folder, "compiled-tick.ready") if folder else None
+    from swarm_abm import _kernel_sources
+
+    folder = config.CACHE_DIR
+    if not folder:
+        return None
+    name = (f"compiled-tick-{_kernel_sources()}-{sys.implementation.cache_tag}"
+            f"-numba{numba.__version__}.ready")  # fmt: skip
+    return os.path.join(folder, name)
 
 
 def _mark_ready() -> None:

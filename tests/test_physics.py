@@ -125,9 +125,16 @@ def test_a_robot_sticks_when_friction_exceeds_the_tangent_of_its_angle(scene, ne
 def test_friction_keeps_bodies_apart_in_a_dense_swarm():
     from swarm_abm.robot import RobotSpec
 
-    spec = RobotSpec(friction_bodies=0.49, friction_walls=0.07)
-    m = SwarmModel(robots=40, cluster_size=5, boxes=20, rng=3, robot=spec)
-    m.t_in_state[:] = 10_000  # everybody leaves the base at once
-    for _ in range(600):
-        m.step()
-        assert_no_overlap(m)
+    runs = []
+    for spec in (RobotSpec(friction_bodies=0.49, friction_walls=0.07), RobotSpec()):
+        m = SwarmModel(robots=40, cluster_size=5, boxes=20, rng=3, robot=spec)
+        m.t_in_state[:] = 10_000  # everybody leaves the base at once
+        for _ in range(600):
+            m.step()
+            assert_no_overlap(m)
+        runs.append(m)
+    rubbing, sliding = runs
+    # friction changes the run, yet the swarm keeps moving: contacts slow robots, and
+    # never leave them stuck where the overlap fallback would send them back
+    assert rubbing.positions.tolist() != sliding.positions.tolist()
+    assert rubbing.distance.sum() > 0.8 * sliding.distance.sum()

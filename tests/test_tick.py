@@ -142,11 +142,12 @@ def kernel_cache(tmp_path, monkeypatch):
 def test_a_single_run_takes_the_compiled_tick_only_once_it_is_cached_or_when_long(kernel_cache):
     from swarm_abm import tick
 
-    assert not tick.cached()
+    (kernel_cache / "compiled-tick-0123456789ab-cpython-30-numba0.1.ready").touch()
+    assert not tick.cached()  # another version's marker does not count
     assert not tick.worth_compiling(30, 3000)  # the study's run: seconds in NumPy
     assert tick.worth_compiling(10_000, 3000)  # minutes in NumPy: worth the compile
     SwarmModel(robots=5, ticks=3, rng=0, compiled=True).run()  # compiles (or loads) and marks
-    assert (kernel_cache / "compiled-tick.ready").exists()
+    assert len(list(kernel_cache.glob("compiled-tick-*.ready"))) == 2
     assert tick.cached() and tick.worth_compiling(30, 3000)
 
 
