@@ -45,6 +45,9 @@ import numpy as np
 from numba import njit
 
 _EPS = 1e-12
+#: The contact solver's Gauss–Seidel sweeps and overlap tolerance (m), for both ticks.
+CONTACT_SWEEPS = 4
+CONTACT_TOLERANCE = 5e-4
 
 
 @njit(cache=True)

@@ -341,7 +341,8 @@ class SwarmModel(mesa.Model):
             drive(force, idx, v, omega, self.robot)
             moving[idx] = True
         kernels.move_and_collide(
-            self.bodies, self.heading, v, omega, self.dt, moving, self.radius, 4, 5e-4,
+            self.bodies, self.heading, v, omega, self.dt, moving, self.radius,
+            kernels.CONTACT_SWEEPS, kernels.CONTACT_TOLERANCE,
             self.robot.friction, self.distance, self.collisions, self.world.disc_grid.packed,
             self.world.segs,
         )  # fmt: skip

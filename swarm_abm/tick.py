@@ -675,7 +675,8 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
         kernels.drive(force, idx, v, omega, separation, max_wheel)
         for i in idx:
             moving[i] = True
-    kernels.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius, 4, 5e-4, friction,
+    kernels.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius,
+                             kernels.CONTACT_SWEEPS, kernels.CONTACT_TOLERANCE, friction,
                              distance, collisions, disc_grid, segs)  # fmt: skip
 
 

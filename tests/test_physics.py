@@ -92,7 +92,8 @@ def _slide(scene, mu_bodies, mu_walls, neighbour):
     moving = np.zeros(n, dtype=bool)
     moving[0] = True
     kernels.move_and_collide(
-        m.bodies, m.heading, v, omega, 0.1, moving, m.radius, 4, 5e-4, (mu_bodies, mu_walls),
+        m.bodies, m.heading, v, omega, 0.1, moving, m.radius, kernels.CONTACT_SWEEPS,
+        kernels.CONTACT_TOLERANCE, (mu_bodies, mu_walls),
         np.zeros(n), np.zeros(n, np.int64), m.world.disc_grid.packed, m.world.segs,
     )  # fmt: skip
     return m.positions[0] - start
