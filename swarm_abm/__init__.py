@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import sys
+from functools import cache
 from importlib.metadata import PackageNotFoundError, version
 
 try:
@@ -20,6 +21,7 @@ except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
     __version__ = "0.0.0"
 
 
+@cache
 def _kernel_sources() -> str:
     """A digest of the compiled modules' sources: the kernel cache's folder name.
 
@@ -27,7 +29,8 @@ def _kernel_sources() -> str:
     of ``kernels.py`` the compiled tick (``tick.py``, which calls the kernels and
     takes the RAB channel numbers of ``sensors.py`` as constants) would load its
     old machine code; one folder per version of these files keeps every cached
-    function consistent with the code.
+    function consistent with the code. Computed once per process (the cache folder
+    and the compiled tick's marker both name it).
     """
     import hashlib
 
