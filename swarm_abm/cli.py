@@ -674,8 +674,11 @@ def _build_parser() -> argparse.ArgumentParser:
             "cores, and print per configuration the mean goodness and mean sorted\n"
             "exploration times of both, the difference of the mean goodness with a 95%\n"
             "bootstrap interval and a two-sided Mann-Whitney U test; configurations whose\n"
-            "test rejects at --alpha are flagged. Writes validation.csv, model_runs.csv\n"
-            "and validation.png (and states.csv with --states) to --out-dir."
+            "test rejects at --alpha are flagged. A last line gives the noise floor: the\n"
+            "mean |difference| and the time agreement that a model matching the reference\n"
+            "exactly would show with these sample sizes (resampled from the pooled runs).\n"
+            "Writes validation.csv, model_runs.csv and validation.png (and states.csv with\n"
+            "--states) to --out-dir."
         ),
         epilog="examples:\n"
                "  swarm-abm validate --reference argos_runs.csv\n"
@@ -1071,6 +1074,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         return 130 if result.interrupted else 1
     rng = np.random.default_rng(args.root_seed)
     table = val.compare(reference, model, args.ticks, args.alpha, rng)
+    floor = val.noise_floor(reference, model, args.ticks, rng)
+    table["null_difference_median"] = floor.difference_median
+    table["null_times_ok_share"] = floor.times_ok_share
     table.to_csv(args.out_dir / "validation.csv", index=False)
     val.plot(table, args.out_dir / "validation.png")
     print(
@@ -1086,6 +1092,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         print("\nwhere the time goes (share of robot-time; transitions per run):")
         print(val.format_states(compared))
     print("\n" + val.summary_line(table))
+    print(val.noise_line(table, floor))
     print(f"wrote {', '.join(written)} in {args.out_dir}")
     return 0
 

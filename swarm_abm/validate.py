@@ -14,7 +14,9 @@ by the model with as many seeds as the file has runs of it (or ``seeds``),
 and per configuration the two samples are compared: mean goodness, mean
 sorted exploration times, the difference of the means with a 95 % bootstrap
 interval, and a two-sided Mann–Whitney U test of goodness. A configuration is
-*flagged* when the test rejects at ``alpha``.
+*flagged* when the test rejects at ``alpha``. :func:`noise_floor` tells how
+large the differences would be for a model matching the reference exactly, with
+the same numbers of runs, so that a table can be read against sampling noise.
 
 An optional *states file* (same configurations, one row per run, columns
 ``frac_<state>`` and transition counts such as ``departures``) compares where
@@ -234,15 +236,73 @@ def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: floa
         for side, g in (("reference", g_ref), ("model", g_mod)):
             bounds = bootstrap_ci(g, means_rng) if len(g) > 1 else (float(g.mean()),) * 2
             row[f"{side}_lo"], row[f"{side}_hi"] = bounds
-        rel, absolute = TIME_TOLERANCE
-        ok = True
+        mean_mod, mean_ref = mod_t.mean(axis=0), ref_t.mean(axis=0)
         for k, name in enumerate(times):
-            a, b = float(mod_t[:, k].mean()), float(ref_t[:, k].mean())
-            row[f"{name}_reference"], row[f"{name}_model"] = b, a
-            ok &= abs(a - b) <= max(rel * b, absolute)
-        row["times_ok"] = bool(ok)
+            row[f"{name}_reference"], row[f"{name}_model"] = float(mean_ref[k]), float(mean_mod[k])
+        row["times_ok"] = bool(times_agree(mean_mod, mean_ref))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def times_agree(model_means: np.ndarray, reference_means: np.ndarray) -> np.ndarray:
+    """Whether every mean exploration time (last axis) is within :data:`TIME_TOLERANCE`."""
+    rel, absolute = TIME_TOLERANCE
+    allowed = np.maximum(rel * reference_means, absolute)
+    return np.all(np.abs(model_means - reference_means) <= allowed, axis=-1)
+
+
+@dataclass(frozen=True)
+class NoiseFloor:
+    """What a model that matched the reference exactly would score, from resampling.
+
+    Under that hypothesis a configuration's reference runs and model runs come from
+    one distribution, estimated by pooling them. Each resample draws, per
+    configuration, as many runs as each side has from that pool (with replacement)
+    and scores them as :func:`compare` does.
+
+    Attributes:
+        resamples: how many resamples.
+        difference_median: per configuration, the median |difference| of mean goodness.
+        times_ok_share: per configuration, the share of resamples whose mean times agree.
+        mean_difference: per resample, the mean |difference| over configurations.
+        times_ok: per resample, the number of configurations whose mean times agree.
+
+    """
+
+    resamples: int
+    difference_median: np.ndarray
+    times_ok_share: np.ndarray
+    mean_difference: np.ndarray
+    times_ok: np.ndarray
+
+    def exceeded(self, observed: float) -> float:
+        """The share of resamples whose mean |difference| is at least ``observed``."""
+        return float(np.mean(self.mean_difference >= observed - 1e-12))
+
+
+def noise_floor(reference: Reference, model: pd.DataFrame, horizon: int,
+                rng: np.random.Generator, resamples: int = 2000) -> NoiseFloor:  # fmt: skip
+    """Resample the scores of a model identical to the reference (see :class:`NoiseFloor`).
+
+    Only configurations the model ran are used, in the order of :func:`compare`'s rows.
+    """
+    times = list(reference.times)
+    diffs, agree = [], []
+    for c, configuration in enumerate(reference.configurations()):
+        mod_t = model.loc[model["cell"] == c, times].to_numpy(dtype=float)
+        if len(mod_t) == 0:
+            continue
+        ref_t = reference.runs(configuration)[times].to_numpy(dtype=float)
+        pool = np.vstack([ref_t, mod_t])
+        ref_s = pool[rng.integers(0, len(pool), (resamples, len(ref_t)))]
+        mod_s = pool[rng.integers(0, len(pool), (resamples, len(mod_t)))]
+        g_ref, g_mod = goodness_rows(ref_s, horizon), goodness_rows(mod_s, horizon)
+        diffs.append(np.abs(g_mod.mean(axis=1) - g_ref.mean(axis=1)))
+        agree.append(times_agree(mod_s.mean(axis=1), ref_s.mean(axis=1)))
+    d, a = np.array(diffs).reshape(-1, resamples), np.array(agree).reshape(-1, resamples)
+    return NoiseFloor(resamples=resamples, difference_median=np.median(d, axis=1),
+                      times_ok_share=a.mean(axis=1), mean_difference=d.mean(axis=0),
+                      times_ok=a.sum(axis=0))  # fmt: skip
 
 
 def compare_states(states: pd.DataFrame, model: pd.DataFrame,
@@ -295,6 +355,18 @@ def summary_line(table: pd.DataFrame) -> str:
             f"{len(table)} configurations; {flagged} flagged; mean times within "
             f"{TIME_TOLERANCE[0]:.0%} or {TIME_TOLERANCE[1]:.0f} ticks in {times_ok} of "
             f"{len(table)}")  # fmt: skip
+
+
+def noise_line(table: pd.DataFrame, floor: NoiseFloor) -> str:
+    """How the summary compares with what sampling noise alone gives, in two lines."""
+    observed, n = float(table["difference"].abs().mean()), len(table)
+    lo, hi = np.quantile(floor.times_ok, [0.05, 0.95])
+    return (f"a model matching the reference exactly ({floor.resamples} resamples of the pooled "
+            f"runs) would show:\n  mean |difference| {np.median(floor.mean_difference):.3f} "
+            f"(median; 95th percentile {np.quantile(floor.mean_difference, 0.95):.3f}; "
+            f">= {observed:.3f} in {floor.exceeded(observed):.0%} of resamples), mean times "
+            f"within tolerance in {np.median(floor.times_ok):.0f} of {n} (90% range "
+            f"{lo:.0f}-{hi:.0f}; all {n} in {np.mean(floor.times_ok == n):.0%})")  # fmt: skip
 
 
 def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str:

@@ -41,6 +41,9 @@ def test_validate_runs_every_configuration_of_the_file_and_writes_table_runs_and
     assert (out / "validation.png").stat().st_size > 1000
     text = capsys.readouterr().out
     assert "mean |difference| of mean goodness" in text and "root seed 1" in text
+    assert "a model matching the reference exactly (2000 resamples" in text
+    assert table["null_times_ok_share"].between(0, 1).all()
+    assert (table["null_difference_median"] >= 0).all()
 
 
 def test_reference_goodness_is_the_mean_of_its_runs(tmp_path):
@@ -74,6 +77,46 @@ def test_times_within_twenty_percent_or_two_hundred_ticks_count_as_agreeing(tmp_
     rng = np.random.default_rng(0)
     assert val.compare(ref, close, 3000, 0.01, rng)["times_ok"][0]
     assert not val.compare(ref, far, 3000, 0.01, rng)["times_ok"][0]
+
+
+def test_the_noise_floor_of_identical_constant_samples_is_zero_with_times_always_agreeing(
+    tmp_path,
+):
+    ref = val.read_reference(reference_file(
+        tmp_path, [(30, 1, 0, "side", s, 100, 200, 300, 400) for s in range(1, 6)]
+    ))  # fmt: skip
+    floor = val.noise_floor(ref, ref.frame.assign(cell=0), 3000, np.random.default_rng(0), 500)
+    assert floor.difference_median.tolist() == [0.0] and floor.times_ok_share.tolist() == [1.0]
+    assert floor.exceeded(0.0) == 1.0 and floor.exceeded(0.01) == 0.0
+    assert floor.times_ok.tolist() == [1] * 500
+
+
+def test_the_noise_floor_median_difference_is_that_of_two_sample_means_of_the_pool(tmp_path):
+    # goodness = (3000 - t1) / 12000 with t2..t4 never explored: a spread of known size
+    rng = np.random.default_rng(3)
+    t1 = rng.integers(0, 3000, 40)
+    ref = val.read_reference(reference_file(
+        tmp_path, [(30, 3, 0, "side", s, t, 3000, 3000, 3000) for s, t in enumerate(t1[:10])]
+    ))  # fmt: skip
+    model = pd.DataFrame({"cell": 0, "t1": t1[10:], "t2": 3000, "t3": 3000, "t4": 3000})
+    floor = val.noise_floor(ref, model, 3000, np.random.default_rng(0), 4000)
+    g = (3000 - t1) / 12000
+    # |mean of 30 - mean of 10| is |normal| with sd sigma * sqrt(1/10 + 1/30); median 0.674 sd
+    expected = 0.6745 * g.std() * np.sqrt(1 / 10 + 1 / 30)
+    assert floor.difference_median[0] == pytest.approx(expected, rel=0.1)
+    again = val.noise_floor(ref, model, 3000, np.random.default_rng(0), 4000)
+    assert np.array_equal(again.mean_difference, floor.mean_difference)  # seeded
+
+
+def test_a_far_off_model_exceeds_every_noise_floor_resample(tmp_path):
+    rows = [(30, 1, 0, "side", s, 100 + s, 200, 300, 400) for s in range(1, 11)]
+    ref = val.read_reference(reference_file(tmp_path, rows))
+    model = ref.frame.assign(cell=0, t1=2000, t2=3000, t3=3000, t4=3000)
+    rng = np.random.default_rng(0)
+    table = val.compare(ref, model, 3000, 0.01, rng)
+    floor = val.noise_floor(ref, model, 3000, rng, 1000)
+    assert floor.exceeded(float(table["difference"].abs().mean())) < 0.005
+    assert "in 0% of resamples" in val.noise_line(table, floor)
 
 
 def test_reference_times_are_sorted_per_run(tmp_path):
