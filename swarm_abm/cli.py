@@ -674,9 +674,12 @@ def _build_parser() -> argparse.ArgumentParser:
             "cores, and print per configuration the mean goodness and mean sorted\n"
             "exploration times of both, the difference of the mean goodness with a 95%\n"
             "bootstrap interval and a two-sided Mann-Whitney U test; configurations whose\n"
-            "test rejects at --alpha are flagged. A last line gives the noise floor: the\n"
-            "mean |difference| and the time agreement that a model matching the reference\n"
-            "exactly would show with these sample sizes (resampled from the pooled runs).\n"
+            "test rejects at --alpha are flagged. By default each model run starts from\n"
+            "the layout (boxes and robots) that ARGoS placed for a reference run's seed,\n"
+            "so the two samples are paired on layouts (--layouts). A last line gives the\n"
+            "noise floor: the mean |difference| and the time agreement that a model\n"
+            "matching the reference exactly would show with these sample sizes\n"
+            "(resampled from the pooled runs).\n"
             "Writes validation.csv, model_runs.csv and validation.png (and states.csv with\n"
             "--states) to --out-dir."
         ),
@@ -716,6 +719,15 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument(
         "--alpha", type=float, default=0.01, help="level of the Mann-Whitney test (default: 0.01)"
+    )
+    validate.add_argument(
+        "--layouts",
+        choices=("reference", "model"),
+        default="reference",
+        help="'reference' (default): model run r of a configuration starts from the boxes "
+        "and robots that ARGoS placed for the seed of reference run r mod n (its "
+        "<distribute> placement, reproduced), so both samples share their layouts; "
+        "'model': every layout is drawn from the model run's own seed",
     )
     _add_many_runs_arguments(
         validate, controller_help="controller file of the model (default: the study's)"
@@ -1057,9 +1069,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     states = val.read_states(val.shipped(args.states, "states")) if args.states else None
     base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller,
                      walk=args.walk)  # fmt: skip
-    jobs = val.make_jobs(reference, args.seeds, args.root_seed, base, arena=args.arena)
+    jobs = val.make_jobs(reference, args.seeds, args.root_seed, base, arena=args.arena,
+                         layouts=args.layouts)  # fmt: skip
     for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
         job.config.build(0)
+    val.check_layouts(reference, jobs)
     make_output_dir(args.out_dir)
     print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
           f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "

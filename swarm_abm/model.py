@@ -127,6 +127,9 @@ class SwarmModel(mesa.Model):
             (the default) when every behaviour has a compiled form (the built-in
             ones do), True to insist (an error otherwise), False for the NumPy
             tick. Both give the same run for a seed.
+        argos_seed: start from the boxes and robots that the study's simulator
+            (ARGoS) placed for this ``random_seed`` of its
+            (:mod:`swarm_abm.arena.argos`) instead of drawing them from ``rng``.
 
     Attributes:
         seed: the seed the run can be reproduced with.
@@ -159,6 +162,7 @@ class SwarmModel(mesa.Model):
         agent_reporters: dict | None = None,
         rng: int | np.random.SeedSequence | np.random.Generator | None = None,
         compiled: bool | None = None,
+        argos_seed: int | None = None,
     ) -> None:
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
@@ -189,7 +193,8 @@ class SwarmModel(mesa.Model):
         spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
         _check_memory(spec, n_robots, self.horizon, self.agent_every)
         self.layout = build_layout(spec, n_robots=n_robots, n_boxes=boxes, rng=self.rng,
-                                   robot_radius=self.robot.radius)  # fmt: skip
+                                   robot_radius=self.robot.radius,
+                                   argos_seed=argos_seed)  # fmt: skip
         self.n_robots = n_robots
         self.n_landmarks = len(self.layout.landmarks)
 

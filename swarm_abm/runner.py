@@ -41,6 +41,8 @@ class RunConfig:
             of :class:`~swarm_abm.controller.ControllerParams` fields over the
             controller file's, e.g. ``(("p_return", 0.002),)``; a results row has a
             column of each name.
+        argos_seed: start from the layout the study's simulator (ARGoS) placed for
+            this ``random_seed`` of its (None: the layout is drawn from the run's seed).
 
     """
 
@@ -54,6 +56,7 @@ class RunConfig:
     controller: str | None = None
     agent_every: int = 0
     params: tuple[tuple[str, Any], ...] = ()
+    argos_seed: int | None = None
 
     def build(self, seed: int, compiled: bool | None = None) -> SwarmModel:
         """The model of this configuration for one seed (``compiled`` as for SwarmModel)."""
@@ -66,13 +69,15 @@ class RunConfig:
             arena=self.arena, robots=self.robots, cluster_size=self.cluster_size,
             boxes=self.boxes, ticks=self.ticks, join=self.join, walk=self.walk,
             controller=self.controller, params=params, agent_every=self.agent_every,
-            rng=seed, compiled=compiled,
+            rng=seed, compiled=compiled, argos_seed=self.argos_seed,
         )  # fmt: skip
 
     def row(self) -> dict:
         """The configuration as flat columns: one per field, one per set parameter."""
         row = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         row.update(row.pop("params"))
+        if row["argos_seed"] is None:  # a column only where a run has one
+            del row["argos_seed"]
         return row
 
 

@@ -57,6 +57,7 @@ from swarm_abm.runner import RunConfig
 #: Columns with a declared type (the others are typed from their name, see ``_dtype``).
 _TEXT = ("arena", "join", "walk", "controller", "version", "error", "run_key", "variant")
 _WHOLE = (
+    "argos_seed",
     "robots",
     "cluster_size",
     "boxes",

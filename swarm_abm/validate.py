@@ -7,11 +7,15 @@ A *reference file* is a CSV with one row per run of the reference simulator
     30,1,0,side,1,86,127,180,749
 
 ``obstacles`` is the number of boxes, ``layout`` a built-in arena (or an arena
-file), ``seed`` the reference's own seed (not used by the model) and
-``t1..tM`` the landmarks' exploration times in ticks, sorted or not (the
-horizon T means never explored). Every configuration found in the file is run
-by the model with as many seeds as the file has runs of it (or ``seeds``),
-and per configuration the two samples are compared: mean goodness, mean
+file), ``seed`` the reference's own seed and ``t1..tM`` the landmarks'
+exploration times in ticks, sorted or not (the horizon T means never
+explored). Every configuration found in the file is run by the model with as
+many seeds as the file has runs of it (or ``seeds``). By default (``layouts=
+"reference"``) model run r of a configuration starts from the boxes and robots
+that ARGoS placed for the seed of reference run r mod n
+(:mod:`swarm_abm.arena.argos`), so both samples share their layouts; the
+model's own seeds drive everything else. Per configuration the two samples are
+compared: mean goodness, mean
 sorted exploration times, the difference of the means with a 95 % bootstrap
 interval, and a two-sided Mann–Whitney U test of goodness. A configuration is
 *flagged* when the test rejects at ``alpha``. :func:`noise_floor` tells how
@@ -34,7 +38,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from swarm_abm.errors import InvalidFileError, SwarmConfigError
+from swarm_abm.errors import InvalidFileError, LayoutError, SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, goodness_rows
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, SweepResult, paired_seeds
@@ -132,7 +136,8 @@ def read_reference(path: str | Path) -> Reference:
     if frame.empty:
         raise InvalidFileError("the file has no runs", source=source,
                                allowed="one row per reference run")  # fmt: skip
-    lows = {"robots": 1, "cluster_size": 1, "obstacles": 0, **dict.fromkeys(times, 0)}
+    lows = {"robots": 1, "cluster_size": 1, "obstacles": 0, "seed": 0,
+            **dict.fromkeys(times, 0)}  # fmt: skip
     for column, low in lows.items():
         values = pd.to_numeric(frame[column], errors="coerce")
         bad = values.isna() | (values != values.round()) | (values < low)
@@ -148,12 +153,24 @@ def read_reference(path: str | Path) -> Reference:
     return Reference(source, frame, times)
 
 
+#: How ``validate`` lays out the model's runs: ``reference`` starts run r of a
+#: configuration from the layout the reference simulator (ARGoS) placed for its run
+#: r mod n's seed; ``model`` draws every layout from the model run's own seed.
+LAYOUTS = ("reference", "model")
+
+
 def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfig,
-              arena: str | None = None) -> list[Job]:  # fmt: skip
+              arena: str | None = None, layouts: str = "reference") -> list[Job]:  # fmt: skip
     """The model's runs: per configuration, ``seeds`` runs (default: as many as the reference).
 
     ``arena``, when given, replaces the reference's ``layout`` for every configuration.
+    With ``layouts="reference"`` the model's run r of a configuration starts from the
+    boxes and robots that ARGoS placed for the seed of the reference's run r mod n
+    (:mod:`swarm_abm.arena.argos`), so the two samples are paired on layouts.
     """
+    if layouts not in LAYOUTS:
+        raise SwarmConfigError("unknown layouts", key="--layouts", value=layouts,
+                               allowed=" or ".join(LAYOUTS))  # fmt: skip
     configurations = reference.configurations()
     counts = [seeds or len(reference.runs(c)) for c in configurations]
     table = paired_seeds(root, len(configurations), max(counts))
@@ -163,9 +180,43 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
         if arena is not None:
             values["arena"] = arena
         config = replace(base, **values)
+        ref_seeds = reference.runs(configuration)["seed"].tolist()
         for r in range(count):
-            jobs.append(Job(config, int(table[c, r]), c, r, "model"))
+            run = config
+            if layouts == "reference":
+                run = replace(config, argos_seed=int(ref_seeds[r % len(ref_seeds)]))
+            jobs.append(Job(run, int(table[c, r]), c, r, "model"))
     return jobs
+
+
+def check_layouts(reference: Reference, jobs: Sequence[Job]) -> None:
+    """Place every reference layout the jobs start from, before any run (one clear error).
+
+    Raises:
+        LayoutError: naming the reference file, the configuration and the seed, when
+            ARGoS's placement cannot place that seed's boxes and robots.
+
+    """
+    from swarm_abm.arena import load_arena
+    from swarm_abm.arena.argos import argos_placement
+
+    seen = set()
+    for job in jobs:
+        cfg = job.config
+        key = (cfg.arena, cfg.robots, cfg.boxes, cfg.argos_seed)
+        if cfg.argos_seed is None or key in seen:
+            continue
+        seen.add(key)
+        spec = load_arena(cfg.arena)
+        boxes = spec.boxes if cfg.boxes is None else cfg.boxes
+        try:
+            argos_placement(spec, seed=cfg.argos_seed, n_robots=cfg.robots, n_boxes=boxes)
+        except SwarmConfigError as err:
+            raise LayoutError(
+                err.problem, source=f"{reference.path} (robots {cfg.robots}, boxes {boxes})",
+                key="seed", value=cfg.argos_seed,
+                allowed="seeds the reference simulator placed, or --layouts model",
+            ) from None  # fmt: skip
 
 
 def _mean_difference_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,

@@ -49,6 +49,7 @@ def build_layout(
     n_boxes: int | None = None,
     robot_radius: float = 0.085,
     max_tries: int = 2000,
+    argos_seed: int | None = None,
 ) -> Layout:
     """Draw one concrete layout of an arena for one run.
 
@@ -64,6 +65,9 @@ def build_layout(
         robot_radius: Robot body radius, metres.
         max_tries: Bound on redraws: of the whole landmark set, and of
             consecutive rejected candidates for one box or one robot.
+        argos_seed: When given, the boxes and robots are those ARGoS placed for
+            this ``random_seed`` (:mod:`swarm_abm.arena.argos`), and ``rng`` is
+            not drawn from.
 
     Returns:
         The layout.
@@ -95,6 +99,12 @@ def build_layout(
     robot_radius = float(robot_radius)
 
     landmarks = _place_landmarks(spec, rng, max_tries)
+    if argos_seed is not None:
+        from swarm_abm.arena.argos import argos_placement
+
+        boxes, positions, headings = argos_placement(spec, seed=argos_seed, n_robots=n_robots,
+                                                     n_boxes=n_boxes)  # fmt: skip
+        return _layout(spec, boxes, landmarks, positions, headings, robot_radius)
     for attempt in range(LAYOUT_REDRAWS):
         boxes = _place_boxes(spec, n_boxes, landmarks, rng, max_tries)
         obstacles = spec.obstacles + boxes
@@ -115,13 +125,24 @@ def build_layout(
                 ) from None
     headings = rng.uniform(-math.pi, math.pi, n_robots)
     headings[headings >= math.pi] = -math.pi
+    return _layout(spec, boxes, landmarks, positions, headings, robot_radius)
 
+
+def _layout(
+    spec: ArenaSpec,
+    boxes: tuple[Polygon, ...],
+    landmarks: np.ndarray,
+    positions: np.ndarray,
+    headings: np.ndarray,
+    robot_radius: float,
+) -> Layout:
+    """The layout of placed boxes, landmarks and robots."""
+    n_boxes = len(boxes)
     free_space = _free_space(spec, boxes, landmarks)
-
     return Layout(
         spec=spec,
         walls=spec.walls,
-        obstacles=obstacles,
+        obstacles=spec.obstacles + boxes,
         n_boxes=n_boxes,
         landmarks=landmarks,
         landmark_radius=spec.landmark_radius,
