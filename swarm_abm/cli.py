@@ -1071,9 +1071,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                      walk=args.walk)  # fmt: skip
     jobs = val.make_jobs(reference, args.seeds, args.root_seed, base, arena=args.arena,
                          layouts=args.layouts)  # fmt: skip
+    jobs, unplaced = val.place_layouts(reference, jobs)
+    for line in unplaced:
+        print(f"swarm-abm: warning: {line}", file=sys.stderr)
     for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
         job.config.build(0)
-    val.check_layouts(reference, jobs)
     make_output_dir(args.out_dir)
     print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
           f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "

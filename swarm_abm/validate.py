@@ -189,34 +189,46 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
     return jobs
 
 
-def check_layouts(reference: Reference, jobs: Sequence[Job]) -> None:
-    """Place every reference layout the jobs start from, before any run (one clear error).
+def place_layouts(reference: Reference, jobs: Sequence[Job]) -> tuple[list[Job], list[str]]:
+    """Place every reference layout the jobs start from, before any run.
 
-    Raises:
-        LayoutError: naming the reference file, the configuration and the seed, when
-            ARGoS's placement cannot place that seed's boxes and robots.
+    A reference seed that ARGoS's placement, as reproduced here, cannot place
+    (ARGoS itself placed every seed of a file it produced, so this means the
+    reproduction and ARGoS part ways, e.g. in another arena) does not stop the
+    comparison: the model runs of that seed draw their own layouts instead.
+
+    Returns:
+        The jobs, those of unplaceable seeds without ``argos_seed``, and one line per
+        such seed (for a warning).
 
     """
     from swarm_abm.arena import load_arena
     from swarm_abm.arena.argos import argos_placement
 
-    seen = set()
+    placed: dict[tuple, bool] = {}
+    problems = []
     for job in jobs:
         cfg = job.config
         key = (cfg.arena, cfg.robots, cfg.boxes, cfg.argos_seed)
-        if cfg.argos_seed is None or key in seen:
+        if cfg.argos_seed is None or key in placed:
             continue
-        seen.add(key)
         spec = load_arena(cfg.arena)
         boxes = spec.boxes if cfg.boxes is None else cfg.boxes
         try:
             argos_placement(spec, seed=cfg.argos_seed, n_robots=cfg.robots, n_boxes=boxes)
-        except SwarmConfigError as err:
-            raise LayoutError(
-                err.problem, source=f"{reference.path} (robots {cfg.robots}, boxes {boxes})",
-                key="seed", value=cfg.argos_seed,
-                allowed="seeds the reference simulator placed, or --layouts model",
-            ) from None  # fmt: skip
+            placed[key] = True
+        except LayoutError as err:
+            placed[key] = False
+            problems.append(f"{reference.path}: seed {cfg.argos_seed} (robots {cfg.robots}, "
+                            f"boxes {boxes}): {err.problem}; its model runs draw their own "
+                            "layouts")  # fmt: skip
+    out = [
+        job if placed.get((job.config.arena, job.config.robots, job.config.boxes,
+                           job.config.argos_seed), True)
+        else replace(job, config=replace(job.config, argos_seed=None))
+        for job in jobs
+    ]  # fmt: skip
+    return out, problems
 
 
 def _mean_difference_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,

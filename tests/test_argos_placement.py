@@ -1,6 +1,7 @@
 """ARGoS's random placement, reproduced from its seed (swarm_abm.arena.argos)."""
 
 import numpy as np
+import pandas as pd
 import pytest
 import shapely
 
@@ -97,11 +98,32 @@ def test_validate_pairs_model_runs_with_the_reference_runs_layouts(tmp_path):
     assert {
         j.config.argos_seed for j in val.make_jobs(ref, 5, 1, RunConfig(), layouts="model")
     } == {None}
-    val.check_layouts(ref, jobs)
+    assert val.place_layouts(ref, jobs) == (jobs, [])
+    # a seed the placement cannot place (ARGoS aborted seed 5 with 20 boxes): its model
+    # runs draw their own layouts, with one warning line naming file and seed
     path.write_text(path.read_text() + "30,1,20,side,5,3000,3000,3000,3000\n")
     bad = val.read_reference(path)
-    with pytest.raises(LayoutError) as err:
-        val.check_layouts(bad, val.make_jobs(bad, 3, 1, RunConfig()))
-    assert err.value.value == 5 and "ref.csv" in err.value.source
+    placed, problems = val.place_layouts(bad, val.make_jobs(bad, 3, 1, RunConfig()))
+    assert [j.config.argos_seed for j in placed] == [2, 3, None]
+    assert len(problems) == 1 and "ref.csv: seed 5 (robots 30, boxes 20)" in problems[0]
     with pytest.raises(SwarmConfigError, match="unknown layouts"):
         val.make_jobs(ref, 1, 1, RunConfig(), layouts="argos")
+
+
+def test_validate_warns_about_an_unplaceable_seed_and_still_compares(tmp_path, capsys):
+    from swarm_abm.cli import main
+
+    path = tmp_path / "ref.csv"
+    path.write_text("robots,cluster_size,obstacles,layout,seed,t1,t2,t3,t4\n"
+                    "30,1,20,side,2,10,20,50,50\n30,1,20,side,5,50,50,50,50\n")  # fmt: skip
+    out = tmp_path / "out"
+    code = main(["validate", "--reference", str(path), "--ticks", "50", "--jobs", "1",
+                 "--out-dir", str(out)])  # fmt: skip
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and "seed 5 (robots 30, boxes 20)" in err
+    runs = pd.read_csv(out / "model_runs.csv")
+    assert runs["argos_seed"].tolist()[0] == 2 and runs["argos_seed"].isna().tolist() == [
+        False,
+        True,
+    ]
