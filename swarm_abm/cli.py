@@ -541,6 +541,14 @@ def _build_parser() -> argparse.ArgumentParser:
         help="seed of the run (default: a fresh one, printed)",
     )
     run.add_argument(
+        "--argos-seed",
+        type=_non_negative,
+        default=None,
+        metavar="S",
+        help="start from the boxes and robots that the study's simulator (ARGoS) placed for "
+        "its random_seed S (its placement reproduced; default: drawn from --seed)",
+    )
+    run.add_argument(
         "--agent-every",
         type=_non_negative,
         default=0,
@@ -827,7 +835,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     seed = args.seed if args.seed is not None else int(np.random.SeedSequence().entropy % 2**32)
     config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
                        boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
-                       controller=args.controller, agent_every=args.agent_every)  # fmt: skip
+                       controller=args.controller, agent_every=args.agent_every,
+                       argos_seed=args.argos_seed)  # fmt: skip
     from swarm_abm import tick
 
     compiled = {"compiled": True, "numpy": False}.get(args.tick)
@@ -867,6 +876,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"swarm-abm {__version__}  arena={model.layout.spec.name}  robots={config.robots}  "
           f"cluster size={model.params.cluster_size}  boxes={model.layout.n_boxes}  "
           f"ticks={config.ticks}  join={model.params.join}  seed={seed}")  # fmt: skip
+    if config.argos_seed is not None:
+        print(f"layout     ARGoS's placement for its seed {config.argos_seed}")
     if config.walk:
         print(f"walk       {config.walk}")
     print("landmark   position          explored at")

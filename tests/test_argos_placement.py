@@ -64,7 +64,7 @@ def test_the_seeds_argos_could_not_place_fail_with_one_clear_error(seed):
     # the reference skipped seeds 1 and 5 with 20 boxes: ARGoS aborted them
     with pytest.raises(LayoutError, match="ARGoS aborted such runs") as err:
         argos_placement(load_arena("side"), seed=seed, n_robots=30, n_boxes=20)
-    assert err.value.value == seed and err.value.key == "argos seed"
+    assert err.value.value == seed and err.value.key == "argos_seed"
 
 
 def test_a_model_from_an_argos_seed_has_that_layout_whatever_its_own_seed():
@@ -127,3 +127,14 @@ def test_validate_warns_about_an_unplaceable_seed_and_still_compares(tmp_path, c
         False,
         True,
     ]
+
+
+def test_run_starts_from_an_argos_layout_and_refuses_a_seed_argos_aborted(capsys):
+    from swarm_abm.cli import main
+
+    assert main(["run", "--argos-seed", "6", "--boxes", "20", "--ticks", "20", "--seed", "1",
+                 "--quiet"]) == 0  # fmt: skip
+    assert "layout     ARGoS's placement for its seed 6" in capsys.readouterr().out
+    assert main(["run", "--argos-seed", "5", "--boxes", "20", "--ticks", "20", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "argos_seed" in err[0] and "(got 5)" in err[0]

@@ -139,7 +139,7 @@ def argos_placement(
             key="landmarks.layout", value="random", allowed="a fixed landmark layout",
         )  # fmt: skip
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**32:
-        raise SwarmConfigError("not an ARGoS random_seed", key="argos seed", value=seed,
+        raise SwarmConfigError("not an ARGoS random_seed", key="argos_seed", value=seed,
                                allowed="a whole number from 0 to 4294967295")  # fmt: skip
     stream = placement_stream(int(seed))
     landmarks = np.array(spec.landmark_positions, dtype=np.float64).reshape(-1, 2)
@@ -187,6 +187,6 @@ def argos_placement(
 def _failed(spec: ArenaSpec, seed: int, what: str, max_trials: int) -> LayoutError:
     return LayoutError(
         f"ARGoS's placement for this seed cannot place {what} in {max_trials + 1} tries "
-        "(ARGoS aborted such runs)", source=spec.source, key="argos seed", value=seed,
+        "(ARGoS aborted such runs)", source=spec.source, key="argos_seed", value=seed,
         allowed="a seed the reference simulator could place, or fewer robots or boxes",
     )  # fmt: skip
