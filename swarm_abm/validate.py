@@ -205,11 +205,14 @@ def place_layouts(reference: Reference, jobs: Sequence[Job]) -> tuple[list[Job],
     from swarm_abm.arena import load_arena
     from swarm_abm.arena.argos import argos_placement
 
+    def layout_of(cfg: RunConfig) -> tuple:
+        return (cfg.arena, cfg.robots, cfg.boxes, cfg.argos_seed)
+
     placed: dict[tuple, bool] = {}
     problems = []
     for job in jobs:
         cfg = job.config
-        key = (cfg.arena, cfg.robots, cfg.boxes, cfg.argos_seed)
+        key = layout_of(cfg)
         if cfg.argos_seed is None or key in placed:
             continue
         spec = load_arena(cfg.arena)
@@ -222,12 +225,9 @@ def place_layouts(reference: Reference, jobs: Sequence[Job]) -> tuple[list[Job],
             problems.append(f"{reference.path}: seed {cfg.argos_seed} (robots {cfg.robots}, "
                             f"boxes {boxes}): {err.problem}; its model runs draw their own "
                             "layouts")  # fmt: skip
-    out = [
-        job if placed.get((job.config.arena, job.config.robots, job.config.boxes,
-                           job.config.argos_seed), True)
-        else replace(job, config=replace(job.config, argos_seed=None))
-        for job in jobs
-    ]  # fmt: skip
+    out = [job if placed.get(layout_of(job.config), True)
+           else replace(job, config=replace(job.config, argos_seed=None))
+           for job in jobs]  # fmt: skip
     return out, problems
 
 

@@ -143,6 +143,7 @@ def argos_placement(
                                allowed="a whole number from 0 to 4294967295")  # fmt: skip
     stream = placement_stream(int(seed))
     landmarks = np.array(spec.landmark_positions, dtype=np.float64).reshape(-1, 2)
+    landmark_points = shapely.points(landmarks)
     fixed = shapely.STRtree(list(spec.walls) + list(spec.obstacles))
     half_w, half_h = (s / 2 for s in spec.box_size)
     local = np.array([(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)])
@@ -156,7 +157,7 @@ def argos_placement(
             poly = Polygon(corners[0])
             if (
                 not len(fixed.query(poly, predicate="intersects"))
-                and not np.any(shapely.distance(poly, shapely.points(landmarks))
+                and not np.any(shapely.distance(poly, landmark_points)
                                < ARGOS_BODY_RADIUS)
                 and not any(poly.intersects(b) for b in boxes)
             ):  # fmt: skip
