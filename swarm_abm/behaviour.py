@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import BehaviourError, SwarmConfigError
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
@@ -246,6 +246,49 @@ def polar(length: np.ndarray | float, angle: np.ndarray) -> np.ndarray:
     return out
 
 
+def forces_problem(forces: Any, n: int) -> str | None:
+    """What breaks the contract in a behaviour's forces for ``n`` robots, or None.
+
+    The words of :func:`swarm_abm.conformance.check_behaviour`, which calls this too:
+    a ``(n, 2)`` array of finite real numbers.
+    """
+    try:
+        f = np.asarray(forces, dtype=np.float64)
+    except (TypeError, ValueError):
+        return f"forces are {type(forces).__name__}, not an array of numbers"
+    if f.shape != (n, 2):
+        return f"forces have shape {f.shape}, expected ({n}, 2)"
+    if not np.all(np.isfinite(f)):
+        return "non-finite forces"
+    return None
+
+
+def checked_forces(behaviour: Behaviour, view: RobotView) -> np.ndarray:
+    """``behaviour.forces(view)``, checked at the boundary before the kernels see it.
+
+    A plugin's mistake would otherwise surface deep in compiled code (a Numba typing
+    error); here it is one line naming the behaviour. The check costs a few
+    microseconds a tick.
+
+    Raises:
+        BehaviourError: the forces break the contract (see :func:`forces_problem`).
+
+    """
+    out = behaviour.forces(view)
+    if not (isinstance(out, np.ndarray) and out.dtype == np.float64
+            and out.shape == (view.size, 2) and np.isfinite(out).all()):  # fmt: skip
+        problem = forces_problem(out, view.size)
+        if problem is not None:
+            raise BehaviourError(
+                f"behaviour {behaviour.name!r} ({type(behaviour).__module__}."
+                f"{type(behaviour).__qualname__}): {problem}", key="forces",
+                allowed="a (robots, 2) float array of finite (length, angle) rows, e.g. from "
+                "swarm_abm.polar; swarm_abm.conformance.check_behaviour checks a behaviour",
+            )  # fmt: skip
+        out = np.asarray(out, dtype=np.float64)
+    return out
+
+
 def resultant(terms: list[tuple[np.ndarray, float]], k: int) -> np.ndarray:
     """The resultant ``(k, 2)`` force of weighted forces ``[(force, scale), ...]``.
 
@@ -299,7 +342,7 @@ class MotorSchema:
 
     def forces(self, view: RobotView) -> np.ndarray:
         """The resultant ``(length, angle)`` of each robot in the view."""
-        terms = [(behaviour.forces(view), weight * self.gain)
+        terms = [(checked_forces(behaviour, view), weight * self.gain)
                  for behaviour, weight in self.behaviours]  # fmt: skip
         return resultant(terms, view.size)
 

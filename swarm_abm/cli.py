@@ -833,10 +833,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_output_file(args.out, (".parquet", ".csv"), "results table")
     seed = args.seed if args.seed is not None else int(np.random.SeedSequence().entropy % 2**32)
-    config = RunConfig(arena=str(args.arena), robots=args.robots, cluster_size=args.cluster_size,
-                       boxes=args.boxes, ticks=args.ticks, join=args.join, walk=args.walk,
-                       controller=args.controller, agent_every=args.agent_every,
-                       argos_seed=args.argos_seed)  # fmt: skip
+    from swarm_abm.experiment import resolve
+
+    # the record states what ran: the controller's and the arena's values spelled out
+    config = resolve(RunConfig(arena=str(args.arena), robots=args.robots,
+                               cluster_size=args.cluster_size, boxes=args.boxes,
+                               ticks=args.ticks, join=args.join, walk=args.walk,
+                               controller=args.controller, agent_every=args.agent_every,
+                               argos_seed=args.argos_seed))  # fmt: skip
     from swarm_abm import tick
 
     compiled = {"compiled": True, "numpy": False}.get(args.tick)
@@ -867,7 +871,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
             bar.close()
     rec = record(model, config, time.perf_counter() - start)
     if interrupted:
-        print(f"swarm-abm: interrupted at tick {model.steps} of {config.ticks} (seed {seed})",
+        print(f"swarm-abm: interrupted at tick {model.steps} of {config.ticks} (seed {seed}); "
+              f"goodness {rec.goodness:.3f} over the {rec.ticks_run} ticks run, "
+              f"{sum(rec.explored)} of {len(rec.explored)} landmarks explored",
               file=sys.stderr)  # fmt: skip
         if args.out is not None:
             _save_run(model, rec, args.out)
@@ -912,7 +918,7 @@ def _save_run(model, rec, out: Path) -> int:
         agents = model.datacollector.get_agent_vars_dataframe()
         agents["seed"] = rec.seed
         frames.append((out.with_name(out.stem + ".agents" + out.suffix), agents))
-    record_text = json.dumps({**rec.to_json(), "ticks_run": int(model.steps)}, indent=2)
+    record_text = json.dumps(rec.to_json(), indent=2)
     try:
         written = _write_all(frames, out, record_text)
     except OSError as err:
@@ -1045,22 +1051,27 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         file=sys.stderr,
         flush=True,
     )
-    result = cmp.compare(
-        args.walk, arena=args.arena, robots=args.robots, cluster_size=args.cluster_size,
-        boxes=args.boxes, seeds=args.seeds, root_seed=root, ticks=args.ticks, join=args.join,
-        controller=args.controller, store=store, force=args.force, jobs=args.jobs,
-        scheduler=args.scheduler,
-    )  # fmt: skip
+    from swarm_abm.sweep import RunsFailedError
+
+    try:
+        result = cmp.compare(
+            args.walk, arena=args.arena, robots=args.robots, cluster_size=args.cluster_size,
+            boxes=args.boxes, seeds=args.seeds, root_seed=root, ticks=args.ticks,
+            join=args.join, controller=args.controller, store=store, force=args.force,
+            jobs=args.jobs, scheduler=args.scheduler,
+        )  # fmt: skip
+    except RunsFailedError as err:
+        result = err.partial
     written = result.write(args.out_dir, args.format)
     results_path = args.out_dir / f"results.{args.format}"
     if not result.complete:
         print(f"swarm-abm: error: {result.outcome.summary()}; the finished runs are in "
               f"{results_path} and {store} (--root-seed {root} resumes)",
               file=sys.stderr)  # fmt: skip
-        return 130 if result.outcome.interrupted else 1
-    print(
-        f"swarm-abm {__version__} compare  root seed {root}  ticks {args.ticks}  join {args.join}"
-    )
+        return 130 if result.outcome.interrupted and not result.outcome.failed else 1
+    settings = result.settings
+    print(f"swarm-abm {__version__} compare  root seed {root}  ticks {settings['ticks']}  "
+          f"join {settings['join']}")  # fmt: skip
     print(result.text())
     print(f"\nwrote {', '.join(p.name for p in written)} in {args.out_dir}; runs in {store}")
     return 0

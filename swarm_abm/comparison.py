@@ -367,24 +367,30 @@ def compare(
 
     Raises:
         SwarmConfigError: on bad input, before anything runs.
+        RunsFailedError: some runs raised; its message names the walks whose runs
+            failed and the first error, and its ``partial`` is the comparison of the
+            runs that finished (they stay in ``store`` too: the same call resumes).
 
+    An interrupted comparison (Ctrl-C) returns what finished, with
+    ``outcome.interrupted`` set and ``complete`` false.
     """
     import tempfile
 
     import numpy as np
 
     from swarm_abm.arena import load_arena
+    from swarm_abm.experiment import resolve
     from swarm_abm.store import ResultsStore
-    from swarm_abm.sweep import run_sweep
+    from swarm_abm.sweep import RunsFailedError, run_sweep
 
     labels = check_walks(walks, controller)
-    cells = [
-        Cell(str(a), r, n, b) for a in arena for r in robots for n in cluster_size for b in boxes
-    ]
-    base = RunConfig(ticks=ticks, join=join, controller=controller)
-    for cell in cells:  # every layout must be placeable before anything runs
-        load_arena(cell.arena)
-        cell.config(base).build(0)
+    base = resolve(RunConfig(ticks=ticks, join=join, controller=controller))
+    cells = []
+    for a, r, n, b in itertools.product(arena, robots, cluster_size, boxes):
+        load_arena(str(a))
+        config = resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b))
+        config.build(0)  # every layout must be placeable before anything runs
+        cells.append(Cell(config.arena, config.robots, config.cluster_size, config.boxes))
     root = root_seed if root_seed is not None else int(np.random.SeedSequence().entropy % 2**32)
     job_list = make_jobs(labels, cells, seeds, root, base)
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
@@ -405,14 +411,11 @@ def compare(
     rng = np.random.default_rng(root)
     summary = summary_table(frame, rng) if not frame.empty else pd.DataFrame()
     tests = paired_tests(frame) if not frame.empty else pd.DataFrame()
-    return Comparison(
-        labels,
-        cells,
-        root,
-        seeds,
-        frame,
-        summary,
-        tests,
-        outcome,
-        {"ticks": ticks, "join": join, "controller": controller},
-    )
+    result = Comparison(labels, cells, root, seeds, frame, summary, tests, outcome,
+                        {"ticks": ticks, "join": base.join, "controller": controller})  # fmt: skip
+    if outcome.failed:
+        where = (f"; the finished runs are in {store.path} (the same call resumes)"
+                 if isinstance(store, ResultsStore) and str(store.path) != tmp
+                 else "") + "; this error's .partial compares the runs that finished"  # fmt: skip
+        raise RunsFailedError(outcome, result, where)
+    return result

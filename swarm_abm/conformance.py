@@ -27,7 +27,7 @@ import numpy as np
 
 from swarm_abm import registry
 from swarm_abm.arena import arena_from_dict
-from swarm_abm.behaviour import KINDS, Behaviour, RobotView
+from swarm_abm.behaviour import KINDS, Behaviour, RobotView, forces_problem
 from swarm_abm.model import SwarmModel
 
 #: Robots of the test scene: open floor, facing a wall, a tight pair, in the base, far away.
@@ -101,11 +101,9 @@ def check_behaviour(behaviour: str | type[Behaviour], *, ticks: int = 30, seed: 
         problems.append("two instances given the same readings and generator state differ "
                         "(hidden state or a generator other than view.rng?)")  # fmt: skip
     for t, f in enumerate(first):
-        if f.shape != (n, 2):
-            problems.append(f"forces have shape {f.shape}, expected ({n}, 2)")
-            break
-        if not np.all(np.isfinite(f)):
-            problems.append(f"non-finite forces at call {t}")
+        problem = forces_problem(f, n)
+        if problem is not None:
+            problems.append(f"{problem} at call {t}")
             break
         if np.abs(f[:, 0]).max(initial=0.0) > MAX_FORCE:
             problems.append(f"force of {np.abs(f[:, 0]).max():.3g} m/s at call {t} (units?)")

@@ -53,11 +53,16 @@ class InvalidFileError(SwarmConfigError):
     """A file that cannot be used: unreadable, malformed, or with an invalid value."""
 
 
+class BehaviourError(SwarmConfigError):
+    """A behaviour (a plugin's, a notebook's) returned what the model cannot use."""
+
+
 class LayoutError(SwarmConfigError):
     """A layout that cannot be drawn: landmarks, boxes or robots do not fit."""
 
 
 __all__ = [
+    "BehaviourError",
     "InvalidFileError",
     "LayoutError",
     "SwarmConfigError",

@@ -15,6 +15,12 @@ Behaviours reach the registry two ways, and the built-ins take the first:
   :class:`~swarm_abm.behaviour.Behaviour` subclass or on a per-robot function
   (see :func:`register`).
 
+Worker processes (``sweep``, ``compare``, ``validate``) start fresh and never ran the
+code that made a decorator registration (a notebook cell, a script): the pool sends
+them the calling process's registrations (:meth:`Registry.shipment`, classes pickled
+by value with cloudpickle when their module cannot be imported there), so a
+behaviour defined in a notebook runs in every worker as it does in the notebook.
+
 A name registered twice by different code is an error: at :func:`register`
 time for a decorator, at lookup time for two packages that claim the same
 name. An unknown name answers with the close matches.
@@ -109,6 +115,8 @@ class Registry:
         self._entry_points = entry_points or (lambda: md.entry_points(group=self.group))
         self._decorated: dict[str, BehaviourSpec] = {}
         self._discovery: _Discovery | None = None
+        #: names registered in the calling process that could not be sent here, with why
+        self._unshipped: dict[str, str] = {}
 
     # -- discovery ----------------------------------------------------------------
 
@@ -212,6 +220,47 @@ class Registry:
         """Remove a decorator registration (entry points stay)."""
         self._decorated.pop(name, None)
 
+    # -- worker processes ---------------------------------------------------------
+
+    def shipment(self) -> bytes:
+        """The decorator registrations of this process, for worker processes to :meth:`receive`.
+
+        Each class is pickled with cloudpickle: by reference when its module can be
+        imported, by value when it was defined in ``__main__`` (a notebook cell, a
+        script, ``python -c``). A class that cannot be pickled travels as the reason,
+        so that a worker asked for it says so instead of "unknown behaviour".
+        """
+        import cloudpickle
+
+        items = []
+        for name, spec in sorted(self._decorated.items()):
+            try:
+                items.append((name, cloudpickle.dumps(spec.factory), spec.origin))
+            except Exception as err:  # noqa: BLE001 - any pickling failure is reported
+                items.append((name, None, f"{type(err).__name__}: {err}".splitlines()[0]))
+        return cloudpickle.dumps(items)
+
+    def receive(self, shipment: bytes) -> None:
+        """Register what :meth:`shipment` sent (in a worker process).
+
+        A name the worker registered itself (a script's ``@register`` runs again when
+        a spawned worker imports the script) keeps the worker's own class.
+        """
+        import pickle
+
+        for name, blob, origin in pickle.loads(shipment):
+            if name in self._decorated:
+                continue
+            if blob is None:
+                self._unshipped[name] = origin
+                continue
+            try:
+                factory = pickle.loads(blob)
+            except Exception as err:  # noqa: BLE001 - reported when the behaviour is used
+                self._unshipped[name] = f"{type(err).__name__}: {err}".splitlines()[0]
+                continue
+            self._decorated[name] = BehaviourSpec(name, factory, origin, "decorator")
+
     # -- lookup -------------------------------------------------------------------
 
     def names(self) -> list[str]:
@@ -232,6 +281,13 @@ class Registry:
                                    f"({origins})", key="behaviour", value=name,
                                    allowed="uninstall all but one of them")  # fmt: skip
         spec = self._decorated.get(name) or found.specs.get(name)
+        if spec is None and name in self._unshipped:
+            raise SwarmConfigError(
+                f"behaviour {name!r} is registered in the calling process only, and could not "
+                f"be sent to this worker process ({self._unshipped[name]})", key="behaviour",
+                value=name, allowed="run it in one process (jobs=1, --jobs 1), or publish it "
+                "in a package with a 'swarm_abm.behaviours' entry point",
+            )  # fmt: skip
         if spec is None:
             names = self.names()
             close = difflib.get_close_matches(name, names, n=3, cutoff=0.6)

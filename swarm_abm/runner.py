@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from swarm_abm import __version__
-from swarm_abm.metrics import time_in_states, transition_counts
+from swarm_abm.metrics import goodness_rows, time_in_states, transition_counts
 from swarm_abm.model import DEFAULT_HORIZON, DEFAULT_ROBOTS, SwarmModel
 
 
@@ -83,7 +83,13 @@ class RunConfig:
 
 @dataclass
 class RunRecord:
-    """Everything one run produced, with what is needed to reproduce it."""
+    """Everything one run produced, with what is needed to reproduce it.
+
+    A run stopped before its horizon (Ctrl-C) is ``interrupted``: its exploration
+    times and goodness are then those of the ``ticks_run`` it ran, i.e. with
+    ``T = ticks_run`` (a landmark not explored by then has time ``ticks_run``), not
+    of a horizon it never reached.
+    """
 
     config: RunConfig
     seed: int
@@ -99,6 +105,8 @@ class RunRecord:
     landmarks: list[list[float]] = field(default_factory=list)
     boxes_placed: int = 0
     transitions: dict[str, int] = field(default_factory=dict)
+    ticks_run: int = 0
+    interrupted: bool = False
 
     def row(self) -> dict:
         """A flat dict: one row of a results table."""
@@ -123,14 +131,21 @@ class RunRecord:
 
 
 def record(model: SwarmModel, config: RunConfig, wall_seconds: float) -> RunRecord:
-    """The record of a finished model."""
+    """The record of a model, finished or stopped early (then ``interrupted``, see RunRecord)."""
+    ticks_run = int(model.steps)
+    interrupted = ticks_run < model.horizon
+    if interrupted:
+        times = np.where(model.landmark_explored, model.landmark_time, ticks_run)
+        value = goodness_rows(times, ticks_run) if ticks_run > 0 and times.size else 0.0
+    else:
+        times, value = model.exploration_times, model.goodness
     return RunRecord(
         config=config,
         seed=model.seed,
         version=__version__,
-        exploration_times=[int(t) for t in model.exploration_times],
+        exploration_times=[int(t) for t in times],
         explored=[bool(e) for e in model.landmark_explored],
-        goodness=float(model.goodness),
+        goodness=float(value),
         coverage=float(model.coverage.fraction),
         time_in_states=time_in_states(model.state_ticks, model.machine.names),
         collisions=int(model.collisions.sum()),
@@ -139,6 +154,8 @@ def record(model: SwarmModel, config: RunConfig, wall_seconds: float) -> RunReco
         landmarks=np.round(model.layout.landmarks, 6).tolist(),
         boxes_placed=int(model.layout.n_boxes),
         transitions=transition_counts(model.transitions, model.machine.names),
+        ticks_run=ticks_run,
+        interrupted=interrupted,
     )
 
 

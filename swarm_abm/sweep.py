@@ -20,13 +20,14 @@ store has finished already (``swarm-abm sweep``).
 
 from __future__ import annotations
 
+import ast
 import multiprocessing as mp
 import os
 import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -90,33 +91,149 @@ class SweepResult:
         return text
 
 
-def _ignore_interrupts() -> None:
-    """Worker initialiser: Ctrl-C is the parent's to handle (it keeps the finished runs)."""
+#: Runs of the first wave (one per worker) that a time estimate leaves out: they include
+#: each worker's start and, after an install, its kernel compilation.
+WARM_UP_WAVES = 1
+#: Runs after the first wave, at the fewest (and one per worker), that a time estimate
+#: is measured on: fewer are one or two runs' luck.
+ESTIMATE_AFTER = 3
+
+#: The calling process's behaviour registrations, as received by this worker, or the
+#: error that receiving them raised (each job of this worker then fails with it).
+_worker_setup_error: str | None = None
+
+
+def _start_worker(shipment: bytes) -> None:
+    """Worker initialiser: ignore Ctrl-C, register the calling process's behaviours.
+
+    Ctrl-C is the parent's to handle (it keeps the finished runs); the behaviours are
+    those the calling process registered (a notebook's, a script's). It must not
+    raise: a pool whose initialiser fails cannot run anything, and the error would
+    not reach the user. A failure is kept and each job reports it.
+    """
+    global _worker_setup_error
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        from swarm_abm.registry import REGISTRY
+
+        REGISTRY.receive(shipment)
+    except Exception as err:  # noqa: BLE001 - reported by every job of this worker
+        _worker_setup_error = ("could not register the calling process's behaviours in a "
+                               f"worker process: {type(err).__name__}: {err}")  # fmt: skip
 
 
-def _pool(processes: int):
+def _is_main_test(test: ast.expr) -> bool:
+    """``__name__ == "__main__"`` (either way round)."""
+    if not (isinstance(test, ast.Compare) and len(test.ops) == 1
+            and isinstance(test.ops[0], ast.Eq)):  # fmt: skip
+        return False
+    sides = [test.left, test.comparators[0]]
+    names = [s.id for s in sides if isinstance(s, ast.Name)]
+    consts = [s.value for s in sides if isinstance(s, ast.Constant)]
+    return names == ["__name__"] and consts == ["__main__"]
+
+
+def unguarded_main_call() -> str | None:
+    """``"FILE, line L"`` when the main script calls this outside ``if __name__ == "__main__":``.
+
+    Worker processes are started by ``spawn`` (every platform has it, and it is safe
+    in processes with threads, as notebooks are), which imports the main script
+    again in each worker: a call at the script's top level would then start workers
+    of its own, without end. None for notebooks, ``python -c`` and the REPL (no
+    script to import again), and for guarded calls.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or not path or not os.path.isfile(path):
+        return None
+    frame = sys._getframe(1)
+    while frame is not None and not (frame.f_code.co_name == "<module>"
+                                     and frame.f_globals is vars(main)):  # fmt: skip
+        frame = frame.f_back
+    if frame is None:  # called from a function after the script's top level ran
+        return None
+    line = frame.f_lineno
+    try:
+        with open(path, encoding="utf-8") as f:
+            tree = ast.parse(f.read(), path)
+    except (OSError, SyntaxError, ValueError):
+        return None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and _is_main_test(node.test):
+            if node.body[0].lineno <= line <= (node.body[-1].end_lineno or line):
+                return None
+    return f"{path}, line {line}"
+
+
+def _guard_error(where: str) -> SwarmConfigError:
+    return SwarmConfigError(
+        f"{where} starts worker processes at the script's top level; each worker imports "
+        "the script again and would start workers of its own", key="main guard",
+        allowed='put the call under  if __name__ == "__main__":  or run in one process '
+        "(jobs=1, --jobs 1)",
+    )  # fmt: skip
+
+
+def check_can_start_workers() -> None:
+    """Refuse, with what to do, where starting worker processes could never work.
+
+    Raises:
+        SwarmConfigError: the main script calls a sweep at its top level (see
+            :func:`unguarded_main_call`), or this is a worker still importing it.
+
+    """
+    if getattr(mp.current_process(), "_inheriting", False):  # a spawned worker, starting
+        raise _guard_error("the main script")
+    where = unguarded_main_call()
+    if where is not None:
+        raise _guard_error(where)
+
+
+def _executor(processes: int):
     """A pool of spawned workers that never see Ctrl-C, not even while they start.
 
     SIGINT goes to the whole process group: a worker still importing would die with a
     traceback. A signal ignored at spawn stays ignored in the child from its first
-    instruction, so the parent ignores it while the workers start, then takes it back.
+    instruction, so the parent ignores it while the workers start (at the first
+    submit), then takes it back. Each worker receives this process's behaviour
+    registrations (:meth:`~swarm_abm.registry.Registry.shipment`).
     """
-    import threading
+    from concurrent.futures import ProcessPoolExecutor
 
-    ctx = mp.get_context("spawn")
-    if threading.current_thread() is not threading.main_thread():
-        return ctx.Pool(processes, initializer=_ignore_interrupts)
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        return ctx.Pool(processes, initializer=_ignore_interrupts)
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    from swarm_abm.registry import REGISTRY
+
+    return ProcessPoolExecutor(processes, mp_context=mp.get_context("spawn"),
+                               initializer=_start_worker,
+                               initargs=(REGISTRY.shipment(),))  # fmt: skip
+
+
+class _NoInterrupts:
+    """Ignore SIGINT in the block (in the main thread; elsewhere signals are not ours)."""
+
+    def __enter__(self) -> None:
+        import threading
+
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
+def _stop(executor) -> None:
+    """Stop at once: cancel what has not started and end the workers (Ctrl-C, a dead worker)."""
+    for process in list(getattr(executor, "_processes", {}).values()):
+        process.terminate()
+    executor.shutdown(wait=False, cancel_futures=True)
 
 
 def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
     """One job: its record, or the error it raised as text (a worker must not die)."""
     position, job = item
+    if _worker_setup_error is not None:
+        return position, None, _worker_setup_error
     try:
         record, _ = run_one(job.config, job.seed)
     except Exception as err:  # noqa: BLE001 - any failure is recorded, the sweep goes on
@@ -125,13 +242,23 @@ def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
 
 
 class _Progress:
-    """One progress bar with ETA on a terminal; elsewhere a line every few seconds."""
+    """One progress bar on a terminal; elsewhere a line every few seconds.
 
-    def __init__(self, total: int, enabled: bool, desc: str = "simulating") -> None:
+    The time left is shown only once it can be trusted: it is the rate of the runs
+    finished after the first wave (one run per worker, which includes each worker's
+    start and, after an install, its kernel compilation), measured on at least
+    :data:`ESTIMATE_AFTER` runs and one per worker.
+    """
+
+    def __init__(self, total: int, enabled: bool, desc: str = "simulating",
+                 workers: int = 1) -> None:  # fmt: skip
         self.total = total
         self.enabled = enabled
         self.done = 0
         self.failed = 0
+        self.warm = max(1, workers) * WARM_UP_WAVES
+        self.measured = max(ESTIMATE_AFTER, workers)
+        self.warm_at: float | None = None
         self.start = self.last = time.monotonic()
         self.bar = None
         # the first runs after an install compile the kernels in every worker first
@@ -139,24 +266,41 @@ class _Progress:
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, unit="run", desc=desc, file=sys.stderr)
+            # tqdm's own estimate would count the first wave's compilation: ours replaces it
+            self.bar = tqdm(total=total, unit="run", desc=desc, file=sys.stderr,
+                            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} "
+                                       "[{elapsed}{postfix}]")  # fmt: skip
+
+    def left(self, now: float) -> float | None:
+        """Seconds left, once the runs after the first wave give a rate; else None."""
+        if self.warm_at is None or self.done - self.warm < self.measured:
+            return None
+        rate = (self.done - self.warm) / max(now - self.warm_at, 1e-9)
+        return (self.total - self.done) / rate
 
     def update(self, ok: bool) -> None:
         self.notice.cancel()
         self.done += 1
         self.failed += not ok
-        if self.bar is not None:
-            self.bar.update(1)
-            if self.failed:
-                self.bar.set_postfix(failed=self.failed, refresh=False)
-            return
         now = time.monotonic()
+        if self.done == self.warm:
+            self.warm_at = now
+        left = self.left(now)
+        if self.bar is not None:
+            postfix = {}
+            if left is not None:
+                postfix["left"] = _duration(left)
+            if self.failed:
+                postfix["failed"] = self.failed
+            self.bar.set_postfix(postfix, refresh=False)
+            self.bar.update(1)
+            return
         if self.enabled and now - self.last >= PROGRESS_EVERY and self.done < self.total:
             self.last = now
-            left = (now - self.start) / self.done * (self.total - self.done)
             failed = f", {self.failed} failed" if self.failed else ""
-            print(f"swarm-abm: {self.done} of {self.total} runs done{failed}, about "
-                  f"{_duration(left)} left", file=sys.stderr, flush=True)  # fmt: skip
+            eta = f", about {_duration(left)} left" if left is not None else ""
+            print(f"swarm-abm: {self.done} of {self.total} runs done{failed}{eta}",
+                  file=sys.stderr, flush=True)  # fmt: skip
 
     def close(self) -> None:
         self.notice.cancel()
@@ -188,23 +332,31 @@ def run_jobs(
 
     The result lists records in the order of ``jobs`` whatever order they
     finished in. A run that raises anything is recorded in ``failures`` and the
-    others go on; KeyboardInterrupt stops the sweep and keeps the finished runs.
-    ``on_result`` sees each outcome as soon as it arrives (a store writes it).
+    others go on; a worker process that dies (killed, out of memory) fails the runs
+    not yet done, with what happened; KeyboardInterrupt stops the sweep and keeps the
+    finished runs. ``on_result`` sees each outcome as soon as it arrives (a store
+    writes it).
+
+    Raises:
+        SwarmConfigError: ``processes`` < 1, or several processes asked for by a
+            script's top level (see :func:`check_can_start_workers`).
+
     """
     processes = processes or os.cpu_count() or 1
     if processes < 1:
         raise SwarmConfigError("need at least one process", key="--jobs", value=processes,
                                allowed="a whole number >= 1")  # fmt: skip
-    collected = _Collected(jobs, progress, on_result)
+    workers = min(processes, len(jobs))
+    if workers > 1:
+        check_can_start_workers()
+    collected = _Collected(jobs, progress, on_result, workers)
     items = list(enumerate(jobs))
     try:
-        if processes == 1 or len(jobs) == 1:
+        if workers <= 1:
             for outcome in map(_run, items):
                 collected.keep(*outcome)
         else:
-            with _pool(min(processes, len(jobs))) as pool:
-                for outcome in pool.imap_unordered(_run, items):
-                    collected.keep(*outcome)
+            _run_pool(items, workers, collected)
     except KeyboardInterrupt:
         collected.interrupted = True
     finally:
@@ -212,16 +364,53 @@ def run_jobs(
     return collected.result()
 
 
+def _run_pool(items: list[tuple[int, Job]], workers: int, collected: _Collected) -> None:
+    """The items on ``workers`` spawned processes, each outcome kept as it arrives."""
+    from concurrent.futures import as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    executor = _executor(workers)
+    try:
+        with _NoInterrupts():  # the workers start at the first submit
+            futures = {executor.submit(_run, item): item[0] for item in items}
+        for future in as_completed(futures):
+            try:
+                collected.keep(*future.result())
+            except BrokenProcessPool:
+                _worker_died(futures, collected)
+                return
+    except BaseException:
+        _stop(executor)
+        raise
+    executor.shutdown(wait=True)
+
+
+def _worker_died(futures: dict, collected: _Collected) -> None:
+    """A worker process ended abruptly: every run not done fails, with why."""
+    main = sys.modules.get("__main__")
+    if not collected.done and not collected.failed and getattr(main, "__file__", None):
+        why = ("the worker processes stopped while starting: each imports the main script "
+               f"{main.__file__} again, so its top level must not fail or start runs; put "
+               'the work under  if __name__ == "__main__":  or run with jobs=1')  # fmt: skip
+    else:
+        why = ("a worker process ended abruptly (killed, or out of memory?); the runs not "
+               "finished are recorded as failed, and a sweep into a store reruns them")  # fmt: skip
+    for position in futures.values():
+        if position not in collected.done and position not in collected.failed:
+            collected.keep(position, None, why)
+
+
 class _Collected:
     """The outcomes of a sweep as they arrive, whichever executor runs it."""
 
-    def __init__(self, jobs: Sequence[Job], progress: bool, on_result: OnResult | None) -> None:
+    def __init__(self, jobs: Sequence[Job], progress: bool, on_result: OnResult | None,
+                 workers: int = 1) -> None:  # fmt: skip
         self.jobs = jobs
         self.done: dict[int, RunRecord] = {}
         self.failed: dict[int, str] = {}
         self.interrupted = False
         self.on_result = on_result
-        self.bar = _Progress(len(jobs), progress)
+        self.bar = _Progress(len(jobs), progress, workers=workers)
 
     def keep(self, position: int, record: RunRecord | None, error: str | None) -> None:
         if position in self.done or position in self.failed:
@@ -240,8 +429,21 @@ class _Collected:
         return SweepResult(records, failures, self.interrupted)
 
 
-def _run_batch(items: list[tuple[int, Job]]) -> list[tuple[int, RunRecord | None, str | None]]:
-    """Several jobs in one task (a Dask task costs far more than a run of the same size)."""
+#: The shipments this process has registered already (a Dask worker runs many batches).
+_received: set[int] = set()
+
+
+def _run_batch(items: list[tuple[int, Job]], shipment: bytes = b"") -> list[tuple]:
+    """Several jobs in one task (a Dask task costs far more than a run of the same size).
+
+    ``shipment`` carries the calling process's behaviour registrations, received once
+    per worker process.
+    """
+    if shipment and hash(shipment) not in _received:
+        from swarm_abm.registry import REGISTRY
+
+        REGISTRY.receive(shipment)
+        _received.add(hash(shipment))
     return [_run(item) for item in items]
 
 
@@ -298,17 +500,20 @@ def run_jobs_dask(
     client, own = _dask_client(scheduler)
     from distributed import as_completed
 
-    collected = _Collected(jobs, progress, on_result)
+    from swarm_abm.registry import REGISTRY
+
     futures = []
+    threads = max(1, sum(client.nthreads().values()))
+    collected = _Collected(jobs, progress, on_result, threads)
+    shipment = REGISTRY.shipment()
     try:
-        threads = max(1, sum(client.nthreads().values()))
         size = batch or max(1, min(16, math.ceil(len(jobs) / (4 * threads))))
         items = list(enumerate(jobs))
         chunks = {}
         token = uuid.uuid4().hex[:8]
         for start in range(0, len(items), size):
             chunk = items[start : start + size]
-            future = client.submit(_run_batch, chunk, pure=False, retries=DASK_RETRIES,
+            future = client.submit(_run_batch, chunk, shipment, pure=False, retries=DASK_RETRIES,
                                    key=f"swarm-abm-{token}-{start}")  # fmt: skip
             chunks[future.key] = chunk
             futures.append(future)
@@ -344,6 +549,8 @@ class SweepOutcome:
         failed: runs that raised now (recorded in the store with their error).
         interrupted: the user stopped the sweep; the finished runs are in the store.
         first_error: the first failure, as ``"seed S, VARIANT: error"``.
+        runs_by: runs started now, per variant (e.g. per walk).
+        failed_by: runs that failed now, per variant.
 
     """
 
@@ -353,18 +560,45 @@ class SweepOutcome:
     failed: int = 0
     interrupted: bool = False
     first_error: str | None = None
+    runs_by: dict[str, int] = field(default_factory=dict)
+    failed_by: dict[str, int] = field(default_factory=dict)
 
     def summary(self) -> str:
-        """``"N succeeded, K failed"``, and what was already there."""
+        """What failed first, with which variants' runs; then what succeeded and was there."""
+        parts = []
+        if self.failed:
+            which = ", ".join(f"{variant}: {n} of {self.runs_by.get(variant, n)}"
+                              for variant, n in self.failed_by.items())  # fmt: skip
+            runs = "run" if self.failed == 1 else "runs"
+            parts.append(f"{self.failed} {runs} FAILED ({which}); first failure: "
+                         f"{self.first_error}")  # fmt: skip
         text = f"{self.succeeded} succeeded, {self.failed} failed"
         if self.skipped:
             text += f" ({self.skipped} of {self.total} runs were already in the store)"
-        if self.first_error:
-            text += f"; first failure: {self.first_error}"
+        parts.append(text)
         if self.interrupted:
             left = self.total - self.skipped - self.succeeded - self.failed
-            text += f"; interrupted with {left} runs left: the same command resumes"
-        return text
+            parts.append(f"interrupted with {left} runs left: the same command resumes")
+        return "; ".join(parts)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+class RunsFailedError(RuntimeError):
+    """Runs of a sweep raised: the message names the variants and the first error.
+
+    Attributes:
+        outcome: the :class:`SweepOutcome`.
+        partial: what the runs that finished give (e.g. a
+            :class:`~swarm_abm.comparison.Comparison` of them), or None.
+
+    """
+
+    def __init__(self, outcome: SweepOutcome, partial=None, where: str = "") -> None:
+        self.outcome = outcome
+        self.partial = partial
+        super().__init__(outcome.summary() + where)
 
 
 def stored_row(job: Job, record: RunRecord | None, error: str | None,
@@ -434,10 +668,14 @@ def run_sweep(
     todo = pending_jobs(jobs, store, force)
     outcome = SweepOutcome(total=len(unique), skipped=len(unique) - len(todo))
 
+    for job in todo:
+        outcome.runs_by[job.variant] = outcome.runs_by.get(job.variant, 0) + 1
+
     def write(job: Job, record: RunRecord | None, error: str | None) -> None:
         store.append(stored_row(job, record, error, root_seed))
         if record is None:
             outcome.failed += 1
+            outcome.failed_by[job.variant] = outcome.failed_by.get(job.variant, 0) + 1
             if outcome.first_error is None:
                 outcome.first_error = f"seed {job.seed}, {job.variant}: {error}"
         else:

@@ -63,7 +63,10 @@ def test_a_sweep_stores_a_run_that_raises_with_its_error_and_a_rerun_retries_onl
         again = run_sweep(jobs, tmp_path, processes=1, progress=False)
     finally:
         REGISTRY.unregister(FailingWalk.name)
-    assert outcome.summary().startswith("3 succeeded, 1 failed")
+    # the failure comes first, with the variant whose runs failed
+    assert outcome.summary().startswith("1 run FAILED (bad: 1 of 1); first failure: seed ")
+    assert "plugin bug at tick" in outcome.summary()
+    assert "; 3 succeeded, 1 failed" in outcome.summary()
     assert again.skipped == 3 and again.failed == 1 and again.succeeded == 0
     frame = ResultsStore(tmp_path).read()
     assert len(frame) == 4 and frame["run_key"].is_unique

@@ -1,0 +1,274 @@
+"""Python workflows as researchers run them: notebook behaviours, scripts, interrupted runs.
+
+The two workflows of issue 16 run as real subprocesses: a behaviour registered in
+``python -c`` (as a notebook cell registers it) through ``swarm_abm.compare`` on
+worker processes, and a script that calls ``compare`` without the main guard.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from swarm_abm import Behaviour, SwarmModel
+from swarm_abm.errors import BehaviourError, SwarmConfigError
+from swarm_abm.registry import REGISTRY, Registry
+from swarm_abm.sweep import ESTIMATE_AFTER, _Progress, unguarded_main_call
+
+ZIGZAG = '''
+import numpy as np
+import swarm_abm
+from swarm_abm import Behaviour, register
+
+@register
+class Zigzag2(Behaviour):
+    """Turn left, then right, every ten ticks."""
+    name = "zigzag2"
+    kind = "walk"
+    def forces(self, view):
+        out = np.zeros((view.size, 2))
+        out[:, 0] = 0.1
+        out[:, 1] = np.where(view.t % 20 < 10, 0.5, -0.5)
+        return out
+'''
+
+
+def python(code: str, *args, timeout: float = 300, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, *args, *([] if args else ["-c", code])],
+                          capture_output=True, text=True, timeout=timeout,
+                          cwd=cwd)  # fmt: skip
+
+
+def test_a_behaviour_registered_in_python_c_runs_in_the_compare_workers():
+    code = ZIGZAG + textwrap.dedent("""
+        res = swarm_abm.compare(["zigzag2", "ballistic"], robots=[8], seeds=2, ticks=150,
+                                root_seed=5, jobs=2, progress=False)
+        print(sorted(res.summary["walk"]), int(res.summary["runs"].sum()), res.complete)
+    """)
+    out = python(code)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "['ballistic', 'zigzag2'] 4 True"
+
+
+def test_runs_that_fail_in_the_workers_raise_naming_the_walk_and_the_first_error():
+    code = ZIGZAG.replace("return out", "raise RuntimeError('zigzag is broken')") + textwrap.dedent(
+        """
+        from swarm_abm.sweep import RunsFailedError
+        try:
+            swarm_abm.compare(["zigzag2", "ballistic"], robots=[8], seeds=2, ticks=150,
+                              root_seed=5, jobs=2, progress=False)
+        except RunsFailedError as err:
+            print("RAISED", err)
+            print("PARTIAL", sorted(err.partial.summary["walk"]))
+        """
+    )
+    out = python(code)
+    assert out.returncode == 0, out.stderr
+    raised = next(line for line in out.stdout.splitlines() if line.startswith("RAISED"))
+    assert raised.startswith("RAISED 2 runs FAILED (zigzag2: 2 of 2); first failure: seed ")
+    assert "RuntimeError: zigzag is broken" in raised
+    assert "unknown behaviour" not in raised
+    assert "PARTIAL ['ballistic']" in out.stdout
+
+
+def test_a_script_without_the_main_guard_stops_at_once_with_the_guard_to_add(tmp_path):
+    script = tmp_path / "study.py"
+    script.write_text(
+        ZIGZAG
+        + textwrap.dedent("""
+        print("top level ran")
+        swarm_abm.compare(["levy", "ballistic"], robots=[8], seeds=2, ticks=100, jobs=2)
+    """)
+    )
+    start = time.monotonic()
+    out = python("", str(script), timeout=120)
+    assert time.monotonic() - start < 60  # no worker was started, nothing respawns
+    assert out.returncode == 1
+    last = out.stderr.strip().splitlines()[-1]
+    line = (
+        script.read_text()
+        .splitlines()
+        .index('swarm_abm.compare(["levy", "ballistic"], robots=[8], seeds=2, ticks=100, jobs=2)')
+        + 1
+    )
+    assert f"{script}, line {line} starts worker processes at the script's top level" in last
+    assert 'if __name__ == "__main__":' in last and "jobs=1" in last
+    assert out.stdout.count("top level ran") == 1
+
+
+def test_the_same_script_with_the_main_guard_runs(tmp_path):
+    script = tmp_path / "study.py"
+    script.write_text(
+        ZIGZAG
+        + textwrap.dedent("""
+        def main():
+            res = swarm_abm.compare(["zigzag2", "ballistic"], robots=[8], seeds=2, ticks=100,
+                                    jobs=2, progress=False)
+            print("runs", int(res.summary["runs"].sum()))
+
+        if __name__ == "__main__":
+            main()
+    """)
+    )
+    out = python("", str(script))
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "runs 4"
+
+
+def test_a_call_from_a_notebook_or_python_c_is_never_taken_for_an_unguarded_script():
+    assert unguarded_main_call() is None  # pytest's own __main__ calls from a function
+
+
+class _Walk(Behaviour):
+    """Stands still."""
+
+    name = "test_walk"
+    kind = "walk"
+
+    def forces(self, view):
+        return np.zeros((view.size, 2))
+
+
+def notebook_class(name: str, **attrs) -> type:
+    """A behaviour class as a notebook cell defines it (module ``__main__``: sent by value)."""
+    return type("Cell", (_Walk,), {"name": name, "__module__": "__main__", **attrs})
+
+
+def test_a_registration_that_cannot_be_sent_says_so_in_the_worker_not_unknown_name():
+    import threading
+
+    REGISTRY.register(notebook_class("test_unpicklable", lock=threading.Lock()))
+    REGISTRY.register(notebook_class("test_sendable", speed=0.25))
+    try:
+        shipment = REGISTRY.shipment()
+    finally:
+        REGISTRY.unregister("test_unpicklable")
+        REGISTRY.unregister("test_sendable")
+    worker = Registry(entry_points=lambda: [])
+    worker.receive(shipment)
+    assert worker.get("test_sendable").factory.speed == 0.25  # sent by value
+    with pytest.raises(SwarmConfigError) as err:
+        worker.get("test_unpicklable")
+    text = str(err.value)
+    assert "registered in the calling process only" in text and "lock" in text
+    assert "jobs=1" in text and "entry point" in text
+
+
+def test_a_shipped_registration_keeps_a_workers_own_class_of_that_name():
+    own = notebook_class("test_own")
+    worker = Registry(entry_points=lambda: [])
+    worker.register(own)  # as a spawned worker re-running a script's @register
+    REGISTRY.register(notebook_class("test_own", speed=1.0))
+    try:
+        shipment = REGISTRY.shipment()
+    finally:
+        REGISTRY.unregister("test_own")
+    worker.receive(shipment)
+    assert worker.get("test_own").factory is own
+
+
+def test_the_time_left_appears_only_after_the_first_wave_and_enough_runs_after_it():
+    bar = _Progress(total=40, enabled=False, workers=2)
+    shown = []
+    for _ in range(12):
+        bar.update(True)
+        shown.append(bar.left(time.monotonic() + 1.0) is not None)
+    # the first wave (2 runs, one per worker) is left out; then ESTIMATE_AFTER runs are needed
+    first = shown.index(True) + 1
+    assert first == 2 + ESTIMATE_AFTER
+    assert all(shown[first - 1 :])
+
+
+class _Flat(Behaviour):
+    """A plugin's mistake: one number per robot instead of (length, angle)."""
+
+    name = "test_flat_forces"
+    kind = "walk"
+
+    def forces(self, view):
+        return np.full(view.size, 0.1)
+
+
+class _NotFinite(Behaviour):
+    """Another: a NaN angle."""
+
+    name = "test_nan_forces"
+    kind = "walk"
+
+    def forces(self, view):
+        out = np.zeros((view.size, 2))
+        out[:, 1] = np.nan
+        return out
+
+
+@pytest.mark.parametrize(
+    "plugin, words",
+    [(_Flat, "forces have shape (1,), expected (1, 2)"), (_NotFinite, "non-finite forces")],
+)
+def test_a_plugins_bad_forces_are_stopped_at_the_boundary_in_the_checkers_words(plugin, words):
+    REGISTRY.register(plugin)
+    try:
+        model = SwarmModel(robots=6, ticks=50, walk=plugin.name, rng=1)
+        with pytest.raises(BehaviourError) as err:
+            model.run()
+    finally:
+        REGISTRY.unregister(plugin.name)
+    assert f"behaviour {plugin.name!r}" in str(err.value) and words in str(err.value)
+    assert "TypingError" not in str(err.value)
+
+
+def cli(*args, **kwargs):
+    return subprocess.run([sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True,
+                          text=True, **kwargs)  # fmt: skip
+
+
+def test_a_run_record_states_the_resolved_values_of_every_parameter(tmp_path):
+    out = tmp_path / "run.parquet"
+    res = cli("run", "--robots", "6", "--ticks", "40", "--seed", "3", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    config = json.loads((tmp_path / "run.parquet.json").read_text())["config"]
+    assert config["cluster_size"] == 3 and config["boxes"] == 10 and config["join"] == "always"
+    assert None not in (config["cluster_size"], config["boxes"], config["join"])
+
+
+def test_a_compare_record_and_header_state_the_resolved_join_rule_and_boxes(tmp_path):
+    res = cli("compare", "--walk", "levy", "ballistic", "--robots", "6", "--seeds", "2",
+              "--ticks", "40", "--jobs", "1", "--out-dir", str(tmp_path / "cmp"))  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "  join always" in res.stdout.splitlines()[0]
+    meta = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert meta["join"] == "always"
+    assert [c["boxes"] for c in meta["cells"]] == [10]
+
+
+def test_an_interrupted_run_is_flagged_and_scored_over_the_ticks_it_ran(tmp_path):
+    from swarm_abm.metrics import goodness
+
+    out = tmp_path / "x.parquet"
+    proc = subprocess.Popen([sys.executable, "-m", "swarm_abm.cli", "run", "--ticks", "300000",
+                             "--tick", "numpy", "--seed", "4", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)  # fmt: skip
+    # after the first progress line (past any first-time compile), press Ctrl-C
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if line.startswith("swarm-abm: tick "):
+            break
+    proc.send_signal(signal.SIGINT)
+    stdout, rest = proc.communicate(timeout=120)
+    stderr = "".join(seen) + rest
+    assert proc.returncode == 130, stderr
+    record = json.loads((tmp_path / "x.parquet.json").read_text())
+    assert record["interrupted"] is True and 0 < record["ticks_run"] < 300000
+    times = record["exploration_times"]
+    assert max(times) <= record["ticks_run"]
+    assert record["goodness"] == pytest.approx(
+        goodness(times, record["ticks_run"], explored=record["explored"])
+    )
+    assert f"over the {record['ticks_run']} ticks run" in stderr
