@@ -14,7 +14,10 @@ from swarm_abm.errors import SwarmConfigError
 
 
 def check_output_file(out: Path, formats: Sequence[str], what: str, key: str = "--out") -> str:
-    """The lower-case suffix of ``out``; raise if it is not one of ``formats`` or has no folder.
+    """The lower-case suffix of ``out``; raise if it is not one of ``formats``.
+
+    A missing folder of ``out`` is created (with its parents), as for an
+    ``--out-dir``; a folder that cannot be is one error line.
 
     Args:
         out: the path a command will write.
@@ -27,13 +30,10 @@ def check_output_file(out: Path, formats: Sequence[str], what: str, key: str = "
     if suffix not in formats:
         raise SwarmConfigError(f"unsupported {what} format", key=key, value=str(out),
                                allowed="a file name ending in " + " or ".join(formats))  # fmt: skip
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise SwarmConfigError("the output folder does not exist", key=key, value=str(parent),
-                               allowed="an existing folder")  # fmt: skip
     if out.is_dir():
         raise SwarmConfigError("is a folder, not a file", key=key, value=str(out),
                                allowed="a file path")  # fmt: skip
+    make_output_dir(out.parent, key=key)
     return suffix
 
 

@@ -65,6 +65,16 @@ def test_run_writes_csv(tmp_path):
     assert len(pd.read_csv(out)) == 21
 
 
+def test_run_out_creates_the_missing_folders_as_the_help_example_needs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    args = ["run", "--ticks", "20", "--seed", "1", "--robots", "4", "--quiet"]
+    assert main([*args, "--out", "runs/x.csv"]) == 0
+    assert len(pd.read_csv(tmp_path / "runs" / "x.csv")) == 21
+    assert (tmp_path / "runs" / "x.csv.json").is_file()
+    assert main([*args, "--out", "deeper/still/x.parquet"]) == 0
+    assert (tmp_path / "deeper" / "still" / "x.parquet").is_file()
+
+
 def cli(*args):
     return subprocess.run(
         [sys.executable, "-m", "swarm_abm.cli", *args], capture_output=True, text=True
@@ -80,7 +90,7 @@ def cli(*args):
         (["run", "--boxes", "400", "--ticks", "5"], "boxes"),
         (["run", "--robots", "300", "--ticks", "5"], "robots"),
         (["run", "--out", "results.xlsx"], ".parquet or .csv"),
-        (["run", "--out", "/no/such/folder/r.csv"], "does not exist"),
+        (["run", "--out", "/dev/null/r.csv"], "exists and is not a folder"),
         (["run", "--join", "sometimes"], "--join"),
         (["bench", "--only", "fastest"], "unknown benchmark scenario"),
     ],
