@@ -1174,29 +1174,23 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_nfa(args: argparse.Namespace) -> int:
-    from swarm_abm.drawing import make_model
+    from swarm_abm.composition import load_composition
     from swarm_abm.nfa import check_out, draw_state_machine
 
     check_out(args.out)
+    # the controller's graph as a run would build it, without a model (no swarm to size)
+    composition = load_composition(args.controller)
     # None: the controller file's own join rule and cluster size (the study's by default)
-    model = make_model(
-        controller=args.controller,
-        join=args.join,
-        cluster_size=args.cluster_size,
-        robots=1,
-        boxes=0,
-        ticks=1,
-    )
-    p = model.params
+    p = composition.controller_params(join=args.join, cluster_size=args.cluster_size)
+    graph = composition.state_machine(p)
     name = args.controller or "the study's controller"
     title = (
         f"{name}: join = {p.join}, N = {p.cluster_size}  "
         "(state colour = the robots' LED; rules tried in the order listed)"
     )
-    draw_state_machine(model.machine.graph, args.out, title=title)
+    draw_state_machine(graph, args.out, title=title)
     print(
-        f"wrote {args.out}: {model.machine.graph.number_of_nodes()} states, "
-        f"{model.machine.graph.number_of_edges()} transitions"
+        f"wrote {args.out}: {graph.number_of_nodes()} states, {graph.number_of_edges()} transitions"
     )
     return 0
 

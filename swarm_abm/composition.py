@@ -30,6 +30,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import networkx as nx
 from pydantic import Field, create_model
 
 from swarm_abm import registry
@@ -41,6 +42,7 @@ from swarm_abm.controller import (
     STATES,
     ControllerParams,
     StateMachineNumbers,
+    study_controller,
 )
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
 from swarm_abm.schema import Finite, Table, Text, json_schema, validate
@@ -105,6 +107,14 @@ class Composition:
         """The state machine's numbers: file ``[parameters]``, then ``overrides``."""
         values = {**self.parameters, **{k: v for k, v in overrides.items() if v is not None}}
         return ControllerParams(**values)
+
+    def state_machine(self, params: ControllerParams) -> nx.DiGraph:
+        """The graph the robots execute: the study's state machine with ``params``.
+
+        What a model runs (``model.machine.graph``), built without a model: the
+        state-machine diagram needs no swarm, arena or layout.
+        """
+        return study_controller(params, self.build())
 
     def build(self) -> dict[str, MotorSchema]:
         """Fresh motor schemas (new behaviour instances) for one model."""

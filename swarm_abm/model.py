@@ -27,7 +27,7 @@ from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
 from swarm_abm.behaviour import RobotView
 from swarm_abm.composition import Composition, load_composition, parse_walk
-from swarm_abm.controller import ControllerParams, study_controller
+from swarm_abm.controller import ControllerParams
 from swarm_abm.coverage import CoverageGrid
 from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
@@ -226,7 +226,7 @@ class SwarmModel(mesa.Model):
                                self.robot.height, lights, self.layout.base, base_ellipse,
                                n_robots)  # fmt: skip
 
-        graph = study_controller(self.params, composition.build())
+        graph = composition.state_machine(self.params)
         self.machine = StateMachine(graph, initial="resting")
         for schema in self.machine.schemas:
             if schema is not None:

@@ -30,7 +30,7 @@ def svg_groups(path):
 def test_the_svg_has_every_state_and_every_transition_label(tmp_path):
     out = tmp_path / "nfa.svg"
     assert main(["nfa", "--out", str(out)]) == 0
-    graph = make_model(robots=1, boxes=0, ticks=1).machine.graph
+    graph = make_model(robots=3, boxes=0, ticks=1).machine.graph
     groups = svg_groups(out)
     assert len(graph.nodes) == 6
     for state in graph.nodes:
@@ -49,6 +49,26 @@ def test_the_svg_has_every_state_and_every_transition_label(tmp_path):
     ):
         assert expected in labels
     assert "near landmark" in labels  # the study's join rule, the default
+
+
+def test_nfa_builds_no_swarm_so_it_warns_of_no_cluster_larger_than_one(tmp_path, capsys):
+    out = tmp_path / "nfa.svg"
+    assert main(["nfa", "--out", str(out)]) == 0
+    assert main(["nfa", "--cluster-size", "40", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "warning" not in captured.err and "larger than the swarm" not in captured.err
+    assert captured.out.count("wrote") == 2
+
+
+def test_the_drawn_graph_is_the_one_a_model_executes():
+    from swarm_abm.composition import load_composition
+
+    composition = load_composition()
+    params = composition.controller_params(join="formula", cluster_size=5)
+    graph = composition.state_machine(params)
+    model = make_model(robots=5, cluster_size=5, join="formula", boxes=0, ticks=1)
+    assert list(graph.nodes) == list(model.machine.graph.nodes)
+    assert transitions(graph) == transitions(model.machine.graph)
 
 
 def test_join_and_cluster_size_are_drawn_as_they_run(tmp_path):
@@ -78,7 +98,7 @@ def test_a_controller_file_is_drawn_as_it_would_run(tmp_path):
 
 
 def test_an_edge_added_to_the_graph_is_drawn(tmp_path):
-    graph = make_model(robots=1, boxes=0, ticks=1).machine.graph.copy()
+    graph = make_model(robots=3, boxes=0, ticks=1).machine.graph.copy()
     graph.add_edge("returning", "exploring", rule=when(lambda view: view.t > 0, "lost"), order=99)
     graph.add_edge(
         "exploring", "resting", rule=when(lambda view: view.t > 0, "tired"), order=100
@@ -92,7 +112,7 @@ def test_the_png_colours_the_states_as_the_robots_leds(tmp_path):
     out = tmp_path / "nfa.png"
     assert main(["nfa", "--out", str(out)]) == 0
     rgb = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    leds = make_model(robots=1, boxes=0, ticks=1).machine.leds
+    leds = make_model(robots=3, boxes=0, ticks=1).machine.leds
     for led in leds:
         want = np.round(np.asarray(to_rgba(led)[:3]) * 255)
         assert (np.abs(rgb - want).max(axis=-1) <= 3).sum() > 2000, led
