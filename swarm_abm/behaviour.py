@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import SwarmConfigError, did_you_mean
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
@@ -184,7 +184,8 @@ class Behaviour:
             key = str(first["loc"][0])
             if first["type"] == "extra_forbidden":
                 raise SwarmConfigError(
-                    f"behaviour {self.name!r} has no parameter {key!r}",
+                    f"behaviour {self.name!r} has no parameter {key!r}"
+                    + did_you_mean(key, self.params),
                     key=key, allowed=", ".join(sorted(self.params)) or "no parameters",
                 ) from None  # fmt: skip
             number = first["type"] not in ("float_type", "float_parsing")

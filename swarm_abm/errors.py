@@ -11,6 +11,9 @@ Subclasses let a caller catch one kind: :class:`UnknownNameError`,
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 
 class SwarmConfigError(ValueError):
     """Bad user input: the message says where, what was found and what is allowed."""
@@ -41,6 +44,16 @@ class SwarmConfigError(ValueError):
         return text
 
 
+def did_you_mean(name: object, names: Iterable[str], n: int = 1) -> str:
+    """``"; did you mean 'x'?"`` for the ``n`` names closest to ``name``, else ``""``.
+
+    The hint every unknown name and key gets (difflib's close matches), to
+    append to the problem of a :class:`SwarmConfigError`.
+    """
+    close = difflib.get_close_matches(str(name), list(names), n=n)
+    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+
+
 class SwarmWarning(UserWarning):
     """Input that is valid but will not do what one would want (e.g. N > robots)."""
 
@@ -63,4 +76,5 @@ __all__ = [
     "SwarmConfigError",
     "SwarmWarning",
     "UnknownNameError",
+    "did_you_mean",
 ]

@@ -36,7 +36,6 @@ The package ships the study's experiments (:func:`builtin_experiments`):
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import itertools
 import os
 import tomllib
@@ -49,7 +48,7 @@ from typing import Any
 
 from swarm_abm import defaults
 from swarm_abm.controller import ControllerParams
-from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError, did_you_mean
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, paired_seeds
 
@@ -224,16 +223,11 @@ def resolve(config: RunConfig) -> RunConfig:
 # ---------------------------------------------------------------- reading and checking
 
 
-def _did_you_mean(name: str, names) -> str:
-    close = difflib.get_close_matches(name, list(names), n=1)
-    return f"; did you mean {close[0]!r}?" if close else ""
-
-
 def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple:
     """One parameter's values, checked and normalised (walks in their canonical form)."""
     param = PARAMETERS.get(name)
     if param is None:
-        hint = _did_you_mean(name, list(PARAMETERS))
+        hint = did_you_mean(name, list(PARAMETERS))
         raise InvalidFileError(
             f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(PARAMETERS)
         )
@@ -323,7 +317,7 @@ def experiment_from_dict(
     """
     for key in data:
         if key not in TOP_KEYS:
-            hint = _did_you_mean(key, TOP_KEYS)
+            hint = did_you_mean(key, TOP_KEYS)
             raise InvalidFileError(
                 f"unknown key{hint}", source=source, key=key, allowed=", ".join(TOP_KEYS)
             )
@@ -427,7 +421,7 @@ def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
         entry = _builtin_dir().joinpath(f"{text}.toml")
         if not entry.is_file():
             names = [e.name[:-5] for e in _builtin_dir().iterdir() if e.name.endswith(".toml")]
-            hint = _did_you_mean(text, names)
+            hint = did_you_mean(text, names)
             raise UnknownNameError(
                 f"unknown experiment{hint}",
                 key="--experiment",

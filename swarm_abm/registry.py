@@ -22,7 +22,6 @@ name. An unknown name answers with the close matches.
 
 from __future__ import annotations
 
-import difflib
 import importlib.metadata as md
 import inspect
 import warnings
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from swarm_abm.behaviour import KINDS, Behaviour, Param, RobotView
-from swarm_abm.errors import SwarmConfigError, UnknownNameError
+from swarm_abm.errors import SwarmConfigError, UnknownNameError, did_you_mean
 
 GROUP = "swarm_abm.behaviours"
 
@@ -234,10 +233,7 @@ class Registry:
         spec = self._decorated.get(name) or found.specs.get(name)
         if spec is None:
             names = self.names()
-            close = difflib.get_close_matches(name, names, n=3, cutoff=0.6)
-            problem = f"unknown behaviour {name!r}"
-            if close:
-                problem += f"; did you mean {' or '.join(repr(c) for c in close)}?"
+            problem = f"unknown behaviour {name!r}{did_you_mean(name, names, n=3)}"
             if not names:
                 problem += "; no behaviours are registered: is swarm-abm installed (pip install .)?"
             raise UnknownNameError(problem, allowed=", ".join(names) or None)

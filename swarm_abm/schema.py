@@ -16,7 +16,6 @@ code that needs it (:mod:`swarm_abm.arena.checks`).
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 import types
@@ -37,7 +36,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from swarm_abm.errors import InvalidFileError, SwarmConfigError
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, did_you_mean
 
 
 def _plain(value: Any) -> Any:
@@ -175,9 +174,7 @@ def _wording(error: dict, model: type[BaseModel] | None) -> tuple[str, str | Non
     if kind == "extra_forbidden":
         parent = _type_at(model, loc[:-1])
         names = list(parent.model_fields) if _is_table(parent) else []
-        close = difflib.get_close_matches(str(loc[-1]), names, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        return f"unknown key{hint}", ", ".join(names) or None, False
+        return f"unknown key{did_you_mean(loc[-1], names)}", ", ".join(names) or None, False
     if kind in ("model_type", "model_attributes_type", "dict_type"):
         return "expected a table", None, True
     if kind == "list_type":
@@ -215,8 +212,7 @@ def _wording(error: dict, model: type[BaseModel] | None) -> tuple[str, str | Non
         return f"must be at most {_bound(le)}", f"a number {op} {_bound(le)}", True
     if kind == "literal_error":
         choices = re.findall(r"'([^']*)'", ctx.get("expected", ""))
-        close = difflib.get_close_matches(str(error.get("input")), choices, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(error.get("input"), choices)
         return f"unknown value{hint}", ", ".join(choices) or None, True
     if kind == "missing":
         return "missing", None, False

@@ -73,7 +73,6 @@ and what is allowed.
 
 from __future__ import annotations
 
-import difflib
 import os
 import tomllib
 from collections.abc import Mapping
@@ -94,7 +93,7 @@ from swarm_abm.arena.checks import (
     _walls,
 )
 from swarm_abm.arena.spec import LANDMARK_LAYOUTS, ArenaSpec, Light, _fmt
-from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError, did_you_mean
 from swarm_abm.schema import (
     Count,
     Finite,
@@ -277,10 +276,8 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
         if is_bare:
             if text in builtins:
                 return _load_builtin(text)
-            close = difflib.get_close_matches(text, builtins, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
             raise UnknownNameError(
-                f"unknown built-in arena{hint}",
+                f"unknown built-in arena{did_you_mean(text, builtins)}",
                 key="arena",
                 value=text,
                 allowed=f"{listing}, or a path to a .toml file",
