@@ -1266,7 +1266,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return COMMANDS[args.command](args)
     except SwarmConfigError as err:
-        print(f"swarm-abm: error: {err}", file=sys.stderr)
+        for problem in err.problems:  # a file with several mistakes: one line each
+            print(f"swarm-abm: error: {problem}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("swarm-abm: interrupted", file=sys.stderr)

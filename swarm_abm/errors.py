@@ -4,6 +4,8 @@ Every problem a user can cause (a malformed arena file, an unknown behaviour nam
 an impossible layout, a negative count) is raised as :class:`SwarmConfigError`
 with a message that names where the problem is (file, key), the value found and
 what is allowed. The CLI prints the message alone and exits with status 2.
+A file with several mistakes raises them together (:class:`Problems`): one
+error whose ``problems`` are every mistake, one line each.
 Subclasses let a caller catch one kind: :class:`UnknownNameError`,
 :class:`InvalidFileError`, :class:`LayoutError`. ``SwarmConfigError`` is a
 ``ValueError``, so code that catches ``ValueError`` catches it too.
@@ -12,7 +14,8 @@ Subclasses let a caller catch one kind: :class:`UnknownNameError`,
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 
 
 class SwarmConfigError(ValueError):
@@ -32,6 +35,8 @@ class SwarmConfigError(ValueError):
         self.key = key
         self.value = value
         self.allowed = allowed
+        #: every mistake this error stands for, one line each (itself unless raised together)
+        self.problems: tuple[SwarmConfigError, ...] = (self,)
         super().__init__(self._format())
 
     def _format(self) -> str:
@@ -42,6 +47,51 @@ class SwarmConfigError(ValueError):
         if self.allowed:
             text += f"; allowed: {self.allowed}"
         return text
+
+
+def together(errors: Sequence[SwarmConfigError]) -> SwarmConfigError:
+    """One error to raise for several: the first's kind and fields, every one's line.
+
+    ``str()`` of it is one line per mistake; ``problems`` holds the mistakes.
+    """
+    problems = tuple(p for e in errors for p in e.problems)
+    first = problems[0]
+    if len(problems) == 1:
+        return first
+    out = type(first)(first.problem, source=first.source, key=first.key, value=first.value,
+                      allowed=first.allowed)  # fmt: skip
+    out.problems = problems
+    out.args = ("\n".join(str(p) for p in problems),)
+    return out
+
+
+class Problems:
+    """The mistakes found while checking one input, so all are reported at once.
+
+    Each check runs in ``with problems.check():`` (a :class:`SwarmConfigError`
+    it raises is kept and the checking goes on) or hands its error to
+    :meth:`add`. :meth:`raise_any` then raises them :func:`together`.
+    """
+
+    def __init__(self) -> None:
+        self.found: list[SwarmConfigError] = []
+
+    def add(self, error: SwarmConfigError) -> None:
+        """Keep a mistake found without raising it."""
+        self.found.append(error)
+
+    @contextmanager
+    def check(self) -> Iterator[None]:
+        """Run the block; keep the error it raises instead of stopping."""
+        try:
+            yield
+        except SwarmConfigError as err:
+            self.found.append(err)
+
+    def raise_any(self) -> None:
+        """Raise every mistake kept, as one error; nothing if there is none."""
+        if self.found:
+            raise together(self.found)
 
 
 def did_you_mean(name: object, names: Iterable[str], n: int = 1) -> str:
@@ -73,8 +123,10 @@ class LayoutError(SwarmConfigError):
 __all__ = [
     "InvalidFileError",
     "LayoutError",
+    "Problems",
     "SwarmConfigError",
     "SwarmWarning",
     "UnknownNameError",
     "did_you_mean",
+    "together",
 ]

@@ -48,7 +48,13 @@ from typing import Any
 
 from swarm_abm import defaults
 from swarm_abm.controller import ControllerParams
-from swarm_abm.errors import InvalidFileError, SwarmConfigError, UnknownNameError, did_you_mean
+from swarm_abm.errors import (
+    InvalidFileError,
+    Problems,
+    SwarmConfigError,
+    UnknownNameError,
+    did_you_mean,
+)
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, paired_seeds
 
@@ -241,21 +247,11 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
             value=list(values),
             allowed=f"a list of one or more values, each {param.allowed()}",
         )
-    out = []
+    out, problems = [], Problems()
     for value in values:
-        if param.kind is int:
-            ok = isinstance(value, int) and not isinstance(value, bool) and value >= param.minimum
-        elif param.kind is float:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-            value = float(value) if ok else value
-        else:
-            ok = isinstance(value, str) and value != ""
-            ok = ok and (param.choices is None or value in param.choices)
-        if not ok:
-            raise InvalidFileError(
-                "invalid value", source=source, key=key, value=value, allowed=param.allowed()
-            )
-        out.append(_normalise(name, value, key, source))
+        with problems.check():
+            out.append(_check_value(param, value, key, source))
+    problems.raise_any()
     if len(set(out)) < len(out):
         raise InvalidFileError(
             "a value is given twice",
@@ -265,6 +261,23 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
             allowed="distinct values",
         )
     return tuple(out)
+
+
+def _check_value(param: Parameter, value: Any, key: str, source: str | None) -> Any:
+    """One value of a parameter, checked and normalised."""
+    if param.kind is int:
+        ok = isinstance(value, int) and not isinstance(value, bool) and value >= param.minimum
+    elif param.kind is float:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        value = float(value) if ok else value
+    else:
+        ok = isinstance(value, str) and value != ""
+        ok = ok and (param.choices is None or value in param.choices)
+    if not ok:
+        raise InvalidFileError(
+            "invalid value", source=source, key=key, value=value, allowed=param.allowed()
+        )
+    return _normalise(param.name, value, key, source)
 
 
 def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
@@ -312,77 +325,56 @@ def experiment_from_dict(
     Raises:
         InvalidFileError: on an unknown key, an empty or missing grid, a value of the
             wrong kind, or a key both fixed and in the grid; the message names the
-            file, the key, the value and what is allowed.
+            file, the key, the value and what is allowed. Every mistake of the file
+            is raised at once (:func:`~swarm_abm.errors.together`): one line each,
+            and each in the error's ``problems``.
 
     """
+    problems = Problems()  # every mistake of the file, reported together
     for key in data:
         if key not in TOP_KEYS:
-            hint = did_you_mean(key, TOP_KEYS)
-            raise InvalidFileError(
-                f"unknown key{hint}", source=source, key=key, allowed=", ".join(TOP_KEYS)
-            )
+            problems.add(InvalidFileError(f"unknown key{did_you_mean(key, TOP_KEYS)}",
+                                          source=source, key=key,
+                                          allowed=", ".join(TOP_KEYS)))  # fmt: skip
     name = data.get("name", Path(source).stem)
     description = data.get("description", "")
     for key, value in (("name", name), ("description", description)):
         if not isinstance(value, str):
-            raise InvalidFileError("expected text", source=source, key=key, value=value)
+            problems.add(InvalidFileError("expected text", source=source, key=key, value=value))
     numbers = {}
     for key, default, minimum in (("seeds", SEEDS, 1), ("root_seed", ROOT_SEED, 0)):
         value = data.get(key, default)
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise InvalidFileError(
-                "invalid value",
-                source=source,
-                key=key,
-                value=value,
-                allowed=f"a whole number >= {minimum}",
-            )
+            problems.add(InvalidFileError("invalid value", source=source, key=key, value=value,
+                                          allowed=f"a whole number >= {minimum}"))  # fmt: skip
         numbers[key] = value
-    tables = {}
+    tables: dict[str, Mapping] = {}
     for table in ("fixed", "grid"):
         value = data.get(table, {})
-        if not isinstance(value, Mapping):
-            raise InvalidFileError(
-                f"expected a table [{table}]", source=source, key=table, value=value
-            )
-        tables[table] = value
-    if not tables["grid"]:
-        raise InvalidFileError(
-            "the grid is empty: there is nothing to run",
-            source=source,
-            key="grid",
+        if isinstance(value, Mapping):
+            tables[table] = value
+        else:  # reported; its entries cannot be read
+            problems.add(InvalidFileError(f"expected a table [{table}]", source=source,
+                                          key=table, value=value))  # fmt: skip
+    if "grid" in tables and not tables["grid"]:
+        problems.add(InvalidFileError(
+            "the grid is empty: there is nothing to run", source=source, key="grid",
             value=dict(tables["grid"]) if "grid" in data else None,
             allowed="a [grid] table with one or more parameters, each a "
             f"list of values; parameters: {', '.join(PARAMETERS)}",
-        )
+        ))  # fmt: skip
     folder = folder or Path(".")
     values: dict[str, tuple] = {}
-    for table, entries in (("fixed", tables["fixed"]), ("grid", tables["grid"])):
+    seen: set[str] = set()
+    for table, entries in tables.items():
         for key, value in entries.items():
-            if key in values:
-                raise InvalidFileError(
-                    "both fixed and a grid axis",
-                    source=source,
-                    key=f"grid.{key}",
-                    allowed="one of the two",
-                )
-            if table == "fixed" and isinstance(value, list):
-                raise InvalidFileError(
-                    "a fixed parameter has one value; a list belongs in [grid]",
-                    source=source,
-                    key=f"fixed.{key}",
-                    value=value,
-                )
-            if table == "grid" and not isinstance(value, list):
-                raise InvalidFileError(
-                    "a grid axis is a list of values",
-                    source=source,
-                    key=f"grid.{key}",
-                    value=value,
-                    allowed=f"e.g. {key} = [{value!r}]",
-                )
-            value = [_relative_to(folder, key, v) for v in (value if table == "grid" else [value])]
-            values[key] = _check_values(key, value, f"{table}.{key}", source)
+            with problems.check():
+                _check_entry(table, key, value, key in seen, source)
+                listed = value if table == "grid" else [value]
+                listed = [_relative_to(folder, key, v) for v in listed]
+                values[key] = _check_values(key, listed, f"{table}.{key}", source)
+            seen.add(key)
+    problems.raise_any()
     return Experiment(
         name=name,
         values=values,
@@ -391,6 +383,20 @@ def experiment_from_dict(
         grid_keys=tuple(tables["grid"]),
         **numbers,
     )
+
+
+def _check_entry(table: str, key: str, value: Any, seen: bool, source: str) -> None:
+    """An entry of [fixed] or [grid] in the shape of its table (its values are checked apart)."""
+    if seen:
+        raise InvalidFileError("both fixed and a grid axis", source=source, key=f"grid.{key}",
+                               allowed="one of the two")  # fmt: skip
+    if table == "fixed" and isinstance(value, list):
+        raise InvalidFileError("a fixed parameter has one value; a list belongs in [grid]",
+                               source=source, key=f"fixed.{key}", value=value)  # fmt: skip
+    if table == "grid" and not isinstance(value, list):
+        raise InvalidFileError("a grid axis is a list of values", source=source,
+                               key=f"grid.{key}", value=value,
+                               allowed=f"e.g. {key} = [{value!r}]")  # fmt: skip
 
 
 def _builtin_dir() -> Any:

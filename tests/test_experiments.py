@@ -7,7 +7,12 @@ import pytest
 
 from swarm_abm.cli import main
 from swarm_abm.errors import InvalidFileError
-from swarm_abm.experiment import builtin_experiments, experiment_from_dict, load_experiment
+from swarm_abm.experiment import (
+    PARAMETERS,
+    builtin_experiments,
+    experiment_from_dict,
+    load_experiment,
+)
 from swarm_abm.store import run_key
 
 
@@ -76,6 +81,28 @@ def test_a_bad_experiment_file_is_one_clear_error_naming_file_key_value_and_allo
     assert main(["sweep", "--experiment", str(path), "--store", str(tmp_path / "s")]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "s").exists()  # nothing ran
+
+
+def test_every_mistake_of_an_experiment_file_is_reported_at_once_one_line_each(tmp_path, capsys):
+    path = tmp_path / "two.toml"
+    path.write_text(
+        'seeds = 0\n[grid]\nrobots = [20, -3]\nwalk = ["levy:alpah=1.2"]\n[fixed]\narean = "side"\n'
+    )
+    with pytest.raises(InvalidFileError) as caught:
+        load_experiment(path)
+    assert len(caught.value.problems) == 4
+    assert main(["sweep", "--experiment", str(path), "--store", str(tmp_path / "s")]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [
+        f"swarm-abm: error: {path}: seeds: invalid value (got 0); allowed: a whole number >= 1",
+        f"swarm-abm: error: {path}: fixed.arean: unknown parameter; did you mean 'arena'?; "
+        f"allowed: {', '.join(PARAMETERS)}",
+        f"swarm-abm: error: {path}: grid.robots: invalid value (got -3); "
+        "allowed: a whole number >= 1",
+        f"swarm-abm: error: {path}: grid.walk: alpah: behaviour 'levy' has no parameter "
+        "'alpah'; did you mean 'alpha'? (got 'levy:alpah=1.2'); allowed: alpha, speed, step_scale",
+    ]
     assert not (tmp_path / "s").exists()  # nothing ran
 
 
