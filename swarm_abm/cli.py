@@ -904,8 +904,9 @@ def _save_run(model, rec, out: Path) -> int:
     """Write the run's data and record; if ``out`` fails, save them in the temp folder."""
     import tempfile
 
-    frame = model.datacollector.get_model_vars_dataframe()
-    frame.index.name = "tick"
+    from swarm_abm.datacollection import tick_table
+
+    frame = tick_table(model)
     frame["seed"] = rec.seed
     frames = [(out, frame)]
     if rec.config.agent_every:

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 from mesa import DataCollector
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from swarm_abm.model import SwarmModel
 
 #: Agent-level variables; ``attrgetter`` objects pickle, unlike Mesa's wrappers of strings.
@@ -105,6 +107,25 @@ class SwarmDataCollector(DataCollector):
             self.model_reporters, self.agent_reporters = model_reporters, agent_reporters
             if stamps is not None:
                 del stamps[stamped:]  # Mesa's own stamp of this collection: one is enough
+
+
+def tick_table(model: SwarmModel) -> pd.DataFrame:
+    """The model data of every tick as flat columns of numbers, as ``run --out`` writes it.
+
+    The ``exploration_times`` reporter's tuple becomes one whole-number column per
+    landmark, ``t1`` … ``tK``: the names of a results row's times
+    (:meth:`swarm_abm.runner.RunRecord.row`), so the last tick's row holds the
+    run's times. A CSV then reads back as integers, with no parsing, and a
+    Parquet file has the same columns.
+    """
+    import pandas as pd
+
+    frame = model.datacollector.get_model_vars_dataframe()
+    frame.index.name = "tick"
+    times = pd.DataFrame(frame["exploration_times"].tolist(), index=frame.index, dtype="int64")
+    times.columns = [f"t{i + 1}" for i in range(times.shape[1])]
+    at = frame.columns.get_loc("exploration_times")
+    return pd.concat([frame.iloc[:, :at], times, frame.iloc[:, at + 1 :]], axis=1)
 
 
 def make_datacollector(

@@ -65,6 +65,22 @@ def test_run_writes_csv(tmp_path):
     assert len(pd.read_csv(out)) == 21
 
 
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_run_out_writes_exploration_times_as_integer_columns_t1_to_tk(tmp_path, suffix):
+    out = tmp_path / f"run{suffix}"
+    args = ["run", "--ticks", "200", "--seed", "1", "--robots", "10", "--cluster-size", "1"]
+    assert main([*args, "--quiet", "--out", str(out)]) == 0
+    frame = pd.read_csv(out) if suffix == ".csv" else pd.read_parquet(out).reset_index()
+    record = json.loads((tmp_path / f"run{suffix}.json").read_text())
+    times = [f"t{i + 1}" for i in range(len(record["exploration_times"]))]
+    assert "exploration_times" not in frame.columns
+    assert list(frame.columns[frame.columns.get_loc("t1") :][: len(times)]) == times
+    assert all(frame[t].dtype == "int64" for t in times)
+    assert frame[times].iloc[-1].tolist() == record["exploration_times"]  # the run's own
+    assert frame[times].iloc[0].tolist() == [200] * len(times)  # the horizon: not yet
+    assert (frame["landmarks_explored"] == (frame[times] < 200).sum(axis=1)).all()
+
+
 def test_run_out_creates_the_missing_folders_as_the_help_example_needs(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     args = ["run", "--ticks", "20", "--seed", "1", "--robots", "4", "--quiet"]
