@@ -1,4 +1,4 @@
-"""The README's set-up commands are the ones CI runs."""
+"""The README's set-up commands are the ones CI runs; its lists are the package's."""
 
 import re
 from pathlib import Path
@@ -40,3 +40,23 @@ def test_python_examples_in_the_readme_run():
             exec(compile(block, "README.md", "exec"), {})
     finally:
         registry.REGISTRY.unregister("outward_spiral")
+
+
+def test_the_readme_lists_every_built_in_arena_and_no_other():
+    from swarm_abm.arena import list_builtin_arenas
+
+    text = (ROOT / "README.md").read_text()
+    sentence = re.search(r"`swarm-abm arenas` lists the built-ins:(.*?)\. ", text, flags=re.S)
+    assert sentence, "the Arenas section's list of built-ins"
+    assert sorted(re.findall(r"`([^`]+)`", sentence.group(1))) == sorted(list_builtin_arenas())
+
+
+def test_the_readme_command_table_has_a_row_for_every_subcommand_and_no_other():
+    from swarm_abm.cli import _build_parser
+
+    parser = _build_parser()
+    (sub,) = [a for a in parser._actions if a.dest == "command"]
+    text = (ROOT / "README.md").read_text()
+    table = text.split("## Commands", 1)[1].split("\n\n", 2)[1]
+    rows = re.findall(r"^\| `swarm-abm ([a-z]+)", table, flags=re.M)
+    assert sorted(rows) == sorted(sub.choices)
