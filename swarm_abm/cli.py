@@ -910,8 +910,9 @@ def _save_run(model, rec, out: Path) -> int:
     """Write the run's data and record; if ``out`` fails, save them in the temp folder."""
     import tempfile
 
-    frame = model.datacollector.get_model_vars_dataframe()
-    frame.index.name = "tick"
+    from swarm_abm.datacollection import tick_table
+
+    frame = tick_table(model)
     frame["seed"] = rec.seed
     frames = [(out, frame)]
     if rec.config.agent_every:
@@ -1185,29 +1186,23 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_nfa(args: argparse.Namespace) -> int:
-    from swarm_abm.drawing import make_model
+    from swarm_abm.composition import load_composition
     from swarm_abm.nfa import check_out, draw_state_machine
 
     check_out(args.out)
+    # the controller's graph as a run would build it, without a model (no swarm to size)
+    composition = load_composition(args.controller)
     # None: the controller file's own join rule and cluster size (the study's by default)
-    model = make_model(
-        controller=args.controller,
-        join=args.join,
-        cluster_size=args.cluster_size,
-        robots=1,
-        boxes=0,
-        ticks=1,
-    )
-    p = model.params
+    p = composition.controller_params(join=args.join, cluster_size=args.cluster_size)
+    graph = composition.state_machine(p)
     name = args.controller or "the study's controller"
     title = (
         f"{name}: join = {p.join}, N = {p.cluster_size}  "
         "(state colour = the robots' LED; rules tried in the order listed)"
     )
-    draw_state_machine(model.machine.graph, args.out, title=title)
+    draw_state_machine(graph, args.out, title=title)
     print(
-        f"wrote {args.out}: {model.machine.graph.number_of_nodes()} states, "
-        f"{model.machine.graph.number_of_edges()} transitions"
+        f"wrote {args.out}: {graph.number_of_nodes()} states, {graph.number_of_edges()} transitions"
     )
     return 0
 
@@ -1283,7 +1278,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return COMMANDS[args.command](args)
     except SwarmConfigError as err:
-        print(f"swarm-abm: error: {err}", file=sys.stderr)
+        for problem in err.problems:  # a file with several mistakes: one line each
+            print(f"swarm-abm: error: {problem}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("swarm-abm: interrupted", file=sys.stderr)
