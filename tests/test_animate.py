@@ -140,7 +140,7 @@ def run_cli(args, capsys):
         (["--every", "0", "--out", "x.gif"], "--every"),
         (["--every", "ten", "--out", "x.gif"], "--every"),
         (["--out", "run.webm"], ".gif or .mp4"),
-        (["--out", "/no/such/folder/run.gif"], "does not exist"),
+        (["--out", "/dev/null/run.gif"], "exists and is not a folder"),
         (["--out", "/proc/run.gif"], "cannot write"),
         (["--robots", "300", "--ticks", "5", "--out", "x.gif"], "robots"),
     ],
