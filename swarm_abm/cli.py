@@ -60,6 +60,22 @@ _non_negative = _whole_at_least(0)
 _positive = _whole_at_least(1)
 
 
+def _whole_in(minimum: int, maximum: int, meaning: str = ""):
+    """An argparse type: a whole number from ``minimum`` to ``maximum`` (``meaning`` says more)."""
+    allowed = f"a whole number from {minimum} to {maximum}{meaning}"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"expected {allowed}, got {text!r}")
+        return value
+
+    return parse
+
+
 #: What a flag is wherever it appears; each command adds its default and help.
 _FLAGS: dict[str, dict] = {
     "--robots": {"type": _positive, "metavar": "N"},
@@ -167,7 +183,7 @@ def _add_picture_parsers(sub) -> None:
                      "(default: 127.0.0.1, this machine only)")  # fmt: skip
     viz.add_argument(
         "--port",
-        type=_non_negative,
+        type=_whole_in(0, 65535, " (0: any free port)"),
         default=8765,
         help="port to listen on; 0 picks a free one (default: 8765)",
     )

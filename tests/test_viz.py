@@ -236,6 +236,16 @@ def test_viz_bad_input_is_one_line_and_exit_2(args, expected, capsys):
     assert len(lines) == 1 and lines[0].startswith("swarm-abm: error:") and expected in lines[0]
 
 
+@pytest.mark.parametrize("port", ["80000", "65536", "-1", "8.5", "http"])
+def test_a_port_outside_0_to_65535_is_one_line_naming_it_and_exit_2(port, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["viz", "--port", port])
+    assert stop.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("swarm-abm: error: argument --port:")
+    assert f"got '{port}'" in lines[0] and "from 0 to 65535" in lines[0]
+
+
 def test_viz_on_a_busy_port_is_one_line_and_exit_2(capsys):
     import socket
 
