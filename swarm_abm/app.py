@@ -1,16 +1,22 @@
-"""The browser app: a Mesa ``SolaraViz`` page that shows a run as it happens.
+"""The browser app: a Mesa page that shows a run as it happens.
 
 ``swarm-abm viz`` serves it; ``solara run swarm_abm.app`` does too. The page
 shows the arena to scale (drawn by :mod:`swarm_abm.drawing`, the same picture
 ``swarm-abm animate`` records), live plots of E(t) and of the robots in each
 state, and the goodness so far. The sidebar's model parameters are the run
 flags (arena, robots, cluster size, boxes, walk, join rule, seed); *Reset*
-rebuilds the run from them, *Step* and the play button advance it.
+rebuilds the run from them, *Step* and the play button advance it by
+*ticks per step* ticks a press or a frame, and the run says when it has
+finished.
 
-The arena is drawn by a component of our own rather than Mesa's space
-renderer, which keeps only the agents it portrays after the first step (walls,
-boxes and the base would vanish). Needs the ``viz`` extra:
-``pip install "swarm-abm[viz]"``.
+The page is laid out here from Mesa's parts (its ``ModelController`` runs
+Reset, Step and Play, the same in every supported Mesa) rather than by
+``SolaraViz``, whose sidebar always adds controls that mean nothing to a
+user of this app ("Use Threads", a play interval in ms) and whose main area
+always puts the views under a "Page 0" tab. The arena is drawn by a component
+of our own rather than Mesa's space renderer, which keeps only the agents it
+portrays after the first step (walls, boxes and the base would vanish). Needs
+the ``viz`` extra: ``pip install "swarm-abm[viz]"``.
 
 Initial values of the controls come from the environment variable
 :data:`CONTROLS_ENV` (JSON, the keyword arguments of
@@ -28,7 +34,7 @@ import numpy as np
 import solara
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from mesa.visualization import SolaraViz
+from mesa.visualization.solara_viz import ModelController
 from mesa.visualization.utils import update_counter
 
 from swarm_abm import defaults
@@ -38,6 +44,14 @@ from swarm_abm.errors import SwarmConfigError
 
 __all__ = ["CONTROLS_ENV", "Page", "SwarmApp", "model_params", "page"]
 CONTROLLER_WALK = "(the controller's walk)"
+#: Ticks one press of *Step*, or one frame of *Play*, advances at first. A frame
+#: (arena and plots redrawn and sent, some 40 ms) costs far more than a tick (some
+#: 0.05 ms), so Play at one tick a frame crawls (3 ticks/s); at 50 ticks a frame and
+#: PLAY_INTERVAL_MS between frames it runs a few hundred ticks/s, a 3000-tick run
+#: in seconds (tests/test_browser.py measures it).
+TICKS_PER_STEP = 50
+#: Pause between two frames of *Play* (ms): about ten frames a second at most.
+PLAY_INTERVAL_MS = 50
 #: The controls' starting values: the study's basic configuration (swarm_abm.defaults).
 DEFAULTS = {"arena": defaults.ARENA, "robots": defaults.ROBOTS,
             "cluster_size": defaults.CLUSTER_SIZE, "boxes": load_arena(defaults.ARENA).boxes,
@@ -100,8 +114,8 @@ class SwarmApp(mesa.Model):
             self.running = False
 
     def step(self) -> None:
-        """One tick of the swarm."""
-        if self.swarm is None:
+        """One tick of the swarm; none once it has finished (a press of Step may ask for more)."""
+        if self.swarm is None or not self.swarm.running:
             self.running = False
             return
         self.swarm.step()
@@ -182,7 +196,7 @@ def ArenaView(model: SwarmApp):
             return
         solara.Checkbox(label="show proximity and RAB ranges", value=ranges,
                         on_value=set_ranges)  # fmt: skip
-        solara.Image(painter.png(), classes=["swarm-arena-image"])
+        solara.Image(painter.png(), width="100%", classes=["swarm-arena-image"])
         solara.Text(_status(swarm), classes=["swarm-status"])
 
 
@@ -205,6 +219,9 @@ class PlotPainter:
         self.ax_s.set_ylabel("robots")
         self.ax_s.set_xlabel("tick")
         self.ax_s.set_ylim(0, swarm.n_robots * 1.02 + 0.5)
+        # the whole run from the start: the axes (and so the room their labels
+        # take) never change, and the lines show how far the run has come
+        self.ax_s.set_xlim(0, swarm.horizon)
         self.ax_s.legend(fontsize=7, ncol=3, loc="upper right", frameon=False)
         self.fig.tight_layout()
 
@@ -212,15 +229,18 @@ class PlotPainter:
         """The plots up to the current tick, as PNG bytes."""
         import io
 
+        from PIL import Image
+
         vars_ = self.swarm.datacollector.model_vars
         e = vars_["landmarks_explored"]
         t = np.arange(len(e))
         self.e_line.set_data(t, e)
         for line, name in zip(self.state_lines, self.swarm.machine.names, strict=True):
             line.set_data(t, vars_[name])
-        self.ax_s.set_xlim(0, max(10, len(e) - 1))
+        self.fig.canvas.draw()
         buf = io.BytesIO()
-        self.fig.savefig(buf, format="png")
+        image = Image.fromarray(np.asarray(self.fig.canvas.buffer_rgba())).convert("RGB")
+        image.save(buf, format="png", compress_level=1)  # fast: a frame of Play waits on it
         return buf.getvalue()
 
 
@@ -236,16 +256,77 @@ def Plots(model: SwarmApp):
             return
         solara.Markdown(f"**goodness so far: {swarm.goodness:.3f}** · landmarks explored "
                         f"{swarm.n_explored} of {swarm.n_landmarks}")  # fmt: skip
-        solara.Image(painter.png(), classes=["swarm-plot-image"])
+        solara.Image(painter.png(), width="100%", classes=["swarm-plot-image"])
+
+
+@solara.component
+def RunEnd(model: SwarmApp):
+    """Says so once the run has reached its horizon (Step and Play are greyed out then)."""
+    update_counter.get()
+    swarm = model.swarm
+    if swarm is not None and not swarm.running:
+        solara.Success(f"finished at tick {swarm.steps}: Reset starts a new run",
+                       classes=["swarm-finished"])  # fmt: skip
+
+
+@solara.component
+def ParameterInputs(params: dict, values: solara.Reactive[dict]):
+    """One input per adjustable entry of :func:`model_params`, each showing its value.
+
+    A change goes into ``values``, the keyword arguments *Reset* builds the next
+    run with. Sliders show their number at all times, not only while dragged.
+    """
+
+    def setter(name):
+        return lambda value: values.set({**values.value, name: value})
+
+    for name, spec in params.items():
+        if not isinstance(spec, dict):
+            continue  # fixed for the session (ticks, controller file)
+        kind, label, on_value = spec["type"], spec["label"], setter(name)
+        if kind == "SliderInt":
+            solara.SliderInt(label, value=spec["value"], min=spec["min"], max=spec["max"],
+                             step=spec["step"], on_value=on_value,
+                             thumb_label="always")  # fmt: skip
+        elif kind == "Select":
+            solara.Select(label, value=spec["value"], values=spec["values"], on_value=on_value)
+        elif kind == "InputText":
+            solara.InputText(label, value=spec["value"], on_value=on_value)
+        else:  # pragma: no cover - model_params makes only the kinds above
+            raise ValueError(f"no input for a control of type {kind!r}")
+
+
+#: Keeps the always-shown numbers of the sliders clear of the control above them.
+CSS = """
+.swarm-sidebar .v-input__slider { margin-top: 26px; }
+"""
 
 
 @solara.component
 def Page():
-    """The whole app: SolaraViz with the arena and the plots."""
+    """The whole app: the run's controls in the sidebar, the arena and the plots beside them."""
     params = solara.use_memo(model_params, [])
-    model = solara.use_memo(lambda: SwarmApp(**first_values(params)), [])
-    return SolaraViz(model, components=[(ArenaView, 0), (Plots, 0)], model_params=params,
-                     name="swarm-abm", play_interval=50)  # fmt: skip
+    first = solara.use_memo(lambda: first_values(params), [])
+    model = solara.use_reactive(solara.use_memo(lambda: SwarmApp(**first), []))
+    next_run = solara.use_reactive(first)  # what Reset builds the next run from
+    ticks_per_step = solara.use_reactive(TICKS_PER_STEP)
+    play_interval = solara.use_reactive(PLAY_INTERVAL_MS)
+    no_threads = solara.use_reactive(False)
+    solara.Style(CSS)
+    with solara.AppBar():
+        solara.AppBarTitle("swarm-abm")
+    with solara.Sidebar(), solara.Column(classes=["swarm-sidebar"]):
+        with solara.Card("Run"):
+            solara.SliderInt("ticks per step", value=ticks_per_step, min=1, max=500,
+                             thumb_label="always")  # fmt: skip
+            ModelController(model, model_parameters=next_run, play_interval=play_interval,
+                            render_interval=ticks_per_step, use_threads=no_threads)  # fmt: skip
+            RunEnd(model.value)
+        with solara.Card("Model parameters"):
+            ParameterInputs(params, next_run)
+    with solara.Columns([1, 1], classes=["swarm-views"]):
+        ArenaView(model.value)
+        Plots(model.value)
 
 
 page = Page

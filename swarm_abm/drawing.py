@@ -2,7 +2,7 @@
 
 One :class:`ArenaPainter` draws a :class:`~swarm_abm.model.SwarmModel` on a
 Matplotlib axes: the floor, walls, boxes and other obstacles, the base and the
-lights once, as static artists; landmarks (red until explored, green after) and
+lights once, as static artists; landmarks (purple until explored, cyan after) and
 robots (discs with a heading mark, coloured by the LED of their state, see
 ``model.machine.leds``) as a few collections whose data :meth:`ArenaPainter.update`
 replaces in place. Nothing is re-created between frames, so a frame costs one
@@ -34,8 +34,11 @@ WALL = "#4d4d4d"
 OBSTACLE = "#9c6b3c"
 BASE = "#8c8c8c"
 LIGHT = "#ffb000"
-UNEXPLORED = "#d62728"
-EXPLORED = "#2ca02c"
+#: Landmarks: purple until explored, cyan after. Neither is near any state's LED
+#: colour (the ``led`` of each state in swarm_abm.controller; tests/test_viz.py
+#: checks), so a landmark is never read as a robot's state nor a robot as a landmark.
+UNEXPLORED = "#9467bd"
+EXPLORED = "#17becf"
 OUTLINE = "#202020"
 
 #: How an LED colour name is shown where a line must stand out on white (plots).

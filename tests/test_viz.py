@@ -62,7 +62,31 @@ def test_robots_are_drawn_in_their_states_led_colour_where_they_are():
         assert close(pixel(painter, rgba, (x - 0.04, y)), led), name
 
 
-def test_landmarks_turn_from_red_to_green_when_explored():
+def lab(colour) -> np.ndarray:
+    """CIE L*a*b* (D65) of a Matplotlib colour: distances there are what the eye sees."""
+    rgb = np.asarray(to_rgba(colour)[:3])
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    to_xyz = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722],
+                       [0.0193, 0.1192, 0.9505]])  # fmt: skip
+    xyz = to_xyz @ linear / np.array([0.9505, 1.0, 1.089])
+    f = np.where(xyz > 0.008856, np.cbrt(xyz), 7.787 * xyz + 16 / 116)
+    return np.array([116 * f[1] - 16, 500 * (f[0] - f[1]), 200 * (f[1] - f[2])])
+
+
+def test_every_landmark_colour_differs_from_every_state_colour():
+    model = make_model(robots=2, boxes=0, ticks=10, seed=1)
+    states = {drawing.state_label(n): c for n, c in zip(model.machine.names, model.machine.leds,
+                                                        strict=True)}  # fmt: skip
+    landmarks = {"landmark": drawing.UNEXPLORED, "landmark, explored": drawing.EXPLORED}
+    # Delta E 76 of 30 or more: colours no one takes for one another at a glance
+    for lm, lm_colour in landmarks.items():
+        for state, led in states.items():
+            distance = np.linalg.norm(lab(lm_colour) - lab(drawing.led_colour(led)))
+            assert distance >= 30, f"{lm} ({lm_colour}) looks like {state} ({led}): {distance:.0f}"
+    assert np.linalg.norm(lab(drawing.UNEXPLORED) - lab(drawing.EXPLORED)) >= 30
+
+
+def test_landmarks_change_colour_when_explored():
     model = make_model(robots=2, boxes=0, ticks=10, seed=2)
     fig, painter = arena_figure(model)
     lm = model.layout.landmarks[0]
@@ -143,12 +167,82 @@ def test_the_app_renders_and_steps(rendered):
     step = rc.find(v.Btn, children=["Step"])
     for _ in range(3):
         step.widget.click()
-    assert status(rc).startswith("tick 3 ")
+    assert status(rc).startswith(f"tick {3 * app.TICKS_PER_STEP} ")
     after = images(rc)
     assert after["swarm-arena-image"] != before["swarm-arena-image"]
     assert after["swarm-plot-image"] != before["swarm-plot-image"]
     # the boxes are still there after the steps (Mesa's own renderer drops them)
     assert count_colour(after["swarm-arena-image"], drawing.OBSTACLE) > 300
+
+
+@needs_app
+def test_a_step_advances_as_many_ticks_as_the_ticks_per_step_slider_says(rendered):
+    rc = rendered
+    rc.find(v.Slider, label="ticks per step").widget.v_model = 1
+    rc.find(v.Btn, children=["Step"]).widget.click()
+    assert status(rc).startswith("tick 1 ")
+
+
+@needs_app
+def test_every_slider_shows_its_number(rendered):
+    sliders = rendered.find(v.Slider).widgets
+    labels = {s.label for s in sliders}
+    assert {"ticks per step", "robots", "cluster size N", "boxes"} <= labels
+    # Vuetify's default (True) shows the number only while the thumb is dragged
+    assert all(s.thumb_label == "always" for s in sliders), labels
+
+
+@needs_app
+def test_the_app_has_no_page_tabs_and_no_use_threads_box(rendered):
+    rc = rendered
+    assert not rc.find(v.Tab).widgets and not rc.find(v.Tabs).widgets
+    assert not rc.find(v.Checkbox, label="Use Threads").widgets
+    assert not rc.find(v.Slider, label="Play Interval (ms)").widgets
+    assert [c.label for c in rc.find(v.Checkbox).widgets] == ["show proximity and RAB ranges"]
+
+
+@needs_app
+def test_the_app_says_when_the_run_has_finished(monkeypatch):
+    import json
+
+    monkeypatch.setenv(app.CONTROLS_ENV, json.dumps({"ticks": 120, "robots": 8}))
+
+    @solara.component
+    def Wrapped():
+        with solara.AppLayout():
+            app.Page()
+
+    box, rc = solara.render(Wrapped(), handle_error=False)
+    try:
+        step = rc.find(v.Btn, children=["Step"])
+        for _ in range(2):
+            step.widget.click()
+        assert not rc.find(class_="swarm-finished").widgets
+        step.widget.click()  # asks for ticks 101 to 150: the run stops at its horizon
+        assert status(rc).startswith("tick 120 ")
+        rc.find(class_="swarm-finished").assert_single()
+        assert "finished at tick 120" in str(rc.find(v.Alert).widget.children)
+        assert step.widget.disabled and rc.find(v.Btn, children=["▶"]).widget.disabled
+    finally:
+        rc.close()
+
+
+@needs_app
+def test_the_plots_leave_room_for_every_tick_label():
+    model = app.SwarmApp(robots=6, boxes=0, seed=1, ticks=3000)
+    painter = app.PlotPainter(model.swarm)
+    while model.running:  # the last label, "3000", is the widest
+        model.step()
+    painter.png()  # draws the figure
+    renderer = painter.fig.canvas.get_renderer()
+    figure = painter.fig.bbox
+    for ax in (painter.ax_e, painter.ax_s):
+        labels = [t for t in ax.get_xticklabels() + ax.get_yticklabels() if t.get_text()]
+        for text in [*labels, ax.xaxis.label, ax.yaxis.label]:
+            box = text.get_window_extent(renderer)
+            assert figure.x0 <= box.x0 and box.x1 <= figure.x1, text.get_text()
+            assert figure.y0 <= box.y0 and box.y1 <= figure.y1, text.get_text()
+    assert "3000" in [t.get_text() for t in painter.ax_s.get_xticklabels()]
 
 
 @needs_app
