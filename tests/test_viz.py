@@ -202,7 +202,7 @@ def test_the_app_has_no_page_tabs_and_no_use_threads_box(rendered):
 
 
 @needs_app
-def test_the_app_says_when_the_run_has_finished(monkeypatch):
+def test_the_app_says_when_the_run_has_finished_and_reset_starts_anew(monkeypatch):
     import json
 
     monkeypatch.setenv(app.CONTROLS_ENV, json.dumps({"ticks": 120, "robots": 8}))
@@ -223,6 +223,9 @@ def test_the_app_says_when_the_run_has_finished(monkeypatch):
         rc.find(class_="swarm-finished").assert_single()
         assert "finished at tick 120" in str(rc.find(v.Alert).widget.children)
         assert step.widget.disabled and rc.find(v.Btn, children=["▶"]).widget.disabled
+        rc.find(v.Btn, children=["Reset"]).widget.click()
+        assert status(rc).startswith("tick 0 ") and not rc.find(class_="swarm-finished").widgets
+        assert not step.widget.disabled
     finally:
         rc.close()
 
