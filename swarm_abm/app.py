@@ -87,7 +87,7 @@ def parse_seed(text) -> int:
 class SwarmApp(mesa.Model):
     """The app's model: its keyword arguments are the controls, a swarm inside.
 
-    SolaraViz rebuilds the model on *Reset* by calling its class with the
+    Mesa's ModelController rebuilds the model on *Reset* by calling its class with the
     controls, so the controls are this class's keyword arguments; the swarm
     itself is a :class:`~swarm_abm.model.SwarmModel` built by
     :func:`~swarm_abm.drawing.make_model` (``self.swarm``). Bad controls (a
@@ -129,7 +129,7 @@ def _walk_names() -> list[str]:
 
 
 def model_params(controls: dict | None = None) -> dict:
-    """SolaraViz's model parameters: one control per keyword of :class:`SwarmApp`.
+    """The model parameters, in SolaraViz's format: one control per keyword of :class:`SwarmApp`.
 
     The arenas are the built-in ones (and a file given on the command line), the
     walks every registered behaviour of kind ``walk`` (plugins included), the

@@ -167,7 +167,7 @@ def _add_walk_and_seed(p: argparse.ArgumentParser) -> None:
 def _add_picture_parsers(sub) -> None:
     """The ``viz``, ``animate`` and ``nfa`` subcommands."""
     viz = sub.add_parser(
-        "viz", help="watch a run in the browser (Mesa SolaraViz app)",
+        "viz", help="watch a run in the browser (a Mesa app served by solara)",
         description="Serve the browser app on HOST:PORT: the arena to scale with robots "
                     "coloured by state, live plots of E(t) and of the robots per state, the "
                     "goodness so far; step, play and reset it, change the run's parameters. "
