@@ -282,8 +282,15 @@ examples:
 A flag given replaces that axis of the experiment (the study's by default); every
 other axis keeps the experiment's values. Walks are paired: every walk of a grid
 cell runs on the cell's seeds. Each run is written to the store as it finishes: run
-the same command again after Ctrl-C or a crash and only the missing runs run.
-Read the store with pandas.read_parquet(DIR) or 'swarm-abm report DIR'.
+the same command again after Ctrl-C or a crash and only the missing runs run (also
+those of a part file that cannot be read any more).
+
+The store remembers its grid (DIR/_experiment.json). Without --store, the experiment's
+own grid goes to results/NAME and any other grid (flags that change an axis or the
+root seed) to results/NAME-HASH, named after the grid; more --seeds extend a store.
+A --store holding another grid is refused. Read the store with
+swarm_abm.read_results(DIR) or 'swarm-abm report DIR'; 'swarm-abm store check DIR'
+lists what is wrong in it.
 """
 
 
@@ -345,7 +352,11 @@ def _add_sweep_parsers(sub) -> None:
         default=None,
         help="root of every seed (default: the experiment's, 1)",
     )
-    _add_store_arguments(sweep, default_store="results/EXPERIMENT_NAME")
+    _add_store_arguments(
+        sweep,
+        default_store="results/EXPERIMENT_NAME, or results/EXPERIMENT_NAME-HASH for a grid "
+        "the flags changed; a store of another grid is refused",
+    )
     _flag(
         sweep,
         "--jobs",
@@ -423,6 +434,68 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_store_parser(sub) -> None:
+    """The ``store`` subcommand (``store check``)."""
+    store = sub.add_parser(
+        "store",
+        help="check a results store: unreadable part files, foreign files, runs stored twice",
+        description="Look after a results store folder.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    actions = store.add_subparsers(dest="action", metavar="ACTION", required=True)
+    check = actions.add_parser(
+        "check",
+        help="list what is wrong in a store; --fix moves bad files aside",
+        description="List the problems of a results store: part files that cannot be read "
+        "(their runs are missing; a sweep runs them again), files that are not the store's "
+        "(swarm-abm ignores them, pandas.read_parquet(DIR) fails on them), an unreadable "
+        "manifest, runs stored more than once. Exit status 1 if there is any. --fix moves "
+        "the bad files into DIR/_quarantine/ (read by neither swarm-abm nor pandas; "
+        "nothing is deleted) and compacts the store.",
+        epilog="examples:\n  swarm-abm store check results/study\n"
+        "  swarm-abm store check results/study --fix",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    check.add_argument("store", type=Path, metavar="DIR", help="results store folder")
+    check.add_argument(
+        "--fix",
+        action="store_true",
+        help="move the bad files into DIR/_quarantine/ and compact the store",
+    )
+
+
+def _cmd_store(args: argparse.Namespace) -> int:
+    from swarm_abm.experiment import describe_grid
+    from swarm_abm.store import QUARANTINE, check_store
+
+    found = check_store(args.store)
+    grid = found.manifest
+    if grid is not None:
+        axes = describe_grid(grid["values"])
+        what = (f"the store of {grid.get('experiment', '?')} ({axes}; root seed "
+                f"{grid['root_seed']}, {grid.get('seeds', '?')} seeds)")  # fmt: skip
+    else:
+        what = "a store without a manifest (the next sweep of its grid writes one)"
+    failed = f", {found.failed} of them failed" if found.failed else ""
+    print(f"{found.path}: {what}: {_count(found.runs, 'run')}{failed} in "
+          f"{_count(found.parts, 'part file')}")  # fmt: skip
+    problems = found.problems()
+    for line in problems:
+        print(f"problem: {line}")
+    if not problems:
+        print("no problems")
+        return 0
+    if not args.fix:
+        fix = f"swarm-abm store check {found.path} --fix"
+        print(f"{_count(len(problems), 'problem')}; '{fix}' moves the bad files into "
+              f"{found.path / QUARANTINE} and compacts the store")  # fmt: skip
+        return 1
+    for source, target in found.fix():
+        print(f"moved {source} to {target}")
+    print(f"fixed; the store now has {_count(len(check_store(found.path).problems()), 'problem')}")
+    return 0
+
+
 def _add_store_arguments(p: argparse.ArgumentParser, default_store: str) -> None:
     """The flags of commands that write runs to a results store (sweep, compare)."""
     p.add_argument(
@@ -454,8 +527,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     import os
 
     from swarm_abm.experiment import PARAMETERS, load_experiment
-    from swarm_abm.store import ResultsStore
-    from swarm_abm.sweep import pending_jobs, run_sweep
+    from swarm_abm.store import grid_of
+    from swarm_abm.sweep import pending_jobs, run_sweep, sweep_store
 
     if args.scheduler is not None and args.jobs is not None:
         raise SwarmConfigError(
@@ -464,8 +537,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             value=args.jobs,
             allowed="--jobs or --scheduler, not both",
         )
-    experiment = load_experiment(args.experiment or "study")
-    experiment = experiment.with_values(**{n: getattr(args, n, None) for n in PARAMETERS})
+    base = load_experiment(args.experiment or "study")
+    experiment = base.with_values(**{n: getattr(args, n, None) for n in PARAMETERS})
     if args.seeds is not None:
         experiment = dataclasses.replace(experiment, seeds=args.seeds)
     if args.root_seed is not None:
@@ -473,7 +546,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     jobs = experiment.jobs()
     for job in {j.config: j for j in jobs}.values():  # every configuration builds before any runs
         job.config.build(0)
-    store = ResultsStore(args.store or Path("results") / experiment.name)
+    adhoc = grid_of(experiment.manifest()) != grid_of(base.manifest())
+    store, which = sweep_store(experiment, args.store, adhoc=adhoc)
+    print(f"swarm-abm sweep: {which}", file=sys.stderr, flush=True)
     where = (
         f"the Dask cluster at {args.scheduler}"
         if args.scheduler is not None
@@ -484,7 +559,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         f"{_count(len(experiment.cells()), 'configuration')} x "
         f"{_count(len(experiment.walks()), 'walk')} x "
         f"{experiment.seeds} seeds = {len(jobs)} runs, root seed {experiment.root_seed}, "
-        f"store {store.path}, on {where}",
+        f"on {where}",
         file=sys.stderr,
         flush=True,
     )
@@ -504,7 +579,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     print(outcome.summary())
     print(
-        f"results in {store.path} (pandas.read_parquet('{store.path}'); "
+        f"results in {store.path} (swarm_abm.read_results('{store.path}'); "
         f"swarm-abm report {store.path})"
     )
     if outcome.interrupted:
@@ -764,6 +839,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_picture_parsers(sub)
     _add_sweep_parsers(sub)
     _add_report_parser(sub)
+    _add_store_parser(sub)
 
     schema = sub.add_parser(
         "schema",
@@ -1253,7 +1329,8 @@ def _cmd_viz(args: argparse.Namespace) -> int:
 COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
             "arenas": _cmd_arenas, "compare": _cmd_compare, "plugins": _cmd_plugins,
             "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa,
-            "schema": _cmd_schema, "sweep": _cmd_sweep, "report": _cmd_report}  # fmt: skip
+            "schema": _cmd_schema, "sweep": _cmd_sweep, "report": _cmd_report,
+            "store": _cmd_store}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -171,14 +171,26 @@ class Experiment:
             grid_keys=tuple(dict.fromkeys([*self.grid_keys, *given])),
         )
 
+    def manifest(self) -> dict[str, Any]:
+        """What a results store records of the experiment that writes it (its grid).
+
+        Every parameter's values in their order (the order numbers the cells, hence
+        the seeds) and the root seed say which runs the grid holds; the seeds are how
+        many replicates were asked for (a store of one grid may grow more).
+        """
+        values = {k: list(v) for k, v in self.values.items()}
+        return {"experiment": self.name, "values": values, "root_seed": self.root_seed,
+                "seeds": self.seeds}  # fmt: skip
+
     def describe(self) -> str:
         """``robots 20 30 40 x cluster_size 1 3 5 ...`` (the axes with several values)."""
-        axes = [
-            f"{k} {' '.join(str(v) for v in vals)}"
-            for k, vals in self.values.items()
-            if len(vals) > 1
-        ]
-        return " x ".join(axes) or "one configuration"
+        return describe_grid(self.values)
+
+
+def describe_grid(values: Mapping[str, Sequence]) -> str:
+    """``robots 20 30 40 x cluster_size 1 3 5 ...``: the axes of a grid with several values."""
+    axes = [f"{k} {' '.join(str(v) for v in vals)}" for k, vals in values.items() if len(vals) > 1]
+    return " x ".join(axes) or "one configuration"
 
 
 def _config(cell: Mapping[str, Any], walk: str | None) -> RunConfig:

@@ -3,9 +3,11 @@
 Layout of a store folder::
 
     results/
+        _experiment.json                               the grid that wrote the store
         part-01760000000000000000-4242-0001.parquet   a batch of finished runs
         part-01760000000123456789-4242-0002.parquet
         .part-...-4242-0003.parquet.tmp                a batch being written (ignored)
+        _quarantine/                                   files moved aside (never read)
 
 Every row is one run: every field of :class:`~swarm_abm.runner.RunConfig`,
 the seed, the package version, the exploration times ``t1..tM`` (per landmark,
@@ -28,13 +30,25 @@ written again (``--force``, or a failed run retried) supersedes the earlier
 row; :meth:`ResultsStore.compact` merges the parts into one, newest row per
 key, which every sweep does when it ends.
 
+A part file that cannot be read (truncated, overwritten) is skipped with one
+warning naming it: its runs are missing from what is read, and the next sweep
+runs them again. Files that are not the store's (no part-file name) are never
+read. :func:`check_store` lists both, and runs stored twice; its ``fix`` moves
+the bad files into ``_quarantine/`` (Arrow skips it too) and compacts.
+
+The manifest ``_experiment.json`` (:data:`MANIFEST`) records the grid of the
+experiment that wrote the store (its parameters' values and root seed, and the
+seeds run so far), so a sweep of another grid does not pile into it. A store
+written before manifests existed has none; the next sweep of its grid writes it.
+
 Reading a store::
 
+    from swarm_abm import read_results
+    frame = read_results("results")          # newest row per run key; right in the middle
+                                             # of a sweep, after a crash, past a bad file
     import pandas as pd
-    frame = pd.read_parquet("results")       # every row; one per run after a sweep ends
-    from swarm_abm.store import read_results
-    frame = read_results("results")          # the same, also right in the middle of a
-                                             # sweep or after a crash (newest row per key)
+    frame = pd.read_parquet("results")       # the same once a sweep has ended, if
+                                             # check_store finds no problem
 """
 
 from __future__ import annotations
@@ -45,13 +59,16 @@ import json
 import os
 import re
 import time
+import warnings
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, SwarmWarning
 from swarm_abm.runner import RunConfig
 
 #: Columns with a declared type (the others are typed from their name, see ``_dtype``).
@@ -74,6 +91,12 @@ _WHOLE = (
 _NUMBER = ("goodness", "coverage", "distance_m", "wall_seconds")
 _PART = re.compile(r"^part-(\d+)-(\d+)-(\d+)\.parquet$")
 _TMP = re.compile(r"^\.part-(\d+)-(\d+)-(\d+)\.parquet\.tmp$")
+#: The store's manifest: the grid of the experiment that wrote it (Arrow skips ``_`` names).
+MANIFEST = "_experiment.json"
+#: Where :meth:`StoreCheck.fix` moves the files that do not belong (Arrow skips it too).
+QUARANTINE = "_quarantine"
+#: The manifest's fields that say which grid a store holds (the seeds may grow).
+GRID_FIELDS = ("values", "root_seed")
 
 
 def run_key(config: RunConfig, seed: int) -> str:
@@ -124,11 +147,18 @@ def _typed(frame: pd.DataFrame) -> pd.DataFrame:
     return frame
 
 
-def _write_atomic(frame: pd.DataFrame, folder: Path, name: str) -> Path:
-    """Write ``frame`` as ``folder/name``: a hidden temporary file, fsync, atomic rename."""
+def _write_atomic(content: pd.DataFrame | str, folder: Path, name: str) -> Path:
+    """Write ``content`` (a frame as Parquet, or text) as ``folder/name``.
+
+    A hidden temporary file, fsync, atomic rename: a reader sees the old file or the
+    new one, never half of one.
+    """
     tmp = folder / f".{name}.tmp"
     final = folder / name
-    frame.to_parquet(tmp, index=False, engine="pyarrow")
+    if isinstance(content, str):
+        tmp.write_text(content)
+    else:
+        content.to_parquet(tmp, index=False, engine="pyarrow")
     with open(tmp, "rb") as handle:
         os.fsync(handle.fileno())
     os.replace(tmp, final)
@@ -153,6 +183,38 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def grid_of(manifest: Mapping) -> dict:
+    """The part of a manifest that says which runs a store holds (:data:`GRID_FIELDS`)."""
+    return json.loads(json.dumps({k: manifest.get(k) for k in GRID_FIELDS}, sort_keys=True))
+
+
+def grid_hash(manifest: Mapping) -> str:
+    """A short name of a grid: the same grid, the same eight hex digits."""
+    text = json.dumps(grid_of(manifest), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
+
+
+def grid_difference(stored: Mapping, wanted: Mapping) -> str | None:
+    """``"robots [20] there, [30] here"``: the first way two grids differ (None: the same)."""
+    a, b = grid_of(stored), grid_of(wanted)
+    if a["root_seed"] != b["root_seed"]:
+        return f"root seed {a['root_seed']} there, {b['root_seed']} here"
+    old, new = a["values"] or {}, b["values"] or {}
+    for key in dict.fromkeys([*old, *new]):
+        if old.get(key) != new.get(key):
+            there = old.get(key, "not set")
+            here = new.get(key, "not set")
+            return f"{key} {there} there, {here} here"
+    return None
+
+
+def _reason(err: Exception) -> str:
+    """Why a file could not be read, in a few words (Arrow's message without its preamble)."""
+    text = str(err).splitlines()[0] if str(err) else type(err).__name__
+    text = re.sub(r"^Could not open Parquet input source '[^']*': ", "", text)
+    return text.split(". Either the file", 1)[0].rstrip(".")
 
 
 def _newest_per_key(frame: pd.DataFrame) -> pd.DataFrame:
@@ -228,6 +290,8 @@ class ResultsStore:
         self._pending: list[dict] = []
         self._oldest = 0.0
         self._counter = 0
+        #: Part files that could not be read, with the reason (each warned about once).
+        self.unreadable: dict[Path, str] = {}
 
     # ------------------------------------------------------------------ reading
 
@@ -238,19 +302,44 @@ class ResultsStore:
         return sorted(p for p in self.path.iterdir() if _PART.match(p.name))
 
     def read(self, columns: Iterable[str] | None = None) -> pd.DataFrame:
-        """Every run written so far, the newest row per run key, oldest first."""
+        """Every run written so far, the newest row per run key, oldest first.
+
+        A part file that cannot be read is skipped with one warning naming it
+        (:attr:`unreadable`): its runs are missing, and a sweep runs them again.
+        """
         wanted = None if columns is None else list(dict.fromkeys([*columns, "run_key"]))
-        frames = []
-        for part in self.parts():
-            present = None
-            if wanted is not None:  # only the columns asked for (and that this part has)
-                names = pq.read_schema(part).names
-                present = [c for c in wanted if c in names]
-            frames.append(pd.read_parquet(part, columns=present))
+        frames = [f for _, f in self._readable_parts(wanted)]
         frames = [f for f in frames if not f.empty]
         if not frames:
             return pd.DataFrame(columns=wanted or ["run_key"])
         return _newest_per_key(pd.concat(frames, ignore_index=True))
+
+    def _readable_parts(self, columns: list[str] | None = None) -> list[tuple[Path, pd.DataFrame]]:
+        """Each part file that can be read, with its rows (``columns`` of them, if given)."""
+        out = []
+        for part in self.parts():
+            try:
+                names = pq.read_schema(part).names
+                if "run_key" not in names:
+                    raise ValueError("no run_key column: not a part of a results store")
+                present = None if columns is None else [c for c in columns if c in names]
+                out.append((part, pd.read_parquet(part, columns=present)))
+            except (pa.ArrowException, OSError, ValueError) as err:
+                self._skip(part, err)
+        return out
+
+    def _skip(self, part: Path, err: Exception) -> None:
+        """Remember an unreadable part and warn once (per store object) that it is skipped."""
+        if part in self.unreadable:
+            return
+        self.unreadable[part] = _reason(err)
+        warnings.warn(
+            f"{part}: unreadable part file, skipped ({self.unreadable[part]}); its runs are "
+            f"missing until a sweep runs them again ('swarm-abm store check {self.path} "
+            f"--fix' moves it aside)",
+            SwarmWarning,
+            stacklevel=2,
+        )
 
     def finished(self) -> set[str]:
         """Run keys of the runs that finished without an error."""
@@ -298,15 +387,48 @@ class ResultsStore:
         ``compact`` removes), never a loss.
         """
         self.flush()
-        parts = self.parts()
-        if len(parts) < 2:
-            return parts[0] if parts else None
-        frames = [pd.read_parquet(p) for p in parts]
-        merged = _newest_per_key(pd.concat([f for f in frames if not f.empty], ignore_index=True))
+        readable = self._readable_parts()
+        if len(readable) < 2:  # an unreadable part is left where it is (see check_store)
+            return readable[0][0] if readable else None
+        frames = [f for _, f in readable if not f.empty]
+        merged = _newest_per_key(pd.concat(frames, ignore_index=True))
         written = _write_atomic(_typed(merged), self.path, self._new_name())
-        for part in parts:
+        for part, _ in readable:
             part.unlink(missing_ok=True)
         return written
+
+    # ------------------------------------------------------------------ manifest
+
+    def manifest(self) -> dict | None:
+        """The manifest (:data:`MANIFEST`): the grid that wrote the store; None if it has none.
+
+        Raises:
+            InvalidFileError: if the manifest is there but is not one.
+
+        """
+        path = self.path / MANIFEST
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            return None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            data = err
+        if not isinstance(data, dict) or any(k not in data for k in GRID_FIELDS):
+            problem = "not a results store's manifest"
+            if isinstance(data, Exception):
+                problem += f" ({_reason(data)})"
+            raise InvalidFileError(
+                problem,
+                source=str(path),
+                allowed=f"the {MANIFEST} a sweep writes; 'swarm-abm store check {self.path} "
+                "--fix' moves it aside and the next sweep of the store's grid writes it again",
+            )
+        return data
+
+    def write_manifest(self, manifest: Mapping) -> Path:
+        """Write the manifest (atomically), replacing the one there."""
+        text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+        return _write_atomic(text, self.path, MANIFEST)
 
     def __enter__(self) -> ResultsStore:
         return self
@@ -325,3 +447,121 @@ class ResultsStore:
             match = _TMP.match(entry.name)
             if match and not (int(match.group(2)) != os.getpid() and _alive(int(match.group(2)))):
                 entry.unlink(missing_ok=True)
+
+
+# ---------------------------------------------------------------- checking a store
+
+
+@dataclass
+class StoreCheck:
+    """What :func:`check_store` found in a store folder.
+
+    Attributes:
+        path: the store folder.
+        manifest: the grid that wrote the store (None: no manifest, or an unreadable one).
+        parts: part files, readable or not.
+        runs: runs read (newest row per run key), ``failed`` of them with an error.
+        unreadable: part files that cannot be read, with the reason.
+        foreign: files and folders that are not the store's (``pandas.read_parquet``
+            of the folder fails on them; swarm-abm never reads them).
+        bad_manifest: why the manifest cannot be read, if it cannot.
+        duplicates: rows of runs stored more than once (the newest counts; pandas
+            reads them all).
+
+    """
+
+    path: Path
+    manifest: dict | None
+    parts: int
+    runs: int
+    failed: int
+    unreadable: dict[Path, str] = field(default_factory=dict)
+    foreign: list[Path] = field(default_factory=list)
+    bad_manifest: str | None = None
+    duplicates: int = 0
+
+    def problems(self) -> list[str]:
+        """One line per problem (none: the folder is a sound store)."""
+        out = [
+            f"{part}: unreadable part file ({reason}); its runs are missing until a sweep "
+            "runs them again"
+            for part, reason in self.unreadable.items()
+        ]
+        out += [
+            f"{path}: not a file of the store; swarm-abm ignores it but "
+            f"pandas.read_parquet('{self.path}') fails on it"
+            for path in self.foreign
+        ]
+        if self.bad_manifest is not None:
+            out.append(self.bad_manifest)
+        if self.duplicates:
+            out.append(f"{self.path}: {self.duplicates} rows of runs stored more than once "
+                       f"(the newest counts; pandas.read_parquet returns them all)")  # fmt: skip
+        return out
+
+    def fix(self) -> list[tuple[Path, Path]]:
+        """Move the unreadable and foreign files into ``_quarantine/``, then compact.
+
+        Nothing is deleted: a moved file can be put back by hand. Returns (from, to)
+        of each file moved.
+        """
+        bad = [*self.unreadable, *self.foreign]
+        if self.bad_manifest is not None:
+            bad.append(self.path / MANIFEST)
+        moved = []
+        if bad:
+            (self.path / QUARANTINE).mkdir(exist_ok=True)
+        for path in bad:
+            target = self.path / QUARANTINE / path.name
+            n = 0
+            while target.exists():
+                n += 1
+                target = self.path / QUARANTINE / f"{path.name}.{n}"
+            os.replace(path, target)
+            moved.append((path, target))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SwarmWarning)
+            ResultsStore(self.path).compact()
+        return moved
+
+
+def check_store(path: str | os.PathLike) -> StoreCheck:
+    """Every problem of a store folder: unreadable parts, foreign files, runs stored twice.
+
+    Raises:
+        SwarmConfigError: if ``path`` is not a results store folder.
+
+    """
+    path = Path(path)
+    names = [p.name for p in path.iterdir()] if path.is_dir() else []
+    if not any(_PART.match(n) or n in (MANIFEST, QUARANTINE) for n in names):
+        raise SwarmConfigError(
+            "not a results store (no part files, no manifest)",
+            key="DIR",
+            value=str(path),
+            allowed="a folder written by swarm-abm sweep",
+        )
+    store = ResultsStore(path, clean=False)
+    with warnings.catch_warnings():  # listed below instead
+        warnings.simplefilter("ignore", SwarmWarning)
+        frames = [f for _, f in store._readable_parts(["run_key", "error"])]
+    rows = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["run_key"])
+    newest = _newest_per_key(rows)
+    failed = int(newest["error"].notna().sum()) if "error" in newest.columns else 0
+    try:
+        manifest, bad_manifest = store.manifest(), None
+    except InvalidFileError as err:
+        manifest, bad_manifest = None, str(err)
+    foreign = sorted(path / n for n in names
+                     if not _PART.match(n) and not n.startswith((".", "_")))  # fmt: skip
+    return StoreCheck(
+        path=path,
+        manifest=manifest,
+        parts=len(store.parts()),
+        runs=len(newest),
+        failed=failed,
+        unreadable=dict(store.unreadable),
+        foreign=foreign,
+        bad_manifest=bad_manifest,
+        duplicates=int(rows["run_key"].duplicated().sum()),
+    )

@@ -400,6 +400,107 @@ def pending_jobs(jobs: Sequence[Job], store, force: bool = False) -> list[Job]:
     return out
 
 
+def _holds(path, experiment) -> tuple[str, str | None]:
+    """What the folder at ``path`` holds for a sweep of ``experiment``, and how it differs.
+
+    ``"new"`` (nothing yet), ``"same"`` (this grid's manifest), ``"legacy"`` (no manifest,
+    and every run in it is one of this grid's), or ``"other"`` with the difference.
+    """
+    import dataclasses
+    from pathlib import Path
+
+    import pandas as pd
+
+    from swarm_abm.store import ResultsStore, grid_difference, run_key
+
+    path = Path(path)
+    if not path.exists() or (path.is_dir() and not any(path.iterdir())):
+        return "new", None
+    store = ResultsStore(path, clean=False)  # raises if path is a file
+    manifest = store.manifest()
+    if manifest is not None:
+        difference = grid_difference(manifest, experiment.manifest())
+        return ("same", None) if difference is None else ("other", difference)
+    if not store.parts():
+        return "other", "other files, no results store"
+    stored = store.read(["replicate"])
+    if stored.empty:
+        return "legacy", None
+    replicates = stored["replicate"].max() if "replicate" in stored.columns else None
+    seeds = max(experiment.seeds, int(replicates) + 1 if pd.notna(replicates) else 0)
+    grid = dataclasses.replace(experiment, seeds=seeds)
+    keys = {run_key(j.config, j.seed) for j in grid.jobs()}
+    if set(stored["run_key"]) <= keys:
+        return "legacy", None
+    return "other", "runs of another grid, stored before stores recorded their grid"
+
+
+def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
+    """The results store a sweep of ``experiment`` writes to, and one line saying which and why.
+
+    Args:
+        experiment: the :class:`~swarm_abm.experiment.Experiment` to run.
+        store: the folder the user asked for (``--store``), or None to choose one.
+        adhoc: the grid is not its experiment file's (flags changed it).
+        root: where chosen stores go.
+
+    A store remembers the grid that wrote it (its manifest, :data:`swarm_abm.store.MANIFEST`).
+    A folder asked for must be new, hold this grid (more seeds extend it), or be a store
+    without a manifest whose runs are all this grid's (adopted). Chosen: ``root/NAME``
+    for the experiment's own grid, ``root/NAME-HASH`` for another (``HASH`` names the
+    grid), so a sweep of another grid never piles into a store. The manifest is written
+    (seeds: the most asked for) before any run.
+
+    Raises:
+        SwarmConfigError: if ``store`` holds another grid's runs or other files.
+
+    """
+    from pathlib import Path
+
+    from swarm_abm.store import ResultsStore, grid_hash
+
+    wanted = experiment.manifest()
+    hashed = Path(root) / f"{experiment.name}-{grid_hash(wanted)}"
+    why = {"new": "a new store", "same": "resuming the store of this grid",
+           "legacy": "adopting a store written before stores recorded their grid (every run "
+                     "in it is this grid's)"}  # fmt: skip
+    if store is not None:
+        path = Path(store)
+        state, difference = _holds(path, experiment)
+        if state == "other":
+            raise SwarmConfigError(
+                f"the folder holds {difference}",
+                key="--store",
+                value=str(path),
+                allowed=f"a store of this sweep's grid (more --seeds extend it), a new folder, "
+                f"or no --store (this grid's store is then {hashed})",
+            )
+        line = why[state]
+    else:
+        own = Path(root) / experiment.name
+        path = hashed if adhoc else own
+        state, difference = _holds(path, experiment)
+        line = why[state] + (f" (the flags change {experiment.name}'s grid, so not {own})"
+                             if adhoc else "")  # fmt: skip
+        if state == "other" and not adhoc:
+            path = hashed
+            state, other = _holds(path, experiment)
+            line = f"{why[state]} ({own} holds {difference})"
+            difference = other
+        if state == "other":
+            raise SwarmConfigError(
+                f"the folder holds {difference}",
+                key="--store",
+                value=str(path),
+                allowed="give a --store folder for this sweep",
+            )
+    opened = ResultsStore(path)
+    old = opened.manifest()
+    seeds = max(experiment.seeds, old.get("seeds", 0) if old else 0)
+    opened.write_manifest({**wanted, "seeds": seeds})
+    return opened, f"store {path}: {line}"
+
+
 def run_sweep(
     jobs: Sequence[Job],
     store,

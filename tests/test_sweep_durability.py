@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from swarm_abm.experiment import experiment_from_dict, load_experiment
-from swarm_abm.store import ResultsStore, run_key
+from swarm_abm.store import MANIFEST, ResultsStore, run_key
 from swarm_abm.sweep import run_sweep
 
 SMALL = ["--robots", "4", "--cluster-size", "1", "--boxes", "0", "--ticks", "200"]
@@ -50,7 +50,7 @@ def test_a_sweep_killed_with_sigkill_resumes_to_exactly_the_expected_runs(tmp_pa
                 for j in dataclasses.replace(experiment, seeds=seeds).jobs()}  # fmt: skip
     assert len(frame) == seeds and set(frame["run_key"]) == expected
     assert frame["error"].isna().all()
-    assert [p.name for p in store.iterdir() if not p.name.startswith("part-")] == []
+    assert [p.name for p in store.iterdir() if not p.name.startswith("part-")] == [MANIFEST]
 
 
 def comparable(frame):
