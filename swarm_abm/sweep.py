@@ -480,13 +480,11 @@ def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
         own = Path(root) / experiment.name
         path = hashed if adhoc else own
         state, difference = _holds(path, experiment)
-        line = why[state] + (f" (the flags change {experiment.name}'s grid, so not {own})"
-                             if adhoc else "")  # fmt: skip
+        note = f" (the flags change {experiment.name}'s grid, so not {own})" if adhoc else ""
         if state == "other" and not adhoc:
+            note = f" ({own} holds {difference})"
             path = hashed
-            state, other = _holds(path, experiment)
-            line = f"{why[state]} ({own} holds {difference})"
-            difference = other
+            state, difference = _holds(path, experiment)
         if state == "other":
             raise SwarmConfigError(
                 f"the folder holds {difference}",
@@ -494,6 +492,7 @@ def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
                 value=str(path),
                 allowed="give a --store folder for this sweep",
             )
+        line = why[state] + note
     opened = ResultsStore(path)
     old = opened.manifest()
     seeds = max(experiment.seeds, old.get("seeds", 0) if old else 0)
