@@ -93,6 +93,7 @@ _API = {
     "InvalidFileError": "swarm_abm.errors",
     "LayoutError": "swarm_abm.errors",
     "compare": "swarm_abm.comparison",
+    "read_results": "swarm_abm.store",
     "Comparison": "swarm_abm.comparison",
 }
 

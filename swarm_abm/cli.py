@@ -564,7 +564,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         flush=True,
     )
     todo = len(pending_jobs(jobs, store, args.force))
-    if todo < len(jobs):
+    if todo < len(jobs) or store.unreadable:  # after a warning: how many run again
         print(f"swarm-abm sweep: {len(jobs) - todo} runs already in the store, {todo} to run",
               file=sys.stderr, flush=True)  # fmt: skip
     outcome = run_sweep(

@@ -15,7 +15,8 @@ Executors: :func:`run_jobs` (local worker processes) and :func:`run_jobs_dask`
 the same function on each job, so a run's result does not depend on which ran
 it. :func:`run_sweep` writes each outcome to a
 :class:`~swarm_abm.store.ResultsStore` as it arrives and skips the runs the
-store has finished already (``swarm-abm sweep``).
+store has finished already (``swarm-abm sweep``); :func:`sweep_store` picks the
+store of an experiment's grid (and refuses one that holds another grid).
 """
 
 from __future__ import annotations
