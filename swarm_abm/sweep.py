@@ -26,13 +26,14 @@ import os
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from swarm_abm.console import FIRST_RUNS, NoticeIfSlow
-from swarm_abm.errors import SwarmConfigError
+from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.runner import RunConfig, RunRecord, run_one
 
 #: Seconds between progress lines when stderr is not a terminal.
@@ -415,16 +416,19 @@ def _holds(path, experiment) -> tuple[str, str | None]:
     from swarm_abm.store import ResultsStore, grid_difference, run_key
 
     path = Path(path)
-    if not path.exists() or (path.is_dir() and not any(path.iterdir())):
+    if not path.exists():
         return "new", None
     store = ResultsStore(path, clean=False)  # raises if path is a file
     manifest = store.manifest()
     if manifest is not None:
         difference = grid_difference(manifest, experiment.manifest())
         return ("same", None) if difference is None else ("other", difference)
-    if not store.parts():
-        return "other", "other files, no results store"
-    stored = store.read(["replicate"])
+    if not store.parts():  # hidden names and _quarantine/ are nobody's results
+        others = [p for p in path.iterdir() if not p.name.startswith((".", "_"))]
+        return ("other", "other files, no results store") if others else ("new", None)
+    with warnings.catch_warnings():  # the sweep's own store warns about a bad part
+        warnings.simplefilter("ignore", SwarmWarning)
+        stored = store.read(["replicate"])
     if stored.empty:
         return "legacy", None
     replicates = stored["replicate"].max() if "replicate" in stored.columns else None

@@ -191,3 +191,10 @@ def test_store_check_of_a_folder_that_is_not_a_store_is_one_line_and_status_2(tm
     res = cli(tmp_path, "store", "check", ".")
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
     assert "not a results store" in res.stderr
+
+
+def test_a_folder_with_only_hidden_names_or_a_quarantine_is_a_new_store(tmp_path):
+    (tmp_path / "s" / QUARANTINE).mkdir(parents=True)  # all store check --fix left
+    (tmp_path / "s" / ".DS_Store").write_text("")
+    store, line = sweep_store(load_experiment("study"), tmp_path / "s")
+    assert line == f"store {tmp_path / 's'}: a new store" and store.manifest() is not None
