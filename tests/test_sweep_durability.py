@@ -24,7 +24,7 @@ def sweep_command(store, seeds):
 
 def test_a_sweep_killed_with_sigkill_resumes_to_exactly_the_expected_runs(tmp_path):
     store = tmp_path / "store"
-    seeds = 24
+    seeds = 80  # a batch is 8 runs of ~15 ms: 72 left outlast the 0.3 s before the kill
     proc = subprocess.Popen(sweep_command(store, seeds), cwd=tmp_path, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
     deadline = time.monotonic() + 120
