@@ -334,8 +334,9 @@ class ResultsStore:
             return
         self.unreadable[part] = _reason(err)
         warnings.warn(
-            f"{part}: unreadable part file, skipped ({self.unreadable[part]}); its runs are "
-            f"missing until a sweep runs them again ('swarm-abm store check {self.path} "
+            f"{part}: unreadable part file, skipped ({self.unreadable[part]}); the runs in it "
+            f"are not read, and a sweep of this store runs again those it lacks ('swarm-abm "
+            f"store check {self.path} "
             f"--fix' moves it aside)",
             SwarmWarning,
             stacklevel=2,
@@ -483,8 +484,8 @@ class StoreCheck:
     def problems(self) -> list[str]:
         """One line per problem (none: the folder is a sound store)."""
         out = [
-            f"{part}: unreadable part file ({reason}); its runs are missing until a sweep "
-            "runs them again"
+            f"{part}: unreadable part file ({reason}); the runs in it are not read, and a "
+            "sweep of this store runs again those it lacks"
             for part, reason in self.unreadable.items()
         ]
         out += [

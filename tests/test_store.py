@@ -103,7 +103,7 @@ def test_an_unreadable_part_is_skipped_with_one_warning_naming_it_and_its_runs_m
     assert sorted(frame["run_key"]) == ["a", "b"]
     messages = [str(w.message) for w in caught]
     assert len(messages) == 2 and all(str(second) in m for m in messages)
-    assert "unreadable part file" in messages[0] and "its runs are missing" in messages[0]
+    assert "unreadable part file" in messages[0] and "the runs in it are not read" in messages[0]
     assert f"swarm-abm store check {tmp_path} --fix" in messages[0]
 
 

@@ -139,8 +139,9 @@ def test_after_a_part_file_is_truncated_report_warns_and_sweep_reruns_exactly_th
     report = cli(tmp_path, "report", "s", "--out-dir", "report")
     assert report.returncode == 0 and "Traceback" not in report.stderr
     warning = (f"swarm-abm: warning: s/{lost.name}: unreadable part file, skipped (Parquet "
-               "magic bytes not found in footer); its runs are missing until a sweep runs them "
-               "again ('swarm-abm store check s --fix' moves it aside)")  # fmt: skip
+               "magic bytes not found in footer); the runs in it are not read, and a sweep of "
+               "this store runs again those it lacks ('swarm-abm store check s --fix' moves "
+               "it aside)")  # fmt: skip
     assert report.stderr.splitlines() == [warning]
     assert "2 runs in 1 configurations" in report.stdout
 
@@ -171,7 +172,8 @@ def test_store_check_lists_the_problems_and_fix_moves_them_aside(tmp_path):
     assert check.stdout.splitlines() == [
         "s: the store of study (one configuration; root seed 1, 2 seeds): 0 runs in 1 part file",
         f"problem: s/{part.name}: unreadable part file (Parquet magic bytes not found in "
-        "footer); its runs are missing until a sweep runs them again",
+        "footer); the runs in it are not read, and a sweep of this store runs again those it "
+        "lacks",
         "problem: s/notes.txt: not a file of the store; swarm-abm ignores it but "
         "pandas.read_parquet('s') fails on it",
         "2 problems; 'swarm-abm store check s --fix' moves the bad files into s/_quarantine and "
