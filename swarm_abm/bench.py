@@ -46,6 +46,20 @@ SCENARIOS = (
         note="the study's heaviest run: side layout, 40 robots, N=3, 20 boxes, 3000 ticks",
     ),
     Scenario(
+        "plugin-walk",
+        dict(
+            arena="side",
+            robots=40,
+            cluster_size=3,
+            boxes=20,
+            ticks=3000,
+            walk="bench_outward_spiral",
+        ),  # fmt: skip
+        repeats=3,
+        note="study-heaviest with the README's outward_spiral, a Python plugin walk: the "
+        "NumPy tick, with the plugin's forces in Python",
+    ),
+    Scenario(
         "swarm-200",
         dict(arena="open_10x10", robots=200, cluster_size=3, boxes=40, ticks=1000),
         repeats=2,
@@ -67,9 +81,38 @@ SCENARIOS = (
 )
 
 
+def _register_plugin() -> None:
+    """Register the README's example plugin walk (``outward_spiral``) as ``bench_outward_spiral``.
+
+    Defined here, in the worker only, so that the scenario times what a user's own
+    Python walk costs: every phase but the walk's forces runs as for built-ins.
+    """
+    import numpy as np
+
+    from swarm_abm.behaviour import Behaviour, Param, polar
+    from swarm_abm.registry import register
+
+    @register
+    class OutwardSpiral(Behaviour):
+        """Outward spiral; a random turn at obstacles (the README's example)."""
+
+        name = "bench_outward_spiral"
+        kind = "walk"
+        params = {"tightness": Param(1.5, 0.0, None, "initial turn, rad")}
+
+        def forces(self, view):
+            angle = self.values["tightness"] / (1.0 + 0.01 * view.t)
+            near = view.near_obstacle
+            angle = np.where(near, view.rng.uniform(-np.pi, np.pi, view.size), angle)
+            return polar(0.10, angle)
+
+
 def _measure(config, seeds: list[int]) -> dict:
     """Worker: warm up, then time one run per seed."""
     from swarm_abm.model import warm_up
+
+    if config.walk == "bench_outward_spiral":
+        _register_plugin()
 
     warm_up(walk=config.walk, controller=config.controller)  # the tick the runs will use
     build, wall = [], []
