@@ -706,15 +706,9 @@ def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
     if store is not None:
         path = Path(store)
         state, difference = _holds(path, experiment)
-        if state == "other":
-            raise SwarmConfigError(
-                f"the folder holds {difference}",
-                key="--store",
-                value=str(path),
-                allowed=f"a store of this sweep's grid (more --seeds extend it), a new folder, "
-                f"or no --store (this grid's store is then {hashed})",
-            )
-        line = why[state]
+        note = ""
+        allowed = (f"a store of this sweep's grid (more --seeds extend it), a new folder, or "
+                   f"no --store (this grid's store is then {hashed})")  # fmt: skip
     else:
         own = Path(root) / experiment.name
         path = hashed if adhoc else own
@@ -724,14 +718,11 @@ def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
             note = f" ({own} holds {difference})"
             path = hashed
             state, difference = _holds(path, experiment)
-        if state == "other":
-            raise SwarmConfigError(
-                f"the folder holds {difference}",
-                key="--store",
-                value=str(path),
-                allowed="give a --store folder for this sweep",
-            )
-        line = why[state] + note
+        allowed = "give a --store folder for this sweep"
+    if state == "other":
+        raise SwarmConfigError(f"the folder holds {difference}", key="--store", value=str(path),
+                               allowed=allowed)  # fmt: skip
+    line = why[state] + note
     opened = ResultsStore(path)
     old = opened.manifest()
     seeds = max(experiment.seeds, old.get("seeds", 0) if old else 0)
