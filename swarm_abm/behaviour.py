@@ -264,18 +264,26 @@ def forces_problem(forces: Any, n: int) -> str | None:
     return None
 
 
+#: The package of the built-in behaviours (trusted by :func:`checked_forces`).
+_BUILT_IN = "swarm_abm.behaviours."
+
+
 def checked_forces(behaviour: Behaviour, view: RobotView) -> np.ndarray:
     """``behaviour.forces(view)``, checked at the boundary before the kernels see it.
 
     A plugin's mistake would otherwise surface deep in compiled code (a Numba typing
-    error); here it is one line naming the behaviour. The check costs a few
-    microseconds a tick.
+    error); here it is one line naming the behaviour. The built-in behaviours (module
+    ``swarm_abm.behaviours``, whose conformance the suite checks) are trusted; any
+    other class, a subclass of a built-in included, is checked, for a few
+    microseconds a call.
 
     Raises:
         BehaviourError: the forces break the contract (see :func:`forces_problem`).
 
     """
     out = behaviour.forces(view)
+    if type(behaviour).__module__.startswith(_BUILT_IN):
+        return out
     if not (isinstance(out, np.ndarray) and out.dtype == np.float64
             and out.shape == (view.size, 2) and np.isfinite(out).all()):  # fmt: skip
         problem = forces_problem(out, view.size)
