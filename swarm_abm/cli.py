@@ -793,15 +793,18 @@ def _build_parser() -> argparse.ArgumentParser:
     validate.add_argument(
         "--reference",
         required=True,
-        metavar="FILE|study",
-        help="reference CSV, or 'study' for the shipped ARGoS runs",
+        metavar="FILE|study|study-unseeded",
+        help="reference CSV, or the shipped ARGoS runs of the study's controller: 'study' "
+        "(20 runs per configuration, each with its own controller random stream: independent "
+        "samples) or 'study-unseeded' (10 per configuration made as the study made its own: "
+        "every run draws the same controller stream, only the layout differs)",
     )
     validate.add_argument(
         "--states",
         default=None,
-        metavar="FILE|study",
+        metavar="FILE|study|study-unseeded",
         help="optional per-run state shares and transition counts of the "
-        "reference ('study': the shipped file)",
+        "reference ('study', 'study-unseeded': the shipped file of that name)",
     )
     _flag(
         validate,

@@ -510,14 +510,23 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-#: The reference runs shipped with the package (``--reference study``).
-SHIPPED = {"reference": "argos_side_30robots.csv", "states": "argos_side_30robots_states.csv"}
+#: The reference runs shipped with the package, by name (``--reference study``):
+#: ``study``, 20 runs per configuration, each run's controller stream seeded on its own
+#: (independent samples); ``study-unseeded``, 10 runs per configuration made as the study
+#: made its own, every run drawing the same controller stream (only the placement
+#: differs: not independent samples). See ``swarm_abm/data/README.md``.
+SHIPPED = {
+    "study": {"reference": "argos_side_30robots_seeded.csv",
+              "states": "argos_side_30robots_seeded_states.csv"},
+    "study-unseeded": {"reference": "argos_side_30robots.csv",
+                       "states": "argos_side_30robots_states.csv"},
+}  # fmt: skip
 
 
 def shipped(name: str | None, kind: str = "reference") -> str | None:
-    """``name``, or the path of the shipped file when ``name`` is ``"study"``."""
-    if name != "study":
+    """``name``, or the path of the shipped file when ``name`` is one of :data:`SHIPPED`."""
+    if name not in SHIPPED:
         return name
     from importlib import resources
 
-    return str(resources.files("swarm_abm.data").joinpath(SHIPPED[kind]))
+    return str(resources.files("swarm_abm.data").joinpath(SHIPPED[name][kind]))

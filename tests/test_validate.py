@@ -124,12 +124,22 @@ def test_reference_times_are_sorted_per_run(tmp_path):
     assert ref.frame[["t1", "t2", "t3", "t4"]].values.tolist() == [[50, 100, 900, 3000]]
 
 
-def test_the_shipped_study_reference_has_nine_configurations_of_ten_runs():
-    ref = val.read_reference(val.shipped("study"))
+@pytest.mark.parametrize(("name", "runs"), [("study", 20), ("study-unseeded", 10)])
+def test_the_shipped_study_references_have_nine_configurations(name, runs):
+    ref = val.read_reference(val.shipped(name))
     assert len(ref.configurations()) == 9
-    assert all(len(ref.runs(c)) == 10 for c in ref.configurations())
-    states = val.read_states(val.shipped("study", "states"))
+    assert all(len(ref.runs(c)) == runs for c in ref.configurations())
+    states = val.read_states(val.shipped(name, "states"))
     assert {"frac_exploring", "departures", "joins"} <= set(states.columns)
+    assert len(states) == 9 * runs
+
+
+def test_the_default_study_reference_is_the_seeded_one_and_shares_the_layouts():
+    seeded = val.read_reference(val.shipped("study")).frame
+    unseeded = val.read_reference(val.shipped("study-unseeded")).frame
+    assert val.shipped("study").endswith("argos_side_30robots_seeded.csv")
+    # the placement depends on ARGoS's seed only: a seed in both files is one layout
+    assert set(unseeded["seed"]) & set(seeded["seed"])
 
 
 @pytest.mark.parametrize(
