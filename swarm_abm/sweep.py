@@ -105,16 +105,20 @@ ESTIMATE_AFTER = 3
 _worker_setup_error: str | None = None
 
 
-def _start_worker(shipment: bytes) -> None:
+def _start_worker(shipment: bytes, started) -> None:
     """Worker initialiser: ignore Ctrl-C, register the calling process's behaviours.
 
     Ctrl-C is the parent's to handle (it keeps the finished runs); the behaviours are
     those the calling process registered (a notebook's, a script's). It must not
     raise: a pool whose initialiser fails cannot run anything, and the error would
-    not reach the user. A failure is kept and each job reports it.
+    not reach the user. A failure is kept and each job reports it. ``started`` counts
+    the workers that got this far (past importing the main script), so that a pool
+    that breaks can say whether its workers died starting or running.
     """
     global _worker_setup_error
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with started.get_lock():
+        started.value += 1
     try:
         from swarm_abm.registry import REGISTRY
 
@@ -204,9 +208,11 @@ def _executor(processes: int):
 
     from swarm_abm.registry import REGISTRY
 
-    return ProcessPoolExecutor(processes, mp_context=mp.get_context("spawn"),
-                               initializer=_start_worker,
-                               initargs=(REGISTRY.shipment(),))  # fmt: skip
+    context = mp.get_context("spawn")
+    started = context.Value("i", 0)
+    executor = ProcessPoolExecutor(processes, mp_context=context, initializer=_start_worker,
+                                   initargs=(REGISTRY.shipment(), started))  # fmt: skip
+    return executor, started
 
 
 class _NoInterrupts:
@@ -371,7 +377,7 @@ def _run_pool(items: list[tuple[int, Job]], workers: int, collected: _Collected)
     from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    executor = _executor(workers)
+    executor, started = _executor(workers)
     try:
         with _NoInterrupts():  # the workers start at the first submit
             futures = {executor.submit(_run, item): item[0] for item in items}
@@ -379,24 +385,32 @@ def _run_pool(items: list[tuple[int, Job]], workers: int, collected: _Collected)
             try:
                 collected.keep(*future.result())
             except BrokenProcessPool:
-                _worker_died(futures, collected)
-                return
+                _worker_died(futures, collected, executor, started.value)
+                break
     except BaseException:
         _stop(executor)
         raise
     executor.shutdown(wait=True)
 
 
-def _worker_died(futures: dict, collected: _Collected) -> None:
-    """A worker process ended abruptly: every run not done fails, with why."""
-    main = sys.modules.get("__main__")
-    if not collected.done and not collected.failed and getattr(main, "__file__", None):
-        why = ("the worker processes stopped while starting: each imports the main script "
-               f"{main.__file__} again, so its top level must not fail or start runs; put "
-               'the work under  if __name__ == "__main__":  or run with jobs=1')  # fmt: skip
+def _worker_died(futures: dict, collected: _Collected, executor, started: int) -> None:
+    """A worker process ended abruptly: every run not done fails, with why.
+
+    A worker that died before its initialiser ran died importing the main script
+    again (spawn does that); one that died later died in a run.
+    """
+    codes = sorted({p.exitcode for p in getattr(executor, "_processes", {}).values()
+                    if p.exitcode not in (None, 0, -signal.SIGTERM)})  # fmt: skip
+    code = f" (exit code {', '.join(map(str, codes))})" if codes else ""
+    main = getattr(sys.modules.get("__main__"), "__file__", None)
+    if not started:
+        why = (f"the worker processes stopped while starting{code}: each imports the main "
+               f"script {main or ''} again, so its top level must not fail or start runs; "
+               'put that code under  if __name__ == "__main__":  or run with jobs=1')  # fmt: skip
     else:
-        why = ("a worker process ended abruptly (killed, or out of memory?); the runs not "
-               "finished are recorded as failed, and a sweep into a store reruns them")  # fmt: skip
+        why = (f"a worker process ended abruptly{code} (killed, or out of memory?); the "
+               "runs not finished are recorded as failed, and a sweep into a store reruns "
+               "them")  # fmt: skip
     for position in futures.values():
         if position not in collected.done and position not in collected.failed:
             collected.keep(position, None, why)

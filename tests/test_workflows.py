@@ -172,6 +172,59 @@ def test_a_shipped_registration_keeps_a_workers_own_class_of_that_name():
     assert worker.get("test_own").factory is own
 
 
+class _Dies(Behaviour):
+    """A plugin that kills its process (as the out-of-memory killer would)."""
+
+    name = "test_dies"
+    kind = "walk"
+
+    def forces(self, view):
+        import os
+
+        os._exit(3)
+
+
+def test_a_worker_that_dies_fails_the_runs_left_instead_of_hanging():
+    from swarm_abm.runner import RunConfig
+    from swarm_abm.sweep import Job, run_jobs
+
+    REGISTRY.register(_Dies)
+    try:
+        jobs = [Job(RunConfig(robots=4, ticks=300, walk="test_dies"), s, 0, s, "dies")
+                for s in range(4)]  # fmt: skip
+        result = run_jobs(jobs, processes=2, progress=False)
+    finally:
+        REGISTRY.unregister(_Dies.name)
+    assert not result.records and len(result.failures) == 4
+    errors = {error for _, error in result.failures}
+    assert errors == {"a worker process ended abruptly (exit code 3) (killed, or out of memory?); "
+                      "the runs not finished are recorded as failed, and a sweep into a store "
+                      "reruns them"}  # fmt: skip
+
+
+def test_workers_that_die_importing_the_main_script_say_so(tmp_path):
+    # the top level fails in a worker only (it re-imports the script under another name)
+    script = tmp_path / "study.py"
+    script.write_text(
+        textwrap.dedent("""
+        import swarm_abm
+        from swarm_abm.runner import RunConfig
+        from swarm_abm.sweep import Job, run_jobs
+
+        if __name__ != "__main__":
+            raise SystemExit(4)
+
+        jobs = [Job(RunConfig(robots=4, ticks=30), s, 0, s, "x") for s in range(2)]
+        if __name__ == "__main__":
+            print(run_jobs(jobs, processes=2, progress=False).failures[0][1])
+    """)
+    )
+    out = python("", str(script), timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("the worker processes stopped while starting (exit code 4): "
+                                 f"each imports the main script {script} again")  # fmt: skip
+
+
 def test_the_time_left_appears_only_after_the_first_wave_and_enough_runs_after_it():
     bar = _Progress(total=40, enabled=False, workers=2)
     shown = []
