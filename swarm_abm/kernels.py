@@ -42,7 +42,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from swarm_abm.compiling import njit
 
 _EPS = 1e-12
 #: The contact solver's Gauss–Seidel sweeps and overlap tolerance (m), for both ticks.
@@ -50,7 +51,7 @@ CONTACT_SWEEPS = 4
 CONTACT_TOLERANCE = 5e-4
 
 
-@njit(cache=True)
+@njit
 def build_grid(points, grid):
     """Bucket points into a uniform grid (counting sort).
 
@@ -70,7 +71,7 @@ def build_grid(points, grid):
     return discs
 
 
-@njit(cache=True)
+@njit
 def fill_grid(points, discs):
     """:func:`build_grid` into a disc grid's ``start`` (cells + 1) and ``items`` (points) arrays."""
     start, items, grid = discs
@@ -93,26 +94,26 @@ def fill_grid(points, discs):
         fill[c] += 1
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _wrap(a):
     """Angle wrapped to [-π, π)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _index(v, v0, cell, n):
     """Column (or row) of a grid holding coordinate ``v``, clamped to ``0 .. n - 1``."""
     return min(max(int((v - v0) / cell), 0), n - 1)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _cell(x, y, grid):
     """Number of the grid cell holding (x, y)."""
     x0, y0, cell, nx, ny = grid
     return _index(y, y0, cell, ny) * nx + _index(x, x0, cell, nx)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _cell_box(xmin, xmax, ymin, ymax, grid):
     """Columns ``cx0 .. cx1`` and rows ``cy0 .. cy1`` of the cells overlapping a box."""
     x0, y0, cell, nx, ny = grid
@@ -123,7 +124,7 @@ def _cell_box(xmin, xmax, ymin, ymax, grid):
     return cx0, cx1, cy0, cy1
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _discs_near(x, y, reach, start, items, grid, near):
     """The bodies listed in the cells within ``reach`` of (x, y), into ``near``.
 
@@ -146,14 +147,14 @@ def _discs_near(x, y, reach, start, items, grid, near):
     return m
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _segments_at(x, y, start, grid):
     """Range ``lo, hi`` of the segment grid's items listing the segments near (x, y)."""
     c = _cell(x, y, grid)
     return start[c], start[c + 1]
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _closest_on_segment(px, py, xy, g):
     """Point of segment ``xy[g]`` closest to (px, py)."""
     x1 = xy[g, 0]
@@ -168,7 +169,7 @@ def _closest_on_segment(px, py, xy, g):
     return x1 + t * dx, y1 + t * dy
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     """Smallest s >= 0 with |o + s u - c| = r (u unit); inf if none; 0 if o is inside."""
     fx = ox - cx
@@ -183,7 +184,7 @@ def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     return -b - math.sqrt(disc)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _ray_segment(ox, oy, ux, uy, xy, g):
     """Distance s >= 0 along the ray o + s u to segment ``xy[g]``; inf if missed."""
     x1 = xy[g, 0]
@@ -202,7 +203,7 @@ def _ray_segment(ox, oy, ux, uy, xy, g):
     return s
 
 
-@njit(cache=True)
+@njit
 def proximity(
     robots, pos, heading, radius, angles, ray_len, discs, segs, near_value, k_num, k_off, out
 ):
@@ -216,7 +217,7 @@ def proximity(
                     near_value, k_num, k_off, 0.0, out, np.zeros(0, np.bool_))  # fmt: skip
 
 
-@njit(cache=True)
+@njit
 def near_obstacle(
     robots, pos, heading, radius, angles, ray_len, discs, segs, near_value, k_num, k_off,
     threshold, out,
@@ -241,7 +242,7 @@ def near_obstacle(
                     near_value, k_num, k_off, threshold, np.zeros((0, 0)), out)  # fmt: skip
 
 
-@njit(cache=True)
+@njit
 def _proximity_rays(
     robots, pos, heading, radius, angles, ray_len, reach, discs, segs, near_value, k_num, k_off,
     threshold, readings, near,
@@ -331,7 +332,7 @@ def _proximity_rays(
                 readings[i, a] = _reading(best[a], ray_len, near_value, k_num, k_off)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _reading(d, ray_len, near_value, k_num, k_off):
     """A proximity reading for a hit at distance d from the body surface (inf: none)."""
     if not d <= ray_len:
@@ -339,7 +340,7 @@ def _reading(d, ray_len, near_value, k_num, k_off):
     return 1.0 if d < near_value else k_num / (d + k_off)
 
 
-@njit(cache=True)
+@njit
 def _ray_directions(heading, ca, sa, ux, uy, best):
     """World-frame unit vectors of the rays (rotating the ring by the heading); reset best."""
     ch = math.cos(heading)
@@ -351,7 +352,7 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
     return True
 
 
-@njit(cache=True)
+@njit
 def _band(cy, ax, ay, ux, uy, width, grid, cx0, cx1):
     """Columns ``lo .. hi`` of row ``cy`` whose cell centres may lie within ``width`` of a line.
 
@@ -373,7 +374,7 @@ def _band(cy, ax, ay, ux, uy, width, grid, cx0, cx1):
     return max(int(math.floor(c1)) - 1, cx0), min(int(math.ceil(c2)) + 1, cx1)
 
 
-@njit(cache=True)
+@njit
 def _segment_blocked_by_discs(ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d_start, d_items,
                               d_grid):  # fmt: skip
     """True if a disc (other than skip1, skip2) crosses segment a-b.
@@ -411,7 +412,7 @@ def _segment_blocked_by_discs(ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d
     return False
 
 
-@njit(cache=True)
+@njit
 def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_smax):
     """True if a static segment g crosses a-b at a fraction below seg_smax[g].
 
@@ -444,7 +445,7 @@ def _segment_blocked_by_segments(ax, ay, bx, by, xy, start, items, grid, seg_sma
     return False
 
 
-@njit(cache=True)
+@njit
 def _emitter_grid(emitters, pos, grid, reach):
     """The emitters in a grid over the disc grid's area, for searches within ``reach``.
 
@@ -469,7 +470,7 @@ def _emitter_grid(emitters, pos, grid, reach):
     return build_grid(points, coarse)
 
 
-@njit(cache=True)
+@njit
 def _link_search(emitters, max_range, pos, radius, d_grid, xy):
     """What a line-of-sight query needs once: the emitter grid, scratch lists, bounds."""
     e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
@@ -479,7 +480,7 @@ def _link_search(emitters, max_range, pos, radius, d_grid, xy):
     return e_start, e_items, e_grid, found, heard, ones, radius.max()
 
 
-@njit(cache=True)
+@njit
 def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, out):
     """Per receiver: links and nearest link range, into ``out[receivers] = (count, range)``.
 
@@ -499,7 +500,7 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
         out[i, 1] = nearest
 
 
-@njit(cache=True)
+@njit
 def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs):
     """Range-and-bearing links from emitters to receivers (docs/model.md §4, RAB).
 
@@ -552,7 +553,7 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     return _grown(ids, m, m), _grown(geo, m, m)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, xy, s_start,
            s_items, s_grid, e_start, e_items, e_grid, ones, found, heard):  # fmt: skip
     """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
@@ -588,7 +589,7 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     return count, nearest
 
 
-@njit(cache=True)
+@njit
 def _grown(rows, m, cap):
     """A ``(cap, w)`` copy of ``rows`` whose first ``m`` rows are kept."""
     out = np.empty((cap, rows.shape[1]), rows.dtype)
@@ -598,7 +599,7 @@ def _grown(rows, m, cap):
     return out
 
 
-@njit(cache=True)
+@njit
 def light(
     robots, pos, heading, radius, body_height, ring_height, angles,
     lights, max_distance, decay, discs, segs, out,
@@ -663,7 +664,7 @@ def light(
                 out[i, a] = 1.0
 
 
-@njit(cache=True)
+@njit
 def _overlaps(i, pos, radius, tol, reach, d_start, d_items, d_grid, xy, s_start, s_items, s_grid,
               near):  # fmt: skip
     """True if body i overlaps another disc or a static segment by more than tol.
@@ -692,7 +693,7 @@ def _overlaps(i, pos, radius, tol, reach, d_start, d_items, d_grid, xy, s_start,
     return False
 
 
-@njit(cache=True)
+@njit
 def _mark_near(c, ring, n, start, items, grid, dirty):
     """Flag the robots (bodies below ``n``) listed within ``ring`` cells of cell ``c``."""
     nx, ny = grid[3], grid[4]
@@ -706,7 +707,7 @@ def _mark_near(c, ring, n, start, items, grid, dirty):
                 dirty[items[t]] = True
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _friction(rx, ry, nx, ny, limit):
     """What Coulomb friction takes back of a displacement's slide along a surface.
 
@@ -722,7 +723,7 @@ def _friction(rx, ry, nx, ny, limit):
     return tx * (limit / length), ty * (limit / length)
 
 
-@njit(cache=True)
+@njit
 def move_and_collide(
     pos, heading, v, omega, dt, moving, radius, iterations, tol, friction, distance, contacts,
     grid, segs
@@ -892,7 +893,7 @@ def move_and_collide(
         contacts[i] += contact[i]
 
 
-@njit(cache=True)
+@njit
 def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
     """Ground readings over a black elliptic (or round) base on a white floor, into ``out``."""
     k = robots.shape[0]
@@ -909,7 +910,7 @@ def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
                 out[i, p] = 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _wheels(length, theta, half_separation, max_wheel_speed):
     """The wheel mapping: ``v_l = ℓ − (L/2)·θ``, ``v_r = ℓ + (L/2)·θ``, θ as given, clamped."""
     turn = half_separation * theta
@@ -918,7 +919,7 @@ def _wheels(length, theta, half_separation, max_wheel_speed):
     return v_left, v_right
 
 
-@njit(cache=True)
+@njit
 def wheel_speeds(length, angle, half_separation, max_wheel_speed):
     """Wheel speeds ``(v_left, v_right)`` of force vectors given as length and angle."""
     k = angle.shape[0]
@@ -929,7 +930,7 @@ def wheel_speeds(length, angle, half_separation, max_wheel_speed):
     return v_left, v_right
 
 
-@njit(cache=True)
+@njit
 def drive(force, idx, v, omega, separation, max_wheel_speed):
     """Forces ``(length, angle)`` of robots ``idx`` to unicycle speeds, into ``v``, ``omega``."""
     for q in range(idx.shape[0]):
@@ -937,13 +938,13 @@ def drive(force, idx, v, omega, separation, max_wheel_speed):
         v[idx[q]], omega[idx[q]] = _unicycle(vl, vr, separation)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _unicycle(v_left, v_right, separation):
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
     return 0.5 * (v_right + v_left), (v_right - v_left) / separation
 
 
-@njit(cache=True)
+@njit
 def unicycle(v_left, v_right, separation):
     """:func:`_unicycle` for arrays of wheel speeds."""
     k = v_left.shape[0]
@@ -962,13 +963,13 @@ def unicycle(v_left, v_right, separation):
 # both paths give the same run for a seed, bit for bit.
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _polar(x, y):
     """Length and angle of the vector ``(x, y)``."""
     return math.hypot(x, y), math.atan2(y, x)
 
 
-@njit(cache=True)
+@njit
 def polar_of(x, y):
     """``(k, 2)`` rows ``(hypot(x, y), atan2(y, x))`` of vectors given by their coordinates."""
     k = x.shape[0]
@@ -978,7 +979,7 @@ def polar_of(x, y):
     return out
 
 
-@njit(cache=True)
+@njit
 def _ring_vector(readings, q, bx, by, gain):
     """``gain × Σ_i r_i (bx_i, by_i)`` over the readings of row ``q``, summed in ring order."""
     x = 0.0
@@ -989,7 +990,7 @@ def _ring_vector(readings, q, bx, by, gain):
     return gain * x, gain * y
 
 
-@njit(cache=True)
+@njit
 def ring_field(readings, bx, by, gain):
     """``(k, 2)`` polar forces of :func:`_ring_vector` for each row of ``readings``."""
     k = readings.shape[0]
@@ -1000,14 +1001,14 @@ def ring_field(readings, bx, by, gain):
     return out
 
 
-@njit(cache=True)
+@njit
 def _wrapped_cauchy(u, rho):
     """The wrapped-Cauchy angle of the uniform ``u`` (inverse CDF), in [-π, π)."""
     theta = 2.0 * math.atan(((1.0 - rho) / (1.0 + rho)) * math.tan(math.pi * (u - 0.5)))
     return -math.pi if theta >= math.pi else theta
 
 
-@njit(cache=True)
+@njit
 def wrapped_cauchy_angles(u, rho):
     """:func:`_wrapped_cauchy` of each uniform in ``u``."""
     out = np.empty(u.shape[0])
@@ -1016,7 +1017,7 @@ def wrapped_cauchy_angles(u, rho):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy")
 def _stable(v, w, alpha):
     """Chambers–Mallows–Stuck: S_α(β = 0) of ``V ~ U(−π/2, π/2)``, ``W ~ Exp(1)``."""
     if alpha == 1.0:
@@ -1026,7 +1027,7 @@ def _stable(v, w, alpha):
     return 0.0 if x != x else x  # sin(αV) = 0 times inf: the symmetric limit is 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy")
 def stable_variates(v, w, alpha):
     """:func:`_stable` of each pair ``(v[q], w[q])`` (``w`` unused and may be empty for α = 1)."""
     out = np.empty(v.shape[0])
@@ -1035,7 +1036,7 @@ def stable_variates(v, w, alpha):
     return out
 
 
-@njit(cache=True)
+@njit
 def tanh_of(x):
     """``math.tanh`` of each value of the float64 array ``x`` (the state machine's f and P2, P4)."""
     out = np.empty(x.shape[0])
@@ -1044,7 +1045,7 @@ def tanh_of(x):
     return out
 
 
-@njit(cache=True)
+@njit
 def mark_visited(xy, inv_cell, off_x, off_y, hi_x, hi_y, stride, visited, coverable):
     """Mark the padded coverage cells of the points ``xy``; return how many coverable ones are new.
 

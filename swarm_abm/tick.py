@@ -30,9 +30,9 @@ import math
 import os
 
 import numpy as np
-from numba import njit
 
 from swarm_abm import kernels
+from swarm_abm.compiling import njit
 from swarm_abm.kernels import (
     _polar,
     _ring_vector,
@@ -219,8 +219,7 @@ WORTH_COMPILING_SECONDS = 30.0
 
 def cached() -> bool:
     """Whether this version's compiled tick has been compiled and cached on this machine."""
-    path = _ready_file()
-    return path is not None and os.path.exists(path)
+    return os.path.exists(_ready_file())
 
 
 def worth_compiling(robots: int, ticks: int) -> bool:
@@ -234,31 +233,25 @@ def worth_compiling(robots: int, ticks: int) -> bool:
     return cached() or numpy_seconds > WORTH_COMPILING_SECONDS
 
 
-def _ready_file() -> str | None:
+def _ready_file() -> str:
     """The marker :class:`CompiledTick` leaves in the kernel cache once it compiled.
 
-    Numba's cache files are per Python version and dropped by another Numba; a
-    cache folder the user sets (``NUMBA_CACHE_DIR``) also outlives an edit of the
-    sources. So the marker's name holds all three.
+    Numba's cache files are per Python version and dropped by another Numba, so
+    the marker's name holds both (the folder is per version of the sources).
     """
     import sys
 
     import numba
-    from numba.core import config
 
-    from swarm_abm import _kernel_sources
+    from swarm_abm.compiling import cache_folder
 
-    folder = config.CACHE_DIR
-    if not folder:
-        return None
-    name = (f"compiled-tick-{_kernel_sources()}-{sys.implementation.cache_tag}"
-            f"-numba{numba.__version__}.ready")  # fmt: skip
-    return os.path.join(folder, name)
+    name = f"compiled-tick-{sys.implementation.cache_tag}-numba{numba.__version__}.ready"
+    return os.path.join(cache_folder(), name)
 
 
 def _mark_ready() -> None:
     path = _ready_file()
-    if path is None or os.path.exists(path):
+    if os.path.exists(path):
         return
     try:
         os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -293,7 +286,7 @@ def _check_walk_constants() -> None:
 # ------------------------------------------------------------------ sensors
 
 
-@njit(cache=True)
+@njit
 def _need_proximity(idx, body, world, prox, buf, valid):
     """Proximity readings of robots ``idx`` into rows of ``buf`` (once per tick each)."""
     pos, heading, radius = body
@@ -316,7 +309,7 @@ def _need_proximity(idx, body, world, prox, buf, valid):
                       off, buf)  # fmt: skip
 
 
-@njit(cache=True)
+@njit
 def _near(idx, body, world, prox, buf, valid):
     """Whether some proximity reading of each robot of ``idx`` exceeds the near threshold."""
     pos, heading, radius = body
@@ -340,7 +333,7 @@ def _near(idx, body, world, prox, buf, valid):
     return out
 
 
-@njit(cache=True)
+@njit
 def _rab(receivers, channel, max_range, body, world, broadcast):
     """Per receiver (count, nearest range) of last tick's messages on ``channel``."""
     pos, _, radius = body
@@ -364,7 +357,7 @@ def _rab(receivers, channel, max_range, body, world, broadcast):
 # ------------------------------------------------------------------ the tick
 
 
-@njit(cache=True)
+@njit
 def _groups(state, n_states):
     """Robot indices per state in increasing order (the NumPy path's stable sort)."""
     counts = np.zeros(n_states + 1, np.int64)
@@ -380,7 +373,7 @@ def _groups(state, n_states):
     return order, counts
 
 
-@njit(cache=True)
+@njit
 def _select(idx, mask, keep):
     """The entries of ``idx`` where ``mask`` is ``keep``, in order."""
     m = 0
@@ -396,13 +389,13 @@ def _select(idx, mask, keep):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _f(t, shift, patience):
     """The time response f(t) = tanh((t − shift)/patience) + 1, as controller.f computes it."""
     return math.tanh((t - shift) * (1.0 / patience)) + 1.0
 
 
-@njit(cache=True)
+@njit
 def _fire(rng, idx, prob, new, dest):
     """A stochastic rule: one uniform per robot of ``idx``, in order; below ``prob[q]``: ``dest``.
 
@@ -417,7 +410,7 @@ def _fire(rng, idx, prob, new, dest):
     return _select(idx, fired, False)
 
 
-@njit(cache=True)
+@njit
 def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
     """The study's state machine (swarm_abm.controller.study_controller) on every robot."""
     state, t_in_state, _, _, join_distance = swarm[0], swarm[1], swarm[2], swarm[3], swarm[4]
@@ -503,7 +496,7 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
     return new
 
 
-@njit(cache=True, error_model="numpy")
+@njit(error_model="numpy")
 def _walk_forces(rng, idx, near, pos_heading, prox_buf, prox_angles, remaining, target, par, dt,
                  out):  # fmt: skip
     """The walk family's forces (behaviours/walks.py, StableWalk.forces), draw for draw."""
@@ -571,7 +564,7 @@ def _walk_forces(rng, idx, near, pos_heading, prox_buf, prox_angles, remaining, 
             out[q, 1] = min(max(error / dt, -_MAX_TURN), _MAX_TURN)
 
 
-@njit(cache=True)
+@njit
 def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     """Motor schemas → wheel speeds → kinematics with contacts (SwarmModel._move)."""
     state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
@@ -680,7 +673,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
                              distance, collisions, disc_grid, segs)  # fmt: skip
 
 
-@njit(cache=True)
+@njit
 def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, radio, motors,
              coverage):  # fmt: skip
     """One tick of the model (the steps of :meth:`SwarmModel.step`); returns new coverage cells."""

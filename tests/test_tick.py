@@ -147,7 +147,7 @@ def test_a_single_run_takes_the_compiled_tick_only_once_it_is_cached_or_when_lon
     assert not tick.worth_compiling(30, 3000)  # the study's run: seconds in NumPy
     assert tick.worth_compiling(10_000, 3000)  # minutes in NumPy: worth the compile
     SwarmModel(robots=5, ticks=3, rng=0, compiled=True).run()  # compiles (or loads) and marks
-    assert len(list(kernel_cache.glob("compiled-tick-*.ready"))) == 2
+    assert len(list(kernel_cache.rglob("compiled-tick-*.ready"))) == 2
     assert tick.cached() and tick.worth_compiling(30, 3000)
 
 

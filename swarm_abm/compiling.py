@@ -1,0 +1,93 @@
+"""Compiling swarm-abm's kernels: :func:`njit`, Numba's ``njit`` with swarm-abm's own cache.
+
+Numba caches a function's machine code next to its source by default
+(``site-packages/swarm_abm/__pycache__``, which an install over an earlier one
+leaves behind as an empty namespace package), and it checks a cached function
+against its own file only: after an edit of a kernel, a function that calls it
+would load its old machine code. So every kernel of the package is compiled by
+:func:`njit`, whose cache folder (:func:`cache_folder`) is in the user's cache
+folder and named by a digest of every source compiled code is built from
+(:func:`compiled_sources`). Only swarm-abm's functions are affected: the
+process's environment and Numba's settings, hence the user's own caches, are
+left alone. A ``NUMBA_CACHE_DIR`` the user set is honoured (a ``swarm-abm``
+folder in it).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+from functools import cache
+from pathlib import Path
+
+import numba
+from numba.core import caching, config
+
+_IMPORT = re.compile(r"^\s*from swarm_abm(?:\.([\w.]+))? import \(?([\w, \n]+)", re.M)
+
+
+@cache
+def compiled_sources() -> tuple[Path, ...]:
+    """The modules that define compiled functions, and the package modules they import from."""
+    import swarm_abm.behaviours
+
+    here = Path(__file__).parent
+    files = [*here.glob("*.py"), *Path(swarm_abm.behaviours.__path__[0]).glob("*.py")]
+    texts = {f: f.read_text(encoding="utf-8") for f in files}
+    compiled = {f for f, text in texts.items() if "@njit" in text}
+    sources = set(compiled)
+    for f in compiled:
+        for module, names in _IMPORT.findall(texts[f]):
+            for name in [module.split(".")[-1]] if module else re.findall(r"\w+", names):
+                sources.update(g for g in files if g.stem == name)
+    return tuple(sorted(sources))
+
+
+@cache
+def sources_digest() -> str:
+    """A digest of :func:`compiled_sources`: the cache folder's name."""
+    digest = hashlib.sha1()
+    for path in compiled_sources():
+        digest.update(path.name.encode() + path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def cache_folder() -> str:
+    """Where this version's kernels are cached."""
+    if config.CACHE_DIR:
+        return os.path.join(config.CACHE_DIR, "swarm-abm", sources_digest())
+    from platformdirs import user_cache_dir
+
+    return os.path.join(user_cache_dir("swarm-abm", appauthor=False), "kernels", sources_digest())
+
+
+class _Locator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
+    """Numba's cache locator for swarm-abm's functions: :func:`cache_folder`."""
+
+    def __init__(self, py_func, py_file) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(cache_folder(), self.get_suitable_cache_subpath(py_file))
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+
+class _Impl(caching.CompileResultCacheImpl):
+    _locator_classes = [_Locator, *caching.CompileResultCacheImpl._locator_classes]
+
+
+class _Cache(caching.FunctionCache):
+    _impl_class = _Impl
+
+
+def njit(fn=None, **options):
+    """``numba.njit(cache=True, **options)``, cached in :func:`cache_folder`."""
+
+    def compile_(fn):
+        dispatcher = numba.njit(**options)(fn)
+        dispatcher._cache = _Cache(fn)  # what cache=True's enable_caching() sets
+        return dispatcher
+
+    return compile_ if fn is None else compile_(fn)
