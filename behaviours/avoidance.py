@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.compiling import njit
+from swarm_abm.physics import _polar
 
 if TYPE_CHECKING:
     from swarm_abm.robot import RobotSpec
@@ -23,12 +25,10 @@ def basis(spec: RobotSpec, offset: float) -> tuple[np.ndarray, np.ndarray]:
 def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
     """Sum of the readings as vectors at (sensor angle + offset), / sensors, × gain.
 
-    Computed by :func:`swarm_abm.kernels.ring_field`, the compiled tick's own code.
+    Computed by :func:`ring_field`, the compiled tick's own code.
     """
-    from swarm_abm import kernels  # Numba: loaded by the first tick, not by listing plugins
-
     bx, by = basis(view.spec, offset)
-    return kernels.ring_field(view.proximity, bx, by, gain)
+    return ring_field(view.proximity, bx, by, gain)
 
 
 class TangentialAvoidance(Behaviour):
@@ -72,3 +72,25 @@ class WallField(Behaviour):
     def compiled_form(self) -> tuple[str, tuple[float, ...]]:
         """The compiled tick's kernel: the ring field at sensor angle + π (swarm_abm.tick)."""
         return "ring_field", (self.values["gain"], np.pi)
+
+
+@njit
+def _ring_vector(readings, q, bx, by, gain):
+    """``gain × Σ_i r_i (bx_i, by_i)`` over the readings of row ``q``, summed in ring order."""
+    x = 0.0
+    y = 0.0
+    for i in range(bx.shape[0]):
+        x += readings[q, i] * bx[i]
+        y += readings[q, i] * by[i]
+    return gain * x, gain * y
+
+
+@njit
+def ring_field(readings, bx, by, gain):
+    """``(k, 2)`` polar forces of :func:`_ring_vector` for each row of ``readings``."""
+    k = readings.shape[0]
+    out = np.empty((k, 2))
+    for q in range(k):
+        x, y = _ring_vector(readings, q, bx, by, gain)
+        out[q, 0], out[q, 1] = _polar(x, y)
+    return out

@@ -312,9 +312,9 @@ def resultant(terms: list[tuple[np.ndarray, float]], k: int) -> np.ndarray:
         length = scale * force[:, 0]
         x += length * np.cos(force[:, 1])
         y += length * np.sin(force[:, 1])
-    from swarm_abm import kernels  # Numba: loaded by the first tick, not by listing plugins
+    from swarm_abm.physics import polar_of  # Numba: loaded by the first tick
 
-    return kernels.polar_of(x, y)
+    return polar_of(x, y)
 
 
 @dataclass

@@ -33,14 +33,27 @@ def compiled_sources() -> tuple[Path, ...]:
     import swarm_abm.behaviours
 
     here = Path(__file__).parent
-    files = [*here.glob("*.py"), *Path(swarm_abm.behaviours.__path__[0]).glob("*.py")]
-    texts = {f: f.read_text(encoding="utf-8") for f in files}
-    compiled = {f for f, text in texts.items() if "@njit" in text}
+    plugins = Path(swarm_abm.behaviours.__path__[0])
+
+    def files_of(module: str) -> list[Path]:
+        top, _, rest = module.partition(".")
+        base = (
+            plugins / rest.replace(".", "/")
+            if top == "behaviours"
+            else here / module.replace(".", "/")
+        )
+        return [f for f in (base.with_suffix(".py"), base / "__init__.py") if f.is_file()]
+
+    compiled = {
+        f for f in [*here.rglob("*.py"), *plugins.glob("*.py")] if "@njit" in f.read_text("utf-8")
+    }
     sources = set(compiled)
     for f in compiled:
-        for module, names in _IMPORT.findall(texts[f]):
-            for name in [module.split(".")[-1]] if module else re.findall(r"\w+", names):
-                sources.update(g for g in files if g.stem == name)
+        for module, names in _IMPORT.findall(f.read_text("utf-8")):
+            for name in re.findall(r"\w+", names):
+                sources.update(files_of(f"{module}.{name}" if module else name))
+            if module:
+                sources.update(files_of(module))
     return tuple(sorted(sources))
 
 

@@ -8,6 +8,7 @@ are the study's.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 import networkx as nx
@@ -17,6 +18,7 @@ from pydantic_core import PydanticCustomError
 
 from swarm_abm import defaults
 from swarm_abm.behaviour import MotorSchema, RobotView
+from swarm_abm.compiling import njit
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.schema import (
     Count,
@@ -145,11 +147,9 @@ class ControllerParams(StateMachineNumbers):
 
 
 def _tanh(x):
-    """The tanh the compiled tick computes (:func:`swarm_abm.kernels.tanh_of`), bit for bit."""
-    from swarm_abm import kernels  # Numba: loaded by the first tick, not by --help
-
+    """The tanh the compiled tick computes (:func:`tanh_of`), bit for bit."""
     a = np.asarray(x, dtype=np.float64)
-    out = kernels.tanh_of(a.reshape(-1)).reshape(a.shape)
+    out = tanh_of(a.reshape(-1)).reshape(a.shape)
     return out if out.ndim else float(out)
 
 
@@ -238,3 +238,12 @@ def study_controller(
     for order, (u, v, rule) in enumerate(edges):
         g.add_edge(u, v, rule=rule, order=order)
     return g
+
+
+@njit
+def tanh_of(x):
+    """``math.tanh`` of each value of the float64 array ``x`` (the state machine's f and P2, P4)."""
+    out = np.empty(x.shape[0])
+    for q in range(x.shape[0]):
+        out[q] = math.tanh(x[q])
+    return out

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from swarm_abm.compiling import njit
 from swarm_abm.errors import SwarmConfigError
 
 
@@ -74,7 +75,7 @@ class CoverageGrid:
         # Visits are recorded in a grid padded by one cell on every side: a point
         # outside the grid (or NaN) is clamped into the padding, which is never read
         # and never coverable, so marking a point needs no bounds test
-        # (swarm_abm.kernels.mark_visited).
+        # (:func:`mark_visited`).
         self._padded = np.zeros((ny + 2, nx + 2), dtype=bool)
         self._padded_flat = self._padded.reshape(-1)  # a view: writes land in _padded
         self._visited = self._padded[1:-1, 1:-1]  # a view of the real cells
@@ -99,14 +100,12 @@ class CoverageGrid:
                 is accepted).
 
         """
-        from swarm_abm import kernels
-
         xy = np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2)
-        self._n_visited += kernels.mark_visited(xy, *self.kernel_args)
+        self._n_visited += mark_visited(xy, *self.kernel_args)
 
     @property
     def kernel_args(self) -> tuple:
-        """The arguments of :func:`swarm_abm.kernels.mark_visited` after the points."""
+        """The arguments of :func:`mark_visited` after the points."""
         return (self._inv_cell, self._offset[0], self._offset[1], self._clamp_hi[0],
                 self._clamp_hi[1], self._stride, self._padded_flat,
                 self._coverable_flat)  # fmt: skip
@@ -148,3 +147,27 @@ class CoverageGrid:
 
 
 # --------------------------------------------------------------------------- states
+
+
+@njit
+def mark_visited(xy, inv_cell, off_x, off_y, hi_x, hi_y, stride, visited, coverable):
+    """Mark the padded coverage cells of the points ``xy``; return how many coverable ones are new.
+
+    The cell coordinate is ``xy / cell − offset``, clamped to ``[0, hi]`` with
+    NaN sent to ``hi`` (the padding, never coverable): see
+    :class:`swarm_abm.coverage.CoverageGrid`.
+    """
+    added = 0
+    for q in range(xy.shape[0]):
+        cx = xy[q, 0] * inv_cell - off_x
+        cy = xy[q, 1] * inv_cell - off_y
+        cx = cx if cx < hi_x else hi_x
+        cy = cy if cy < hi_y else hi_y
+        cx = cx if cx > 0.0 else 0.0
+        cy = cy if cy > 0.0 else 0.0
+        c = int(cy) * stride + int(cx)
+        if not visited[c]:
+            visited[c] = True
+            if coverable[c]:
+                added += 1
+    return added

@@ -1,14 +1,14 @@
 """The static world compiled for the kernels: segments, their grid, the disc grid.
 
 A :class:`~swarm_abm.arena.Layout` describes walls, boxes and obstacles as
-shapely polygons. The kernels in :mod:`swarm_abm.kernels` want flat arrays, so
+shapely polygons. The kernels (:mod:`swarm_abm.spatial`) want flat arrays, so
 :func:`compile_world` turns every polygon edge into a segment and indexes the
 segments in a uniform grid: a cell lists every segment within ``reach`` of the
 cell (queried once with a shapely ``STRtree``), so a robot anywhere in a cell
 finds all the walls its rays or its body can touch in one lookup, and a cell
 with an empty list means "nothing static nearby" at no cost. The kernels take
 each grid as one tuple (:attr:`StaticWorld.segs`, :attr:`Grid.packed`; the
-layouts are described in :mod:`swarm_abm.kernels`).
+layouts are described in :mod:`swarm_abm.spatial`).
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ class StaticWorld:
         """The segment grid as the kernels take it: ``(segments, heights, start, items, grid)``.
 
         ``grid`` is :attr:`seg_grid` packed (:attr:`Grid.packed`); see
-        :mod:`swarm_abm.kernels` for the layout.
+        :mod:`swarm_abm.spatial` for the layout.
         """
         return (
             self.segments,

@@ -22,7 +22,7 @@ import warnings
 import mesa
 import numpy as np
 
-from swarm_abm import defaults, kernels
+from swarm_abm import defaults, physics
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
 from swarm_abm.behaviour import RobotView
@@ -345,9 +345,9 @@ class SwarmModel(mesa.Model):
             force = np.concatenate(forces) if len(forces) > 1 else forces[0]
             drive(force, idx, v, omega, self.robot)
             moving[idx] = True
-        kernels.move_and_collide(
+        physics.move_and_collide(
             self.bodies, self.heading, v, omega, self.dt, moving, self.radius,
-            kernels.CONTACT_SWEEPS, kernels.CONTACT_TOLERANCE,
+            physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE,
             self.robot.friction, self.distance, self.collisions, self.world.disc_grid.packed,
             self.world.segs,
         )  # fmt: skip

@@ -12,7 +12,7 @@ from functools import cached_property
 
 import numpy as np
 
-from swarm_abm import kernels
+from swarm_abm import physics
 
 
 @dataclass(frozen=True)
@@ -113,7 +113,7 @@ def wheel_speeds(
     """
     length = np.ascontiguousarray(length, dtype=np.float64)
     angle = np.ascontiguousarray(angle, dtype=np.float64)
-    return kernels.wheel_speeds(
+    return physics.wheel_speeds(
         np.broadcast_to(length, angle.shape).copy(),
         angle,
         0.5 * spec.wheel_separation,
@@ -125,7 +125,7 @@ def unicycle(
     v_left: np.ndarray, v_right: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
-    return kernels.unicycle(
+    return physics.unicycle(
         np.ascontiguousarray(v_left, dtype=np.float64),
         np.ascontiguousarray(v_right, dtype=np.float64),
         spec.wheel_separation,
@@ -144,7 +144,7 @@ def drive(
     force: np.ndarray, idx: np.ndarray, v: np.ndarray, omega: np.ndarray, spec: RobotSpec
 ) -> None:
     """Forces ``(k, 2)`` ``(length, angle)`` of robots ``idx`` to ``v[idx]``, ``omega[idx]``."""
-    kernels.drive(
+    physics.drive(
         np.ascontiguousarray(force, dtype=np.float64),
         idx,
         v,

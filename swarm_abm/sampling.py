@@ -20,6 +20,8 @@ from numbers import Real
 
 import numpy as np
 
+from swarm_abm.compiling import njit
+
 __all__ = [
     "stable_step_lengths",
     "symmetric_stable",
@@ -88,12 +90,10 @@ def wrapped_cauchy(rng: np.random.Generator, rho: float, size: Size) -> np.ndarr
     """
     rng = _check_rng(rng)
     rho = _check_rho(rho)
-    from swarm_abm import kernels  # Numba: loaded when first needed
-
     u = rng.random(size)
-    # computed in swarm_abm.kernels (2·arctan(±huge) rounding to π is sent to −π there),
+    # computed by a compiled kernel (2·arctan(±huge) rounding to π is sent to −π there),
     # so the compiled tick draws the very same angles
-    return kernels.wrapped_cauchy_angles(np.ravel(u), rho).reshape(np.shape(u))
+    return wrapped_cauchy_angles(np.ravel(u), rho).reshape(np.shape(u))
 
 
 def wrapped_cauchy_cdf(theta: np.ndarray | float, rho: float) -> np.ndarray:
@@ -153,12 +153,10 @@ def symmetric_stable(
     alpha = _check_alpha(alpha)
     scale = _check_scale(scale)
     half = 0.5 * np.pi
-    from swarm_abm import kernels  # Numba: loaded when first needed
-
     v = rng.uniform(-half, half, size)
     w = np.ones(1) if alpha == 1.0 else rng.standard_exponential(size)
-    # the formula is computed in swarm_abm.kernels, as the compiled tick computes it
-    x = kernels.stable_variates(np.ravel(v), np.ravel(w), alpha).reshape(np.shape(v))
+    # the formula is computed by a compiled kernel, as the compiled tick computes it
+    x = stable_variates(np.ravel(v), np.ravel(w), alpha).reshape(np.shape(v))
     return x * scale if scale != 1.0 else x
 
 
@@ -182,3 +180,38 @@ def stable_step_lengths(
     """
     scale = _check_scale(scale)
     return np.abs(symmetric_stable(rng, alpha, size)) * scale
+
+
+@njit
+def _wrapped_cauchy(u, rho):
+    """The wrapped-Cauchy angle of the uniform ``u`` (inverse CDF), in [-π, π)."""
+    theta = 2.0 * math.atan(((1.0 - rho) / (1.0 + rho)) * math.tan(math.pi * (u - 0.5)))
+    return -math.pi if theta >= math.pi else theta
+
+
+@njit
+def wrapped_cauchy_angles(u, rho):
+    """:func:`_wrapped_cauchy` of each uniform in ``u``."""
+    out = np.empty(u.shape[0])
+    for q in range(u.shape[0]):
+        out[q] = _wrapped_cauchy(u[q], rho)
+    return out
+
+
+@njit(error_model="numpy")
+def _stable(v, w, alpha):
+    """Chambers–Mallows–Stuck: S_α(β = 0) of ``V ~ U(−π/2, π/2)``, ``W ~ Exp(1)``."""
+    if alpha == 1.0:
+        return math.tan(v)
+    x = (math.sin(alpha * v) / math.cos(v) ** (1.0 / alpha)
+         * (math.cos(v - alpha * v) / w) ** ((1.0 - alpha) / alpha))  # fmt: skip
+    return 0.0 if x != x else x  # sin(αV) = 0 times inf: the symmetric limit is 0
+
+
+@njit(error_model="numpy")
+def stable_variates(v, w, alpha):
+    """:func:`_stable` of each pair ``(v[q], w[q])`` (``w`` unused and may be empty for α = 1)."""
+    out = np.empty(v.shape[0])
+    for q in range(v.shape[0]):
+        out[q] = _stable(v[q], w[q] if alpha != 1.0 else 1.0, alpha)
+    return out

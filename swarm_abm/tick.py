@@ -17,8 +17,8 @@ Both paths give the same run for a seed, bit for bit:
   order, per rule in rule order, one uniform per robot still in the state; then
   per moving state, per behaviour, what the behaviour draws;
 * every transcendental function is computed by the same code
-  (:mod:`swarm_abm.kernels`' motor numerics), and the sensors and the physics
-  are the same kernels.
+  (the kernels of :mod:`swarm_abm.physics`, :mod:`swarm_abm.sampling` and the
+  behaviours), and the sensors and the physics are the same kernels.
 
 ``tests/test_tick.py`` checks this over many seeds and every built-in walk.
 """
@@ -31,18 +31,20 @@ import os
 
 import numpy as np
 
-from swarm_abm import kernels
+from swarm_abm import physics
+from swarm_abm.behaviours.avoidance import _ring_vector
 from swarm_abm.compiling import njit
-from swarm_abm.kernels import (
-    _polar,
-    _ring_vector,
-    _stable,
-    _wrap,
-    _wrapped_cauchy,
-)
+from swarm_abm.coverage import mark_visited
+from swarm_abm.physics import _polar
+from swarm_abm.sampling import _stable, _wrapped_cauchy
 from swarm_abm.sensors import EXPLORED_NOTIFICATION as _EXPLORED
 from swarm_abm.sensors import LANDMARK_SIGNAL as _LANDMARK
 from swarm_abm.sensors import NEIGHBOUR_SIGNAL as _NEIGHBOUR
+from swarm_abm.sensors.ground import ground_ellipse
+from swarm_abm.sensors.light import light as light_readings
+from swarm_abm.sensors.proximity import near_obstacle, proximity
+from swarm_abm.sensors.rab import line_of_sight_summary
+from swarm_abm.spatial import _wrap, fill_grid
 
 #: Kernel codes of the compiled behaviours (the names ``Behaviour.compiled_form`` returns).
 KERNELS = {"ballistic": 1, "ballistic_uniform": 2, "ring_field": 3, "phototaxis": 4, "walk": 5}
@@ -305,7 +307,7 @@ def _need_proximity(idx, body, world, prox, buf, valid):
             missing[count] = i
             valid[i] = True
             count += 1
-    kernels.proximity(missing, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
+    proximity(missing, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
                       off, buf)  # fmt: skip
 
 
@@ -319,7 +321,7 @@ def _near(idx, body, world, prox, buf, valid):
     out = np.zeros(k, np.bool_)
     if use_kernel:
         flags = np.zeros(pos.shape[0], np.bool_)
-        kernels.near_obstacle(idx, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
+        near_obstacle(idx, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
                               off, threshold, flags)  # fmt: skip
         for q in range(k):
             out[q] = flags[idx[q]]
@@ -349,7 +351,7 @@ def _rab(receivers, channel, max_range, body, world, broadcast):
             emitters[m] = j
             m += 1
     summary = np.empty((pos.shape[0], 2))
-    kernels.line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs,
+    line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs,
                                   summary)  # fmt: skip
     return summary
 
@@ -485,7 +487,7 @@ def _transitions(rng, t, n, codes, rules, body, world, ground, swarm, radio):
             pos, heading, _ = body
             offsets, cx, cy, a, b, threshold = ground
             readings = np.empty((pos.shape[0], offsets.shape[0]))
-            kernels.ground_ellipse(idx, pos, heading, offsets, cx, cy, a, b, readings)
+            ground_ellipse(idx, pos, heading, offsets, cx, cy, a, b, readings)
             for q in range(k):
                 home = True
                 for p in range(offsets.shape[0]):
@@ -635,7 +637,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
                     fx, fy = _ring_vector(prox_buf, idx[q], bx, by, par[t, 0])
                     f[q, 0], f[q, 1] = _polar(fx, fy)
             elif c == _PHOTOTAXIS:
-                kernels.light(idx, pos, heading, radius, body_height, ring_height, light_angles,
+                light_readings(idx, pos, heading, radius, body_height, ring_height, light_angles,
                               lights, max_dist, decay, discs, segs, light_buf)  # fmt: skip
                 for q in range(k):
                     i = idx[q]
@@ -665,11 +667,11 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
         if not single:
             for q in range(k):
                 force[q, 0], force[q, 1] = _polar(x[q], y[q])
-        kernels.drive(force, idx, v, omega, separation, max_wheel)
+        physics.drive(force, idx, v, omega, separation, max_wheel)
         for i in idx:
             moving[i] = True
-    kernels.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius,
-                             kernels.CONTACT_SWEEPS, kernels.CONTACT_TOLERANCE, friction,
+    physics.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius,
+                             physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE, friction,
                              distance, collisions, disc_grid, segs)  # fmt: skip
 
 
@@ -681,7 +683,7 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     discs = world[0]
     state, t_in_state, state_ticks, transitions = swarm[0], swarm[1], swarm[2], swarm[3]
     broadcast, sent, table, explored, explored_time = radio
-    kernels.fill_grid(pos, discs)
+    fill_grid(pos, discs)
 
     # landmarks hear last tick's explored notifications
     any_sent = False
@@ -715,4 +717,4 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
             sent[i] = state[i]
     for j in range(explored.shape[0]):
         broadcast[n + j, _LANDMARK] = 0 if explored[j] else 1
-    return kernels.mark_visited(pos[:n], *coverage)
+    return mark_visited(pos[:n], *coverage)

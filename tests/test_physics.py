@@ -79,7 +79,7 @@ def _slide(scene, mu_bodies, mu_walls, neighbour):
 
     Returns the robot's displacement along the surface (y) and how far it got into it (x).
     """
-    from swarm_abm import kernels
+    from swarm_abm import physics
 
     if neighbour:  # a standing robot straight east of it, touching
         m = scene([(0.0, 0.0, math.radians(30), "exploring"), (2 * R, 0.0, 0.0, "resting")])
@@ -91,9 +91,9 @@ def _slide(scene, mu_bodies, mu_walls, neighbour):
     v[0] = 0.10
     moving = np.zeros(n, dtype=bool)
     moving[0] = True
-    kernels.move_and_collide(
-        m.bodies, m.heading, v, omega, 0.1, moving, m.radius, kernels.CONTACT_SWEEPS,
-        kernels.CONTACT_TOLERANCE, (mu_bodies, mu_walls),
+    physics.move_and_collide(
+        m.bodies, m.heading, v, omega, 0.1, moving, m.radius, physics.CONTACT_SWEEPS,
+        physics.CONTACT_TOLERANCE, (mu_bodies, mu_walls),
         np.zeros(n), np.zeros(n, np.int64), m.world.disc_grid.packed, m.world.segs,
     )  # fmt: skip
     return m.positions[0] - start

@@ -18,9 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from swarm_abm import kernels
 from swarm_abm.geometry import StaticWorld
 from swarm_abm.robot import RobotSpec
+from swarm_abm.sensors.ground import ground_ellipse
+from swarm_abm.sensors.light import light
+from swarm_abm.sensors.proximity import near_obstacle, proximity
+from swarm_abm.sensors.rab import line_of_sight_pairs, line_of_sight_summary
+from swarm_abm.spatial import fill_grid
 
 #: RAB channel indices (docs/model.md §4): landmark signal, explored notification, neighbour signal.
 LANDMARK_SIGNAL, EXPLORED_NOTIFICATION, NEIGHBOUR_SIGNAL = 0, 1, 2
@@ -155,7 +159,7 @@ class Sensors:
     def begin_tick(self) -> None:
         """Index the bodies at their current positions and forget cached readings."""
         self._expired = False
-        kernels.fill_grid(self.positions, self._discs)
+        fill_grid(self.positions, self._discs)
         self._prox.reset()
         self._light.reset()
         self._ground.reset()
@@ -217,7 +221,7 @@ class Sensors:
         if receivers.size == 0 or emitters.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
-        ids, geo = kernels.line_of_sight_pairs(
+        ids, geo = line_of_sight_pairs(
             receivers, emitters, rng, self.positions, self.radius, self._discs, self.world.segs
         )
         return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
@@ -244,7 +248,7 @@ class Sensors:
             cache = self._summaries[(channel, max_range)] = _Cache(self.positions.shape[0], 2)
 
         def summarise(missing: np.ndarray, values: np.ndarray) -> None:
-            kernels.line_of_sight_summary(
+            line_of_sight_summary(
                 missing, self._sent(channel), self._range(max_range), self.positions,
                 self.radius, self._discs, self.world.segs, values,
             )  # fmt: skip
@@ -266,7 +270,7 @@ class Sensors:
 
     def _compute_proximity(self, idx: np.ndarray, out: np.ndarray) -> None:
         s = self.spec
-        kernels.proximity(
+        proximity(
             idx, self.positions, self.heading, self.radius, self._prox_angles,
             s.proximity_range, self._discs, self.world.segs,
             s.proximity_saturation, s.proximity_numerator, s.proximity_offset, out,
@@ -274,7 +278,7 @@ class Sensors:
 
     def _compute_near(self, idx: np.ndarray, out: np.ndarray) -> None:
         s = self.spec
-        kernels.near_obstacle(
+        near_obstacle(
             idx, self.positions, self.heading, self.radius, self._prox_angles,
             s.proximity_range, self._discs, self.world.segs,
             s.proximity_saturation, s.proximity_numerator, s.proximity_offset,
@@ -283,7 +287,7 @@ class Sensors:
 
     def _compute_light(self, idx: np.ndarray, out: np.ndarray) -> None:
         s = self.spec
-        kernels.light(
+        light(
             idx, self.positions, self.heading, self.radius, self.body_height,
             s.light_ring_height, self._light_angles, self.lights, s.light_max_distance,
             s.light_decay, self._discs, self.world.segs, out,
@@ -291,7 +295,7 @@ class Sensors:
 
     def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
         if self.base_ellipse is not None:
-            kernels.ground_ellipse(idx, self.positions, self.heading, self._ground_offsets,
+            ground_ellipse(idx, self.positions, self.heading, self._ground_offsets,
                                    *self.base_ellipse, out)  # fmt: skip
             return
         h = self.heading[idx]

@@ -1,0 +1,75 @@
+"""The light sensors (docs/model.md §4): readings with occlusion."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from swarm_abm.compiling import njit
+from swarm_abm.spatial import _EPS, _segment_blocked_by_discs, _segment_blocked_by_segments, _wrap
+
+
+@njit
+def light(
+    robots, pos, heading, radius, body_height, ring_height, angles,
+    lights, max_distance, decay, discs, segs, out,
+):  # fmt: skip
+    """Light readings of the given robots (docs/model.md §4), with occlusion, into ``out[robots]``.
+
+    ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
+    the sensor ring to a light, divided by its intensity, the on-axis value is
+    ``exp(-decay * d)`` for d <= max_distance; a sensor at angular distance α
+    from the light's bearing reads that value times ``1 - 2α/π`` for α < π/2.
+    Contributions of several lights add up (clipped to 1). A light is hidden
+    when a body (box, wall, robot, landmark) of height h cuts the 3-D ray from
+    the ring to the light below h: the horizontal crossing must happen before
+    the fraction ``(h - ring) / (light height - ring)`` of the way.
+    """
+    d_start, d_items, d_grid = discs
+    xy, seg_height, s_start, s_items, s_grid = segs
+    k = robots.shape[0]
+    na = angles.shape[0]
+    rmax = radius.max()
+    for q in range(k):
+        out[robots[q], :] = 0.0
+    for li in range(lights.shape[0]):
+        lx = lights[li, 0]
+        ly = lights[li, 1]
+        lh = lights[li, 2]
+        inten = lights[li, 3]
+        rise = lh - ring_height
+        seg_smax = np.empty(seg_height.shape[0])
+        for g in range(seg_height.shape[0]):
+            seg_smax[g] = (seg_height[g] - ring_height) / rise if rise > _EPS else 2.0
+        disc_smax = (body_height - ring_height) / rise if rise > _EPS else 2.0
+        for q in range(k):
+            i = robots[q]
+            px = pos[i, 0]
+            py = pos[i, 1]
+            dx = lx - px
+            dy = ly - py
+            d = math.sqrt(dx * dx + dy * dy + rise * rise) / inten
+            if d > max_distance:
+                continue
+            # a disc can only cut the ray within its first disc_smax: check that part only
+            cut = min(disc_smax, 1.0)
+            ex = px + cut * (lx - px)
+            ey = py + cut * (ly - py)
+            if cut > 0.0 and _segment_blocked_by_discs(
+                px, py, ex, ey, i, -1, pos, radius, rmax, d_start, d_items, d_grid
+            ):
+                continue
+            if _segment_blocked_by_segments(px, py, lx, ly, xy, s_start, s_items, s_grid, seg_smax):
+                continue
+            value = math.exp(-decay * d)
+            bearing = math.atan2(dy, dx) - heading[i]
+            for a in range(na):
+                alpha = abs(_wrap(angles[a] - bearing))
+                if alpha < 0.5 * math.pi:
+                    out[i, a] += value * (1.0 - 2.0 * alpha / math.pi)
+    for q in range(k):
+        i = robots[q]
+        for a in range(na):
+            if out[i, a] > 1.0:
+                out[i, a] = 1.0

@@ -1,0 +1,169 @@
+"""Range and bearing (docs/model.md §4): links from emitters to receivers in line of sight."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from swarm_abm.compiling import njit
+from swarm_abm.spatial import (
+    _discs_near,
+    _segment_blocked_by_discs,
+    _segment_blocked_by_segments,
+    build_grid,
+)
+
+
+@njit
+def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, out):
+    """Per receiver: links and nearest link range, into ``out[receivers] = (count, range)``.
+
+    The same links as :func:`line_of_sight_pairs`, summarised instead of listed
+    (the range is inf when there is no link).
+    """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
+    search = _link_search(emitters, max_range, pos, radius, d_grid, xy)
+    e_start, e_items, e_grid, found, heard, ones, rmax = search
+    for q in range(receivers.shape[0]):
+        i = receivers[q]
+        count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
+                                d_grid, xy, s_start, s_items, s_grid, e_start, e_items, e_grid,
+                                ones, found, heard)  # fmt: skip
+        out[i, 0] = count
+        out[i, 1] = nearest
+
+
+@njit
+def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs):
+    """Range-and-bearing links from emitters to receivers (docs/model.md §4, RAB).
+
+    A link exists when the centres are within ``max_range`` and no other body
+    (disc or static segment) crosses the segment between them. Only the
+    emitters near each receiver are looked at (an emitter grid), and only the
+    links found are kept: the work and the memory grow with the receivers and
+    their links, not with receivers × emitters.
+
+    Returns:
+        ``(ids, geo)``: per link, ``ids[m] = (position of the receiver in
+        receivers, emitter body index)`` and ``geo[m] = (centre distance,
+        world-frame angle from receiver to emitter)``; a receiver's links in
+        the order of ``emitters``.
+
+    """
+    d_start, d_items, d_grid = discs
+    xy, _, s_start, s_items, s_grid = segs
+    search = _link_search(emitters, max_range, pos, radius, d_grid, xy)
+    e_start, e_items, e_grid, found, heard, ones, rmax = search
+    cap = max(16, receivers.shape[0])
+    ids = np.empty((cap, 2), np.int64)
+    geo = np.empty((cap, 2))
+    m = 0
+    for q in range(receivers.shape[0]):
+        i = receivers[q]
+        count, _ = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid,
+                          xy, s_start, s_items, s_grid, e_start, e_items, e_grid, ones, found,
+                          heard)  # fmt: skip
+        if m + count > cap:  # grow the buffers: only the links found are ever held
+            cap = max(2 * cap, m + count)
+            ids = _grown(ids, m, cap)
+            geo = _grown(geo, m, cap)
+        for t in range(1, count):  # a receiver's links in the order of emitters (few: insertion)
+            h = heard[t]
+            u = t - 1
+            while u >= 0 and heard[u] > h:
+                heard[u + 1] = heard[u]
+                u -= 1
+            heard[u + 1] = h
+        for t in range(count):
+            j = emitters[heard[t]]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            ids[m, 0] = q
+            ids[m, 1] = j
+            geo[m, 0] = math.sqrt(dx**2 + dy**2)
+            geo[m, 1] = math.atan2(dy, dx)
+            m += 1
+    return _grown(ids, m, m), _grown(geo, m, m)
+
+
+@njit
+def _emitter_grid(emitters, pos, grid, reach):
+    """The emitters in a grid over the disc grid's area, for searches within ``reach``.
+
+    Its cells are a whole number of the disc grid's, about ``reach`` wide, or
+    wider when the emitters are few (about one emitter per cell), so building
+    it costs O(emitters) and a search looks at a few cells.
+
+    Returns:
+        ``(start, items, grid)`` as :func:`build_grid`; ``items`` are positions
+        in ``emitters``.
+
+    """
+    x0, y0, cell, nx, ny = grid
+    e = emitters.shape[0]
+    wide = max(reach, cell * math.sqrt(nx * ny / max(e, 1)))
+    f = max(1, min(int(wide / cell), max(nx, ny)))
+    coarse = (x0, y0, cell * f, (nx + f - 1) // f, (ny + f - 1) // f)
+    points = np.empty((e, 2))
+    for w in range(e):
+        points[w, 0] = pos[emitters[w], 0]
+        points[w, 1] = pos[emitters[w], 1]
+    return build_grid(points, coarse)
+
+
+@njit
+def _link_search(emitters, max_range, pos, radius, d_grid, xy):
+    """What a line-of-sight query needs once: the emitter grid, scratch lists, bounds."""
+    e_start, e_items, e_grid = _emitter_grid(emitters, pos, d_grid, max_range)
+    found = np.empty(emitters.shape[0], np.int64)
+    heard = np.empty(emitters.shape[0], np.int64)
+    ones = np.ones(xy.shape[0])  # a segment blocks the whole line
+    return e_start, e_items, e_grid, found, heard, ones, radius.max()
+
+
+@njit(inline="always")
+def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, xy, s_start,
+           s_items, s_grid, e_start, e_items, e_grid, ones, found, heard):  # fmt: skip
+    """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
+
+    An emitter j is heard at receiver i when it is another body, its centre is
+    within ``max_range`` and no other disc nor a static segment crosses the
+    segment between the centres. Only the emitters of the emitter grid
+    ``e_*`` (:func:`_emitter_grid`) close to the receiver are looked at. The
+    grids come as bare arrays (see the module docstring: a tuple of arrays
+    passed per receiver would cost reference counts), and the helper is inlined:
+    called per receiver, a call with this many arguments cost 0.1 µs, a third of
+    a query with no emitter in range.
+    """
+    r2 = max_range * max_range
+    ax = pos[i, 0]
+    ay = pos[i, 1]
+    count = 0
+    nearest = np.inf
+    for t in range(_discs_near(ax, ay, max_range, e_start, e_items, e_grid, found)):
+        j = emitters[found[t]]
+        bx = pos[j, 0]
+        by = pos[j, 1]
+        d2 = (bx - ax) ** 2 + (by - ay) ** 2
+        if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
+            continue
+        if _segment_blocked_by_discs(
+            ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
+        ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
+            continue
+        heard[count] = found[t]
+        count += 1
+        nearest = min(nearest, math.sqrt(d2))
+    return count, nearest
+
+
+@njit
+def _grown(rows, m, cap):
+    """A ``(cap, w)`` copy of ``rows`` whose first ``m`` rows are kept."""
+    out = np.empty((cap, rows.shape[1]), rows.dtype)
+    for r in range(m):
+        for c in range(rows.shape[1]):
+            out[r, c] = rows[r, c]
+    return out
