@@ -28,7 +28,9 @@ def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
     Computed by :func:`ring_field`, the compiled tick's own code.
     """
     bx, by = basis(view.spec, offset)
-    return ring_field(view.proximity, bx, by, gain)
+    out = np.empty((view.size, 2))
+    ring_field(view.proximity, np.arange(view.size), bx, by, gain, out)
+    return out
 
 
 class TangentialAvoidance(Behaviour):
@@ -75,22 +77,12 @@ class WallField(Behaviour):
 
 
 @njit
-def _ring_vector(readings, q, bx, by, gain):
-    """``gain × Σ_i r_i (bx_i, by_i)`` over the readings of row ``q``, summed in ring order."""
-    x = 0.0
-    y = 0.0
-    for i in range(bx.shape[0]):
-        x += readings[q, i] * bx[i]
-        y += readings[q, i] * by[i]
-    return gain * x, gain * y
-
-
-@njit
-def ring_field(readings, bx, by, gain):
-    """``(k, 2)`` polar forces of :func:`_ring_vector` for each row of ``readings``."""
-    k = readings.shape[0]
-    out = np.empty((k, 2))
-    for q in range(k):
-        x, y = _ring_vector(readings, q, bx, by, gain)
-        out[q, 0], out[q, 1] = _polar(x, y)
-    return out
+def ring_field(readings, rows, bx, by, gain, out):
+    """Per row ``rows[q]`` of ``readings``: ``gain × Σ_i r_i (bx_i, by_i)`` (ring order), polar."""
+    for q in range(rows.shape[0]):
+        x = 0.0
+        y = 0.0
+        for i in range(bx.shape[0]):
+            x += readings[rows[q], i] * bx[i]
+            y += readings[rows[q], i] * by[i]
+        out[q, 0], out[q, 1] = _polar(gain * x, gain * y)

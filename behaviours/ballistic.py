@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from swarm_abm.behaviour import Behaviour, Param, RobotView, polar
+from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.compiling import njit
 
 
 class Ballistic(Behaviour):
@@ -26,23 +29,19 @@ class Ballistic(Behaviour):
         "speed": Param(0.10, 0.0, 0.15, "force length, m/s (the cruise speed)", low_open=True),
     }
 
-    @staticmethod
-    def turn_angles(rng: np.random.Generator, count: int) -> np.ndarray:
-        """``count`` force angles for robots near an obstacle (rad)."""
-        return np.radians(rng.integers(0, 361, count).astype(np.float64))
+    #: At an obstacle: a whole number of degrees in 0 … 360, else an angle in [−π, π).
+    whole_degrees: ClassVar[bool] = True
 
     def forces(self, view: RobotView) -> np.ndarray:
         """Straight ahead, or a random turn where an obstacle is near."""
-        angle = np.zeros(view.size)
-        near = view.near_obstacle
-        n_near = int(np.add.reduce(near))
-        if n_near:
-            angle[near] = self.turn_angles(view.rng, n_near)
-        return polar(self.values["speed"], angle)
+        out = np.empty((view.size, 2))
+        degrees = float(self.whole_degrees)
+        ballistic_forces(view.rng, view.near_obstacle, self.values["speed"], degrees, out)
+        return out
 
     def compiled_form(self) -> tuple[str, tuple[float, ...]]:
         """The compiled tick's kernel of this walk (swarm_abm.tick)."""
-        return "ballistic", (self.values["speed"],)
+        return "ballistic", (self.values["speed"], float(self.whole_degrees))
 
 
 class BallisticUniform(Ballistic):
@@ -53,12 +52,27 @@ class BallisticUniform(Ballistic):
     """
 
     name = "ballistic_uniform"
+    whole_degrees = False
 
-    @staticmethod
-    def turn_angles(rng: np.random.Generator, count: int) -> np.ndarray:
-        """``count`` angles uniform in [−π, π) (rad)."""
-        return rng.uniform(-np.pi, np.pi, count)
 
-    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
-        """The compiled tick's kernel of this walk (swarm_abm.tick)."""
-        return "ballistic_uniform", (self.values["speed"],)
+@njit
+def ballistic_forces(rng, near, speed, whole_degrees, out):
+    """``speed`` straight ahead; where ``near``, at a fresh random angle (one draw per robot)."""
+    m = 0
+    for q in range(near.shape[0]):
+        if near[q]:
+            m += 1
+    angles = np.zeros(near.shape[0])
+    if m:
+        if whole_degrees:
+            turn = np.radians(rng.integers(0, 361, m).astype(np.float64))
+        else:
+            turn = rng.uniform(-np.pi, np.pi, m)
+        m = 0
+        for q in range(near.shape[0]):
+            if near[q]:
+                angles[q] = turn[m]
+                m += 1
+    for q in range(near.shape[0]):
+        out[q, 0] = speed
+        out[q, 1] = angles[q]

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarm_abm.behaviour import Behaviour, RobotView, polar
+from swarm_abm.behaviour import Behaviour, RobotView
+from swarm_abm.compiling import njit
 
 
 class Phototaxis(Behaviour):
@@ -21,12 +22,24 @@ class Phototaxis(Behaviour):
 
     def forces(self, view: RobotView) -> np.ndarray:
         """Towards the brightest sensor; straight ahead when no light is seen."""
-        light = view.light
-        best = np.argmax(light, axis=1)
-        value = light[np.arange(view.size), best]
-        angle = np.where(value > 0.0, view.spec.light_angles[best], 0.0)
-        return polar(1.0 - value, angle)
+        out = np.empty((view.size, 2))
+        phototaxis_forces(view.light, np.arange(view.size), view.spec.light_angles, out)
+        return out
 
     def compiled_form(self) -> tuple[str, tuple[float, ...]]:
         """The compiled tick's kernel of phototaxis (swarm_abm.tick)."""
         return "phototaxis", ()
+
+
+@njit
+def phototaxis_forces(light, rows, angles, out):
+    """Per row ``rows[q]`` of readings: towards the brightest sensor, length 1 − its reading."""
+    for q in range(rows.shape[0]):
+        i = rows[q]
+        best = 0
+        for r in range(1, light.shape[1]):
+            if light[i, r] > light[i, best]:
+                best = r
+        value = light[i, best]
+        out[q, 0] = 1.0 - value
+        out[q, 1] = angles[best] if value > 0.0 else 0.0

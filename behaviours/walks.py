@@ -62,8 +62,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from swarm_abm.behaviour import Behaviour, Param, RobotView, polar
-from swarm_abm.sampling import stable_step_lengths, wrapped_cauchy
+from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.compiling import njit
+from swarm_abm.sampling import _stable, _wrapped_cauchy
+from swarm_abm.spatial import _wrap
 
 __all__ = [
     "MAX_STEP",
@@ -85,11 +87,6 @@ _SPEED = Param(0.10, 0.0, 0.15, "straight-line speed, m/s", low_open=True)
 _STEP_SCALE = Param(0.25, 0.0, None, "scale of the step lengths, m", low_open=True)
 _ALPHA = Param(1.5, 0.0, 2.0, "stability index of the step lengths (2: Brownian)", low_open=True)
 _RHO = Param(0.5, 0.0, 1.0, "concentration of the turning angles (0: uniform)", high_open=True)
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles normalised to [-π, π)."""
-    return np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi
 
 
 class StableWalk(Behaviour):
@@ -142,56 +139,18 @@ class StableWalk(Behaviour):
         """Robots ``idx`` start a fresh step on their next tick."""
         self.remaining[idx] = 0.0
 
-    def _steps(self, view: RobotView, count: int) -> np.ndarray:
-        steps = stable_step_lengths(view.rng, self.alpha, count, self.values["step_scale"])
-        return np.minimum(np.nan_to_num(steps, nan=MAX_STEP, posinf=MAX_STEP), MAX_STEP)
-
     def forces(self, view: RobotView) -> np.ndarray:
         """Turn in place towards the step's heading, then go straight (module docstring)."""
         if self.remaining is None:
             raise RuntimeError(f"behaviour {self.name!r} is not bound: call bind(n_robots) first")
-        idx = view.idx
-        heading = view.heading
-        remaining = self.remaining[idx]
-        target = self.target[idx]
-        new_step = remaining <= 0.0
-
         near = view.near_obstacle
-        if near.any():
-            proximity = view.proximity[near]
-            obstacle = view.spec.proximity_angles[np.argmax(proximity, axis=1)]
-            into = np.abs(_wrap(target[near] - heading[near] - obstacle)) < 0.5 * np.pi
-            away = near.copy()
-            away[near] = into | new_step[near]
-            obstacle = obstacle[away[near]]
-        else:
-            away = near
-            obstacle = np.empty(0)
-        turn = new_step & ~away
-        n_away = int(np.count_nonzero(away))
-        n_turn = int(np.count_nonzero(turn))
-
-        rng = view.rng
-        if n_away:
-            spread = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, n_away)
-            target[away] = heading[away] + obstacle + np.pi + spread
-        if n_turn:
-            target[turn] = heading[turn] + wrapped_cauchy(rng, self.rho, n_turn)
-        fresh = away | turn
-        if n_away or n_turn:
-            remaining[fresh] = self._steps(view, n_away + n_turn)
-            target[fresh] = _wrap(target[fresh])
-
-        dt = view.dt
-        speed = self.values["speed"]
-        error = _wrap(target - heading)
-        straight = np.abs(error) <= ALIGNED
-        remaining[straight] -= speed * dt
-        self.remaining[idx] = remaining
-        self.target[idx] = target
-
-        angle = np.where(straight, 0.0, np.clip(error / dt, -MAX_TURN_ANGLE, MAX_TURN_ANGLE))
-        return polar(np.where(straight, speed, 0.0), angle)
+        rays = view.spec.proximity_rays
+        prox = view.proximity if np.logical_or.reduce(near) else np.zeros((view.size, rays))
+        out = np.empty((view.size, 2))
+        walk_forces(view.rng, view.idx, near, view.model.heading, prox, np.arange(view.size),
+                    view.spec.proximity_angles, self.remaining, self.target,
+                    np.array(self.compiled_form()[1]), view.dt, out)  # fmt: skip
+        return out
 
     def compiled_form(self) -> tuple[str, tuple[float, ...]]:
         """The compiled tick's kernel of the walk family (swarm_abm.tick): α, ρ, scale, speed."""
@@ -222,3 +181,75 @@ class CorrelatedWalk(StableWalk):
 
     name = "correlated"
     fixed: ClassVar[dict[str, float]] = {"alpha": 2.0}
+
+
+@njit(error_model="numpy")
+def walk_forces(rng, idx, near, pos_heading, prox_buf, rows, prox_angles, remaining, target, par,
+                dt, out):  # fmt: skip
+    """The walk family's forces (the module docstring) of robots ``idx``.
+
+    ``prox_buf[rows[q]]`` are robot ``idx[q]``'s proximity readings (read where ``near[q]``).
+    """
+    alpha, rho, step_scale, speed = par[0], par[1], par[2], par[3]
+    k = idx.shape[0]
+    away = np.zeros(k, np.bool_)
+    obstacle = np.zeros(k)
+    new_step = np.zeros(k, np.bool_)
+    n_away = 0
+    n_turn = 0
+    for q in range(k):
+        i = idx[q]
+        new_step[q] = remaining[i] <= 0.0
+        if near[q]:
+            best = 0
+            row = rows[q]
+            for r in range(1, prox_buf.shape[1]):
+                if prox_buf[row, r] > prox_buf[row, best]:
+                    best = r
+            obstacle[q] = prox_angles[best]
+            into = abs(_wrap(target[i] - pos_heading[i] - obstacle[q])) < 0.5 * np.pi
+            away[q] = into or new_step[q]
+        if away[q]:
+            n_away += 1
+        elif new_step[q]:
+            n_turn += 1
+    if n_away:
+        spread = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, n_away)
+        m = 0
+        for q in range(k):
+            if away[q]:
+                i = idx[q]
+                target[i] = pos_heading[i] + obstacle[q] + np.pi + spread[m]
+                m += 1
+    if n_turn:
+        u = rng.random(n_turn)
+        m = 0
+        for q in range(k):
+            if new_step[q] and not away[q]:
+                i = idx[q]
+                target[i] = pos_heading[i] + _wrapped_cauchy(u[m], rho)
+                m += 1
+    if n_away or n_turn:
+        count = n_away + n_turn
+        v = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, count)
+        w = rng.standard_exponential(count) if alpha != 1.0 else np.ones(count)
+        m = 0
+        for q in range(k):
+            if away[q] or new_step[q]:
+                i = idx[q]
+                step = abs(_stable(v[m], w[m], alpha)) * step_scale
+                if step != step or step > MAX_STEP:
+                    step = MAX_STEP
+                remaining[i] = step
+                target[i] = _wrap(target[i])
+                m += 1
+    for q in range(k):
+        i = idx[q]
+        error = _wrap(target[i] - pos_heading[i])
+        if abs(error) <= ALIGNED:
+            remaining[i] -= speed * dt
+            out[q, 0] = speed
+            out[q, 1] = 0.0
+        else:
+            out[q, 0] = 0.0
+            out[q, 1] = min(max(error / dt, -MAX_TURN_ANGLE), MAX_TURN_ANGLE)

@@ -297,24 +297,15 @@ def resultant(terms: list[tuple[np.ndarray, float]], k: int) -> np.ndarray:
     kept as given (see the module docstring); otherwise the forces are added as
     vectors and the sum's angle lies in (−π, π]. No term: zero force.
     """
-    if not terms:
-        return np.zeros((k, 2))
-    if len(terms) == 1 and terms[0][1] >= 0.0:
-        force, scale = terms[0]
-        if scale == 1.0:
-            return force
-        out = np.array(force, dtype=np.float64)
-        out[:, 0] *= scale
-        return out
-    x = np.zeros(k)
-    y = np.zeros(k)
-    for force, scale in terms:
-        length = scale * force[:, 0]
-        x += length * np.cos(force[:, 1])
-        y += length * np.sin(force[:, 1])
-    from swarm_abm.physics import polar_of  # Numba: loaded by the first tick
+    from swarm_abm.physics import add_force, resultant_of  # Numba: loaded by the first tick
 
-    return polar_of(x, y)
+    out = np.zeros((k, 2))
+    single = len(terms) == 1 and terms[0][1] >= 0.0
+    x, y = np.zeros(k), np.zeros(k)
+    for force, scale in terms:
+        add_force(np.ascontiguousarray(force, dtype=np.float64), float(scale), single, x, y, out)
+    resultant_of(single, x, y, out)
+    return out
 
 
 @dataclass

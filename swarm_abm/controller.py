@@ -2,8 +2,9 @@
 
 :func:`study_controller` returns the probabilistic state machine of the study
 as a :class:`networkx.DiGraph` (see :mod:`swarm_abm.statemachine` for the
-format). Every number is a field of :class:`ControllerParams`, whose defaults
-are the study's.
+format); :func:`transitions` is its rules, compiled, which every tick runs.
+Every number is a field of :class:`ControllerParams`, whose defaults are the
+study's.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pydantic import AfterValidator, Field, ValidationError
 from pydantic_core import PydanticCustomError
 
 from swarm_abm import defaults
-from swarm_abm.behaviour import MotorSchema, RobotView
+from swarm_abm.behaviour import MotorSchema
 from swarm_abm.compiling import njit
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.schema import (
@@ -36,7 +37,9 @@ from swarm_abm.sensors import (
     LANDMARK_SIGNAL,
     NEIGHBOUR_SIGNAL,
 )
-from swarm_abm.statemachine import Rule, after, chance, when
+from swarm_abm.sensors.ground import in_base
+from swarm_abm.sensors.rab import heard
+from swarm_abm.statemachine import Rule, after, chance, fire, groups, select, when
 
 RESTING = "resting"
 EXPLORING = "exploring"
@@ -146,26 +149,108 @@ class ControllerParams(StateMachineNumbers):
         return self.join_distance
 
 
-def _tanh(x):
-    """The tanh the compiled tick computes (:func:`tanh_of`), bit for bit."""
-    a = np.asarray(x, dtype=np.float64)
-    out = tanh_of(a.reshape(-1)).reshape(a.shape)
-    return out if out.ndim else float(out)
-
-
-def f(t: np.ndarray | float, shift: float = 500.0, patience: float = 200.0) -> np.ndarray:
+@njit(inline="always")
+def f(t, shift=500.0, patience=200.0):
     """Time response of the state machine: tanh((t − shift)/patience) + 1 (docs/model.md §5)."""
-    return _tanh((t - shift) * (1.0 / patience)) + 1.0
+    return math.tanh((t - shift) * (1.0 / patience)) + 1.0
 
 
-def p_join(t, n, params: ControllerParams) -> np.ndarray:
+@njit(inline="always")
+def p_join(t, n, shift, patience, lam, kappa):
     """P2 = f(t) · tanh(n/λ) / (λ·κ): an explorer near a landmark starts waiting."""
-    return f(t, params.shift, params.patience) * _tanh(n / params.lam) / (params.lam * params.kappa)
+    return f(t, shift, patience) * math.tanh(n / lam) / (lam * kappa)
 
 
-def p_leave(t, n, params: ControllerParams) -> np.ndarray:
+@njit(inline="always")
+def p_leave(t, n, shift, patience, lam, kappa):
     """P4 = f(t) / tanh(n/λ) / (λ·κ): a waiting robot gives up."""
-    return f(t, params.shift, params.patience) / _tanh(n / params.lam) / (params.lam * params.kappa)
+    return f(t, shift, patience) / math.tanh(n / lam) / (lam * kappa)
+
+
+def compiled_rules(params: ControllerParams, machine, sensors) -> tuple[np.ndarray, tuple]:
+    """What :func:`transitions` takes of a model: the state codes and the rules' numbers."""
+    p = params
+    codes = np.array([machine.code[s] for s in STATES], np.int64)
+    numbers = (float(p.shift), float(p.patience), float(p.lam), float(p.kappa),
+               float(p.p_return), p.p_return_rule == "time", p.join == "always",
+               int(p.cluster_size), int(p.reconnaissance_ticks), int(p.biased_ticks),
+               sensors.reach(p.landmark_range), sensors.reach(p.neighbour_range))  # fmt: skip
+    return codes, numbers
+
+
+@njit
+def transitions(rng, codes, rules, body, world, ground, swarm, broadcast):
+    """The states after this tick's transitions: the rules of :func:`study_controller`.
+
+    Per state in state order, the state's rules in edge order; a stochastic rule draws
+    one uniform per robot still in the state (:func:`swarm_abm.statemachine.fire`).
+    """
+    state, t_in_state, join_distance = swarm[0], swarm[1], swarm[4]
+    (shift, patience, lam, kappa, p_return, p_time, join_always, cluster_size, recon_ticks,
+     biased_ticks, r_landmark, r_neighbour) = rules  # fmt: skip
+    resting, exploring, biased, waiting, recon, returning = (
+        codes[0], codes[1], codes[2], codes[3], codes[4], codes[5])  # fmt: skip
+    new = state.copy()
+    order, start = groups(state, codes.shape[0])
+    for s in range(codes.shape[0]):
+        idx = order[start[s] : start[s + 1]].copy()  # one array type for every callee
+        k = idx.shape[0]
+        if k == 0:
+            continue
+        prob = np.empty(k)
+        if s == resting:  # P1 = f(t)
+            for q in range(k):
+                prob[q] = f(t_in_state[idx[q]], shift, patience)
+            fire(rng, idx, prob, new, exploring)
+        elif s == exploring:  # near a landmark: join (always, or P2); else P3
+            nearest = heard(idx, LANDMARK_SIGNAL, r_landmark, body, world, broadcast)
+            near = np.zeros(k, np.bool_)
+            for q in range(k):
+                near[q] = nearest[idx[q], 1] <= join_distance[idx[q]]
+                prob[q] = 1.0 if near[q] and join_always else 0.0
+            sub = select(idx, near, True)
+            if not join_always and sub.shape[0]:
+                count = heard(sub, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast)
+                for q in range(k):
+                    if near[q]:
+                        i = idx[q]
+                        prob[q] = p_join(t_in_state[i], count[i, 0] + 1, shift, patience, lam,
+                                         kappa)  # fmt: skip
+            left = fire(rng, idx, prob, new, waiting)
+            if left.shape[0]:
+                prob = np.full(left.shape[0], p_return)
+                if p_time:
+                    for q in range(left.shape[0]):
+                        prob[q] = p_return * f(t_in_state[left[q]], shift, patience)
+                fire(rng, left, prob, new, returning)
+        elif s == biased:  # after t2
+            for q in range(k):
+                if t_in_state[idx[q]] >= biased_ticks:
+                    new[idx[q]] = exploring
+        elif s == waiting:  # the cluster is complete; else P4
+            count = heard(idx, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast)
+            complete = np.zeros(k, np.bool_)
+            for q in range(k):
+                complete[q] = count[idx[q], 0] >= cluster_size - 1
+                if complete[q]:
+                    new[idx[q]] = recon
+            left = select(idx, complete, False)
+            if left.shape[0]:
+                prob = np.empty(left.shape[0])
+                for q in range(left.shape[0]):
+                    i = left[q]
+                    prob[q] = p_leave(t_in_state[i], count[i, 0] + 1, shift, patience, lam, kappa)
+                fire(rng, left, prob, new, biased)
+        elif s == recon:  # after t1
+            for q in range(k):
+                if t_in_state[idx[q]] >= recon_ticks:
+                    new[idx[q]] = returning
+        elif s == returning:  # in the base
+            home = in_base(idx, body, ground)
+            for q in range(k):
+                if home[q]:
+                    new[idx[q]] = resting
+    return new
 
 
 def study_controller(
@@ -180,40 +265,6 @@ def study_controller(
 
     """
     p = params
-
-    def neighbours(view: RobotView) -> np.ndarray:
-        return view.rab_count(NEIGHBOUR_SIGNAL, p.neighbour_range)
-
-    def rest_over(view: RobotView) -> np.ndarray:
-        return f(view.t, p.shift, p.patience)
-
-    def join(view: RobotView) -> np.ndarray:
-        nearest = view.rab_nearest(LANDMARK_SIGNAL, p.landmark_range)
-        near = nearest <= view.model.join_distance[view.idx]
-        if not np.logical_or.reduce(near):
-            return 0.0
-        prob = np.zeros(view.size)
-        if p.join == "always":
-            prob[near] = 1.0
-            return prob
-        sub = RobotView(view.model, view.idx[near])
-        prob[near] = p_join(sub.t, neighbours(sub) + 1, p)
-        return prob
-
-    def give_up_exploring(view: RobotView) -> np.ndarray | float:
-        if p.p_return_rule == "time":
-            return p.p_return * f(view.t, p.shift, p.patience)
-        return p.p_return
-
-    def cluster_complete(view: RobotView) -> np.ndarray:
-        return neighbours(view) >= p.cluster_size - 1
-
-    def give_up_waiting(view: RobotView) -> np.ndarray:
-        return p_leave(view.t, neighbours(view) + 1, p)
-
-    def home(view: RobotView) -> np.ndarray:
-        return view.in_base
-
     g = nx.DiGraph(name="study")
     g.add_node(RESTING, led="red", schema=None, broadcast=())
     g.add_node(EXPLORING, led="green", schema=schemas.get(EXPLORING), broadcast=())
@@ -226,24 +277,15 @@ def study_controller(
     p2_label = "near landmark" if p.join == "always" else "near landmark, P2 = f(t) tanh(n/λ)/(λκ)"
     p3_label = "P3 f(t)" if p.p_return_rule == "time" else f"P3 = {p.p_return:g}"
     edges: list[tuple[str, str, Rule]] = [
-        (RESTING, EXPLORING, chance(rest_over, "P1 = f(t)")),
-        (EXPLORING, WAITING, chance(join, p2_label)),
-        (EXPLORING, RETURNING, chance(give_up_exploring, p3_label)),
-        (WAITING, RECONNAISSANCE, when(cluster_complete, f"neighbours >= {p.cluster_size - 1}")),
-        (WAITING, BIASED, chance(give_up_waiting, "P4 = f(t)/tanh(n/λ)/(λκ)")),
+        (RESTING, EXPLORING, chance("P1 = f(t)")),
+        (EXPLORING, WAITING, chance(p2_label)),
+        (EXPLORING, RETURNING, chance(p3_label)),
+        (WAITING, RECONNAISSANCE, when(f"neighbours >= {p.cluster_size - 1}")),
+        (WAITING, BIASED, chance("P4 = f(t)/tanh(n/λ)/(λκ)")),
         (RECONNAISSANCE, RETURNING, after(p.reconnaissance_ticks)),
         (BIASED, EXPLORING, after(p.biased_ticks)),
-        (RETURNING, RESTING, when(home, "in base")),
+        (RETURNING, RESTING, when("in base")),
     ]
     for order, (u, v, rule) in enumerate(edges):
         g.add_edge(u, v, rule=rule, order=order)
     return g
-
-
-@njit
-def tanh_of(x):
-    """``math.tanh`` of each value of the float64 array ``x`` (the state machine's f and P2, P4)."""
-    out = np.empty(x.shape[0])
-    for q in range(x.shape[0]):
-        out[q] = math.tanh(x[q])
-    return out

@@ -10,8 +10,9 @@ One tick (0.1 s), in order:
 5. robots and landmarks set what they broadcast (heard next tick), and the
    data collector records the tick.
 
-When every behaviour has a compiled form, steps 1 to 5 but the data collection
-run in one compiled call (:mod:`swarm_abm.tick`), with the same results.
+Steps 1 to 5 but the data collection run in one compiled call
+(:mod:`swarm_abm.tick`); a behaviour without a compiled form (a plugin) is
+called back in Python from there.
 """
 
 from __future__ import annotations
@@ -22,10 +23,9 @@ import warnings
 import mesa
 import numpy as np
 
-from swarm_abm import defaults, physics
+from swarm_abm import defaults
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
-from swarm_abm.behaviour import RobotView
 from swarm_abm.composition import Composition, load_composition, parse_walk
 from swarm_abm.controller import ControllerParams
 from swarm_abm.coverage import CoverageGrid
@@ -33,12 +33,12 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
-from swarm_abm.robot import RobotSpec, drive
+from swarm_abm.robot import RobotSpec
 from swarm_abm.schema import whole
-from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
+from swarm_abm.sensors import LANDMARK_SIGNAL, Sensors
 from swarm_abm.space import make_space, position_array
-from swarm_abm.statemachine import StateMachine, group_by_state
-from swarm_abm.tick import CompiledTick
+from swarm_abm.statemachine import StateMachine
+from swarm_abm.tick import CompiledTick, send
 
 TICK_SECONDS = 0.1
 DEFAULT_ARENA = defaults.ARENA
@@ -123,10 +123,10 @@ class SwarmModel(mesa.Model):
             ``numpy.random.Generator``; a fresh seed when None. The model always
             runs from an integer seed, recorded in ``model.seed``: a sequence
             gives its first 63-bit word, a generator its next draw.
-        compiled: run each tick in one compiled call (:mod:`swarm_abm.tick`): None
-            (the default) when every behaviour has a compiled form (the built-in
-            ones do), True to insist (an error otherwise), False for the NumPy
-            tick. Both give the same run for a seed.
+        compiled: None (the default): each behaviour with a compiled form (the
+            built-in ones) runs it, the others are called back in Python; True to
+            insist that all do (an error otherwise); False to call every
+            behaviour's Python ``forces``. All give the same run for a seed.
         argos_seed: start from the boxes and robots that the study's simulator
             (ARGoS) placed for this ``random_seed`` of its
             (:mod:`swarm_abm.arena.argos`) instead of drawing them from ``rng``.
@@ -252,18 +252,20 @@ class SwarmModel(mesa.Model):
         # state_ticks[i, s] is entry i * S + s of its flat view
         self._state_ticks_flat = self.state_ticks.reshape(-1)
         self._row_starts = np.arange(n_robots) * len(self.machine.names)
-        self._sent_state = None  # the states the robots' broadcasts were last set from
-        self._broadcast()
+        #: the states the robots' broadcasts were last set from
+        self.sent_state = self.state.copy()
+        self._broadcast(everyone=True)
         self.sensors.begin_tick()  # readings are valid before the first step too
         self.counts = self.state_counts().tolist()
         self.datacollector = make_datacollector(self, model_reporters, agent_reporters)
         self.datacollector.collect(self)
-        self._tick = None if compiled is False else CompiledTick.for_model(self)
-        if compiled and self._tick is None:
+        self._python = compiled is False
+        self._tick = CompiledTick.for_model(self, python=self._python)
+        if compiled and not self._tick.compiled:
             raise SwarmConfigError(
-                "this model cannot run the compiled tick", key="compiled", value=True,
-                allowed="None or False: a behaviour without a compiled form (a plugin), or "
-                "a base that is not a disc or an ellipse, runs the NumPy tick",
+                "this model cannot run every behaviour compiled", key="compiled", value=True,
+                allowed="None or False: a behaviour without a compiled form (a plugin) "
+                "is called back in Python",
             )  # fmt: skip
 
     # -- the tick -----------------------------------------------------------------
@@ -276,13 +278,9 @@ class SwarmModel(mesa.Model):
                 "agents were added to or removed from the model's space, so Mesa moved its "
                 "position array: a swarm-abm model has a fixed set of robots and landmarks"
             )
-        if self._tick is not None and not self._tick.current(self.machine):
-            self._tick = CompiledTick.for_model(self)  # a behaviour was swapped in
-        if self._tick is not None:
-            self.coverage.add_visited(self._tick.step(self.rng, tick))
-            self.sensors.expire()
-        else:
-            self._numpy_step(tick)
+        if not self._tick.current(self.machine):  # a behaviour was swapped in
+            self._tick = CompiledTick.for_model(self, python=self._python)
+        self.coverage.add_visited(self._tick.step(self.rng, tick))
         self.counts = self.state_counts().tolist()
         self.datacollector.collect(self)
         if tick >= self.horizon:
@@ -290,82 +288,13 @@ class SwarmModel(mesa.Model):
 
     @property
     def compiled(self) -> bool:
-        """Whether the model runs the compiled tick (swarm_abm.tick) rather than the NumPy one."""
-        return self._tick is not None
+        """Whether every behaviour runs compiled (none is called back in Python: swarm_abm.tick)."""
+        return self._tick.compiled
 
-    def _numpy_step(self, tick: int) -> None:
-        """The tick in NumPy, for models with a behaviour that has no compiled form."""
-        self.sensors.begin_tick()
-        self._hear_explored(tick)
-        old = self.state
-        new = self.machine.step(self, old)
-        changed = new != old
-        if np.logical_or.reduce(changed):
-            n_states = len(self.machine.names)
-            self.transitions += np.bincount(
-                old[changed] * n_states + new[changed], minlength=n_states * n_states
-            ).reshape(n_states, -1)
-        self.state[:] = new
-        self._move(changed)
-        self.t_in_state += 1
-        self.t_in_state[changed] = 1
-        self._state_ticks_flat[self._row_starts + new] += 1
-        self._broadcast()
-        self.coverage.update(self.positions)
-
-    def _hear_explored(self, tick: int) -> None:
-        """Unexplored landmarks that hear an explored notification become explored."""
-        if not np.logical_or.reduce(self.sensors.broadcast[: self.n_robots, EXPLORED_NOTIFICATION]):
-            return
-        pending = np.flatnonzero(~self.landmark_explored)
-        if pending.size == 0:
-            return
-        heard = pending[self.sensors.rab_count(pending + self.n_robots, EXPLORED_NOTIFICATION,
-                                               self.params.explored_range) > 0]  # fmt: skip
-        self.landmark_explored[heard] = True
-        self.landmark_time[heard] = tick
-
-    def _move(self, changed: np.ndarray) -> None:
-        """Motor schemas → wheel speeds → kinematics with contact resolution."""
-        v, omega = self._v, self._omega
-        v[:] = 0.0
-        omega[:] = 0.0
-        movers, forces = [], []
-        groups = group_by_state(self.state, len(self.machine.names))
-        for schema, idx in zip(self.machine.schemas, groups, strict=True):
-            if schema is None or idx.size == 0:
-                continue
-            schema.reset(idx[changed[idx]])
-            movers.append(idx)
-            forces.append(schema.forces(RobotView(self, idx)))
-        moving = self._moving
-        moving[:] = False
-        if movers:
-            idx = np.concatenate(movers) if len(movers) > 1 else movers[0]
-            force = np.concatenate(forces) if len(forces) > 1 else forces[0]
-            drive(force, idx, v, omega, self.robot)
-            moving[idx] = True
-        physics.move_and_collide(
-            self.bodies, self.heading, v, omega, self.dt, moving, self.radius,
-            physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE,
-            self.robot.friction, self.distance, self.collisions, self.world.disc_grid.packed,
-            self.world.segs,
-        )  # fmt: skip
-
-    def _broadcast(self) -> None:
-        """What every body sends this tick, heard by the others next tick."""
-        b = self.sensors.broadcast
-        sent = self._sent_state
-        if sent is None:
-            b[: self.n_robots] = self.machine.broadcast[self.state]
-            b[self.n_robots :] = 0
-            self._sent_state = self.state.copy()
-        else:  # only the robots whose state changed since the last broadcast
-            robots = np.flatnonzero(self.state != sent)
-            if robots.size:
-                b[robots] = self.machine.broadcast[self.state[robots]]
-                sent[robots] = self.state[robots]
-        b[self.n_robots :, LANDMARK_SIGNAL] = ~self.landmark_explored
+    def _broadcast(self, everyone: bool = False) -> None:
+        """What every body sends this tick, heard by the others next tick (:func:`send`)."""
+        send(self.n_robots, self.state, self.sent_state, self.machine.broadcast,
+             self.sensors.broadcast, self.landmark_explored, everyone)  # fmt: skip
 
     def place(
         self,
@@ -466,6 +395,6 @@ def warm_up(compiled: bool | None = None, walk: str | None = None, controller=No
                        walk=walk, controller=controller)  # fmt: skip
     model.place(np.array([[-0.3, -0.3], [1.2, 0.0]]), states=["exploring", "returning"])
     model.run()
-    if not model.compiled and CompiledTick.for_model(model) is None:
+    if not model.compiled:
         model.sensors.rab(np.arange(2), LANDMARK_SIGNAL)  # a plugin may list messages
     return time.perf_counter() - start

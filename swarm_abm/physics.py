@@ -303,10 +303,26 @@ def _polar(x, y):
 
 
 @njit
-def polar_of(x, y):
-    """``(k, 2)`` rows ``(hypot(x, y), atan2(y, x))`` of vectors given by their coordinates."""
-    k = x.shape[0]
-    out = np.empty((k, 2))
-    for q in range(k):
-        out[q, 0], out[q, 1] = _polar(x[q], y[q])
-    return out
+def add_force(f, scale, single, x, y, out):
+    """A behaviour's forces ``f``, weighted by ``scale``, into a motor schema's resultant.
+
+    A schema of one term with ``scale >= 0`` (``single``) keeps the angle as given
+    and scales the length, into ``out``; otherwise the forces are summed as vectors
+    into ``x``, ``y`` (see :func:`resultant_of`).
+    """
+    for q in range(f.shape[0]):
+        if single:
+            out[q, 0] = f[q, 0] * scale if scale != 1.0 else f[q, 0]
+            out[q, 1] = f[q, 1]
+        else:
+            length = scale * f[q, 0]
+            x[q] += length * math.cos(f[q, 1])
+            y[q] += length * math.sin(f[q, 1])
+
+
+@njit
+def resultant_of(single, x, y, out):
+    """The resultant ``out`` of the forces :func:`add_force` summed (its angle in (−π, π])."""
+    if not single:
+        for q in range(x.shape[0]):
+            out[q, 0], out[q, 1] = _polar(x[q], y[q])

@@ -11,77 +11,98 @@ attributes
 
 and each edge ``u → v`` carries a ``rule`` (a :class:`Rule`) and an ``order``:
 the rules leaving a state are tried in increasing order, and a robot takes the
-first that fires. :meth:`StateMachine.step` evaluates each rule once per tick
-on *all* robots of its state at once.
+first that fires. A controller's rules run compiled, on *all* robots of a
+state at once (the study's: :func:`swarm_abm.controller.transitions`, built on
+:func:`groups` and :func:`fire`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 
-from swarm_abm.behaviour import MotorSchema, RobotView
+from swarm_abm.behaviour import MotorSchema
+from swarm_abm.compiling import njit
 from swarm_abm.sensors import N_CHANNELS
 
-RuleFn = Callable[[RobotView], np.ndarray]
+
+@njit
+def groups(state, n_states):
+    """Robot indices per state in increasing order: ``order[start[s]:start[s + 1]]``."""
+    counts = np.zeros(n_states + 1, np.int64)
+    for i in range(state.shape[0]):
+        counts[state[i] + 1] += 1
+    for s in range(n_states):
+        counts[s + 1] += counts[s]
+    order = np.empty(state.shape[0], np.int64)
+    fill = counts[:-1].copy()
+    for i in range(state.shape[0]):
+        order[fill[state[i]]] = i
+        fill[state[i]] += 1
+    return order, counts
 
 
-def group_by_state(state: np.ndarray, n_states: int) -> list[np.ndarray]:
-    """Robot indices per state, in increasing index order (one sort for all states)."""
-    # a stable sort of small integers is a radix sort: a few times faster than of int64
-    small = np.int8 if n_states <= 127 else np.int16 if n_states <= 32767 else state.dtype
-    order = state.astype(small).argsort(kind="stable")
-    groups, start = [], 0
-    for end in np.bincount(state, minlength=n_states).cumsum().tolist():
-        groups.append(order[start:end])
-        start = end
-    return groups
+@njit
+def select(idx, mask, keep):
+    """The entries of ``idx`` where ``mask`` is ``keep``, in order."""
+    m = 0
+    for q in range(idx.shape[0]):
+        if mask[q] == keep:
+            m += 1
+    out = np.empty(m, np.int64)
+    m = 0
+    for q in range(idx.shape[0]):
+        if mask[q] == keep:
+            out[m] = idx[q]
+            m += 1
+    return out
+
+
+@njit
+def fire(rng, idx, prob, new, dest):
+    """A stochastic rule: one uniform per robot of ``idx``, in order; below ``prob[q]``: ``dest``.
+
+    (``u < p`` with ``u`` uniform in [0, 1) is the same as clipping ``p`` to [0, 1]
+    first.) Returns the robots that stayed, for the state's next rule.
+    """
+    u = rng.random(idx.shape[0])
+    fired = np.zeros(idx.shape[0], np.bool_)
+    for q in range(idx.shape[0]):
+        if u[q] < prob[q]:
+            fired[q] = True
+            new[idx[q]] = dest
+    return select(idx, fired, False)
 
 
 @dataclass(frozen=True)
 class Rule:
-    """A transition condition evaluated on a :class:`RobotView`.
+    """A transition condition, as drawn and described.
 
     Attributes:
-        fn: for a stochastic rule, the per-robot probability (clipped to [0, 1];
-            one number applies to every robot); otherwise a boolean mask.
-        stochastic: whether the rule draws one uniform number per robot.
-        label: the rule as a formula, for display.
+        label: the rule as a formula.
+        stochastic: whether the rule draws one uniform number per robot (drawn dashed).
 
     """
 
-    fn: RuleFn
-    stochastic: bool
     label: str
-
-    def fires(self, view: RobotView) -> np.ndarray:
-        """Which robots of the view take this transition now."""
-        if self.stochastic:
-            # u < p with u uniform in [0, 1) is the same as clipping p to [0, 1] first
-            return view.rng.random(view.size) < self.fn(view)
-        return np.asarray(self.fn(view), dtype=bool)
+    stochastic: bool = False
 
 
-def chance(fn: RuleFn, label: str) -> Rule:
-    """A stochastic rule: fires with probability ``fn(view)`` (one draw per robot)."""
-    return Rule(fn, True, label)
+def chance(label: str) -> Rule:
+    """A stochastic rule: fires with a probability (one draw per robot)."""
+    return Rule(label, True)
 
 
-def when(fn: RuleFn, label: str) -> Rule:
-    """A deterministic rule: fires where ``fn(view)`` is true."""
-    return Rule(fn, False, label)
+def when(label: str) -> Rule:
+    """A deterministic rule: fires where its condition holds."""
+    return Rule(label)
 
 
 def after(ticks: int) -> Rule:
     """Fires once a robot has spent ``ticks`` ticks in its state."""
-
-    def elapsed(view: RobotView) -> np.ndarray:
-        return view.t >= ticks
-
-    return Rule(elapsed, False, f"t >= {ticks}")
+    return Rule(f"t >= {ticks}")
 
 
 class StateMachine:
@@ -120,20 +141,6 @@ class StateMachine:
                 if not isinstance(data.get("rule"), Rule):
                     raise ValueError(f"edge {s} -> {v} has no rule")
             self._edges.append([(code[v], data["rule"]) for _, v, data in out])
-
-    def step(self, model, state: np.ndarray) -> np.ndarray:
-        """The states after this tick's transitions (``state`` is not modified)."""
-        new = state.copy()
-        for s, remaining in enumerate(group_by_state(state, len(self.names))):
-            edges = self._edges[s]
-            for dest, rule in edges:
-                if remaining.size == 0:
-                    break
-                fired = rule.fires(RobotView(model, remaining))
-                if np.logical_or.reduce(fired):  # (ndarray.any() costs a Python call more)
-                    new[remaining[fired]] = dest
-                    remaining = remaining[~fired]
-        return new
 
     def describe(self) -> str:
         """The transitions as text, one per line."""

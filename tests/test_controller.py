@@ -8,7 +8,12 @@ import pytest
 from swarm_abm.controller import ControllerParams, f, p_join, p_leave
 from swarm_abm.errors import SwarmConfigError
 
-NO_GIVING_UP = dict(kappa=1e9)  # P2 and P4 ~ 0: only deterministic edges fire
+NO_GIVING_UP = dict(kappa=1e9)
+
+
+def numbers(p):
+    """The numbers of P2 and P4 after t and n."""
+    return p.shift, p.patience, p.lam, p.kappa  # P2 and P4 ~ 0: only deterministic edges fire
 
 
 def test_time_response_matches_the_spec_values():
@@ -22,15 +27,15 @@ def test_join_probability_formula():
     p = ControllerParams()
     t, n = 700.0, 3
     expected = (math.tanh((t - 500) / 200) + 1) * math.tanh(n / 5) / 50
-    assert p_join(t, n, p) == pytest.approx(expected)
+    assert p_join(t, n, *numbers(p)) == pytest.approx(expected)
 
 
 def test_leave_probability_formula_and_more_neighbours_make_leaving_less_likely():
     p = ControllerParams()
     expected = (math.tanh((300 - 500) / 200) + 1) / math.tanh(2 / 5) / 50
-    assert p_leave(300, 2, p) == pytest.approx(expected)
-    assert p_leave(300, 4, p) < p_leave(300, 2, p)
-    assert p_join(300, 4, p) > p_join(300, 2, p)
+    assert p_leave(300, 2, *numbers(p)) == pytest.approx(expected)
+    assert p_leave(300, 4, *numbers(p)) < p_leave(300, 2, *numbers(p))
+    assert p_join(300, 4, *numbers(p)) > p_join(300, 2, *numbers(p))
 
 
 @pytest.mark.parametrize(

@@ -99,9 +99,9 @@ def test_a_controller_file_is_drawn_as_it_would_run(tmp_path):
 
 def test_an_edge_added_to_the_graph_is_drawn(tmp_path):
     graph = make_model(robots=3, boxes=0, ticks=1).machine.graph.copy()
-    graph.add_edge("returning", "exploring", rule=when(lambda view: view.t > 0, "lost"), order=99)
+    graph.add_edge("returning", "exploring", rule=when("lost"), order=99)
     graph.add_edge(
-        "exploring", "resting", rule=when(lambda view: view.t > 0, "tired"), order=100
+        "exploring", "resting", rule=when("tired"), order=100
     )  # the reverse of resting -> exploring: drawn curved
     draw_state_machine(graph, tmp_path / "g.svg")
     labels = [t for g, t in svg_groups(tmp_path / "g.svg").items() if g.startswith("rule-")]

@@ -1,4 +1,4 @@
-"""The compiled tick (swarm_abm.tick) gives the NumPy tick's runs exactly; plugins run NumPy."""
+"""Every behaviour run compiled gives the run of its Python ``forces``; plugins are called back."""
 
 import numpy as np
 import pytest
@@ -8,10 +8,12 @@ from swarm_abm.behaviour import Behaviour, polar
 from swarm_abm.behaviours.ballistic import Ballistic
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.model import SwarmModel
+from swarm_abm.registry import REGISTRY
 from swarm_abm.tick import compiled_form
 
-WALKS = ["ballistic", "ballistic_uniform", "brownian", "levy", "correlated", "levy_correlated",
-         "levy:alpha=1.0", "levy_correlated:alpha=0.6,rho=0.9"]  # fmt: skip
+#: Every registered behaviour with a compiled form, and walks at parameters far from the defaults.
+COMPILED = [s.name for s in REGISTRY.available() if compiled_form(s.factory()) is not None]
+VARIANTS = ["levy:alpha=1.0", "levy_correlated:alpha=0.6,rho=0.9"]
 
 
 def ends(m):
@@ -33,11 +35,30 @@ def both(**config):
     return runs
 
 
-@pytest.mark.parametrize("walk", WALKS)
-@pytest.mark.parametrize("seed", range(4))
-def test_the_compiled_tick_gives_the_numpy_ticks_run_for_every_built_in_walk(walk, seed):
+def test_every_built_in_behaviour_has_a_compiled_form():
+    built_in = [s.name for s in REGISTRY.available()
+                if s.factory.__module__.startswith("swarm_abm.")]  # fmt: skip
+    assert set(built_in) <= set(COMPILED) and "phototaxis" in COMPILED
+
+
+def setting(name, tmp_path):
+    """Model arguments that run behaviour ``name`` (a walk explores; another helps it)."""
+    if name in VARIANTS or REGISTRY.get(name).kind == "walk":
+        return {"walk": name}
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'[states.exploring]\nbehaviours = [{{ name = "ballistic" }}, '
+                    f'{{ name = "{name}", weight = 0.5 }}]\n'
+                    '[states.biased_exploration]\nbehaviours = [{ name = "ballistic" }]\n'
+                    '[states.returning]\nbehaviours = [{ name = "phototaxis" }]\n')  # fmt: skip
+    return {"controller": path}
+
+
+@pytest.mark.parametrize("name", COMPILED + VARIANTS)
+@pytest.mark.parametrize("seed", range(3))
+def test_every_compiled_behaviour_gives_the_run_of_its_python_forces(name, seed, tmp_path):
     # crowded, with boxes and clusters of 2, so every state and every sensor is used
-    fast, slow = both(robots=25, cluster_size=2, boxes=20, ticks=500, walk=walk, rng=seed)
+    fast, slow = both(robots=25, cluster_size=2, boxes=20, ticks=500, rng=seed,
+                      **setting(name, tmp_path))  # fmt: skip
     assert ends(fast) == ends(slow)
     assert fast.transitions.sum() > 0
 
@@ -100,10 +121,13 @@ class _Spin(Behaviour):
         return polar(0.05, np.full(view.size, 1.0))
 
 
-def test_a_plugin_without_a_compiled_form_runs_the_numpy_tick():
+def test_a_plugin_without_a_compiled_form_is_called_back_in_python():
     m = SwarmModel(robots=5, ticks=50, walk="test_tick_spin", rng=0)
     assert not m.compiled
+    m.place(m.positions.copy(), states=["exploring"] * 5)
+    start = m.heading.copy()
     m.run()
+    assert np.all(m.heading != start)  # it turned them
     with pytest.raises(SwarmConfigError, match="compiled"):
         SwarmModel(robots=5, ticks=50, walk="test_tick_spin", rng=0, compiled=True)
 
@@ -117,7 +141,7 @@ def test_a_subclass_that_overrides_a_built_in_behaviour_runs_its_own_code():
         name = "renamed_ballistic"
 
     assert compiled_form(Slower()) is None
-    assert compiled_form(Renamed()) == ("ballistic", (0.1,))
+    assert compiled_form(Renamed()) == ("ballistic", (0.1, 1.0))
     assert compiled_form(_Spin()) is None
 
 
@@ -139,20 +163,12 @@ def kernel_cache(tmp_path, monkeypatch):
     return tmp_path
 
 
-def test_a_single_run_takes_the_compiled_tick_only_once_it_is_cached_or_when_long(kernel_cache):
+def test_the_compiled_tick_leaves_a_marker_once_it_is_cached(kernel_cache):
     from swarm_abm import tick
 
-    (kernel_cache / "compiled-tick-0123456789ab-cpython-30-numba0.1.ready").touch()
+    (kernel_cache / "compiled-tick-cpython-30-numba0.1.ready").touch()
     assert not tick.cached()  # another version's marker does not count
-    assert not tick.worth_compiling(30, 3000)  # the study's run: seconds in NumPy
-    assert tick.worth_compiling(10_000, 3000)  # minutes in NumPy: worth the compile
+    assert tick.worth_compiling(30, 3000)  # every road runs the compiled phases
     SwarmModel(robots=5, ticks=3, rng=0, compiled=True).run()  # compiles (or loads) and marks
+    assert tick.cached()
     assert len(list(kernel_cache.rglob("compiled-tick-*.ready"))) == 2
-    assert tick.cached() and tick.worth_compiling(30, 3000)
-
-
-def test_the_numpy_tick_does_not_mark_the_compiled_tick_cached(kernel_cache):
-    from swarm_abm import tick
-
-    SwarmModel(robots=5, ticks=3, rng=0, compiled=False).run()
-    assert not tick.cached()

@@ -135,20 +135,20 @@ class Sensors:
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
         self._prox_angles = spec.proximity_angles
         self._light_angles = spec.light_angles
-        self._ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
+        self.ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
         self._prox = _Cache(self.n, spec.proximity_rays)
         self._light = _Cache(self.n, spec.light_sensors)
         self._ground = _Cache(self.n, len(spec.ground_points))
         self._near = _Cache(self.n, None, dtype=bool)
         # near_obstacle's kernel needs a reading that never grows with the distance
         sat, num, off = spec.proximity_saturation, spec.proximity_numerator, spec.proximity_offset
-        self._near_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
+        self.near_by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._expired = True
         self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
         g = world.disc_grid
         #: the bodies' disc grid as the kernels take it, refilled each tick
-        self._discs = (np.zeros(g.nx * g.ny + 1, np.int64),
+        self.discs = (np.zeros(g.nx * g.ny + 1, np.int64),
                        np.zeros(positions.shape[0], np.int64), g.packed)  # fmt: skip
         shapely.prepare(base)
 
@@ -159,7 +159,7 @@ class Sensors:
     def begin_tick(self) -> None:
         """Index the bodies at their current positions and forget cached readings."""
         self._expired = False
-        fill_grid(self.positions, self._discs)
+        fill_grid(self.positions, self.discs)
         self._prox.reset()
         self._light.reset()
         self._ground.reset()
@@ -182,7 +182,7 @@ class Sensors:
         """
         if self._expired:
             self.begin_tick()
-        if not self._near_kernel:
+        if not self.near_by_kernel:
             return np.logical_or.reduce(self.proximity(idx) > self.spec.near_obstacle, axis=1)
         return self._near.get(idx, self._compute_near)
 
@@ -216,13 +216,13 @@ class Sensors:
         """
         if self._expired:
             self.begin_tick()
-        rng = self._range(max_range)
+        rng = self.reach(max_range)
         emitters = self._sent(channel)
         if receivers.size == 0 or emitters.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
         ids, geo = line_of_sight_pairs(
-            receivers, emitters, rng, self.positions, self.radius, self._discs, self.world.segs
+            receivers, emitters, rng, self.positions, self.radius, self.discs, self.world.segs
         )
         return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
 
@@ -249,13 +249,13 @@ class Sensors:
 
         def summarise(missing: np.ndarray, values: np.ndarray) -> None:
             line_of_sight_summary(
-                missing, self._sent(channel), self._range(max_range), self.positions,
-                self.radius, self._discs, self.world.segs, values,
+                missing, self._sent(channel), self.reach(max_range), self.positions,
+                self.radius, self.discs, self.world.segs, values,
             )  # fmt: skip
 
         return cache.get(receivers, summarise)
 
-    def _range(self, max_range: float | None) -> float:
+    def reach(self, max_range: float | None) -> float:
         """A reader's range, at most the RAB range."""
         return self.spec.rab_range if max_range is None else min(max_range, self.spec.rab_range)
 
@@ -272,7 +272,7 @@ class Sensors:
         s = self.spec
         proximity(
             idx, self.positions, self.heading, self.radius, self._prox_angles,
-            s.proximity_range, self._discs, self.world.segs,
+            s.proximity_range, self.discs, self.world.segs,
             s.proximity_saturation, s.proximity_numerator, s.proximity_offset, out,
         )  # fmt: skip
 
@@ -280,7 +280,7 @@ class Sensors:
         s = self.spec
         near_obstacle(
             idx, self.positions, self.heading, self.radius, self._prox_angles,
-            s.proximity_range, self._discs, self.world.segs,
+            s.proximity_range, self.discs, self.world.segs,
             s.proximity_saturation, s.proximity_numerator, s.proximity_offset,
             s.near_obstacle, out,
         )  # fmt: skip
@@ -290,17 +290,17 @@ class Sensors:
         light(
             idx, self.positions, self.heading, self.radius, self.body_height,
             s.light_ring_height, self._light_angles, self.lights, s.light_max_distance,
-            s.light_decay, self._discs, self.world.segs, out,
+            s.light_decay, self.discs, self.world.segs, out,
         )  # fmt: skip
 
     def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
         if self.base_ellipse is not None:
-            ground_ellipse(idx, self.positions, self.heading, self._ground_offsets,
+            ground_ellipse(idx, self.positions, self.heading, self.ground_offsets,
                                    *self.base_ellipse, out)  # fmt: skip
             return
         h = self.heading[idx]
         c, s = np.cos(h)[:, None], np.sin(h)[:, None]
-        ox, oy = self._ground_offsets[:, 0], self._ground_offsets[:, 1]
+        ox, oy = self.ground_offsets[:, 0], self.ground_offsets[:, 1]
         px = self.positions[idx, 0][:, None] + c * ox - s * oy
         py = self.positions[idx, 1][:, None] + s * ox + c * oy
         out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from swarm_abm.compiling import njit
 
 
@@ -22,3 +24,28 @@ def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
             y = pos[i, 1] + s * offsets[p, 0] + c * offsets[p, 1] - cy
             if (x / a) ** 2 + (y / b) ** 2 <= 1.0:
                 out[i, p] = 0.0
+
+
+@njit
+def in_base(idx, body, ground):
+    """Whether each robot of ``idx`` is in the base: all its ground readings <= the threshold.
+
+    ``ground`` is ``(offsets, cx, cy, a, b, threshold, ellipse, home)``: the readings
+    over an elliptic base are computed here; over another base ``home`` holds the
+    answer per robot, computed by :meth:`swarm_abm.sensors.Sensors.in_base`.
+    """
+    pos, heading, _ = body
+    offsets, cx, cy, a, b, threshold, ellipse, home = ground
+    out = np.zeros(idx.shape[0], np.bool_)
+    if not ellipse:
+        for q in range(idx.shape[0]):
+            out[q] = home[idx[q]]
+        return out
+    readings = np.empty((pos.shape[0], offsets.shape[0]))
+    ground_ellipse(idx, pos, heading, offsets, cx, cy, a, b, readings)
+    for q in range(idx.shape[0]):
+        out[q] = True
+        for p in range(offsets.shape[0]):
+            if not readings[idx[q], p] <= threshold:
+                out[q] = False
+    return out

@@ -164,3 +164,50 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
         uy[a] = sh * ca[a] + ch * sa[a]
         best[a] = np.inf
     return True
+
+
+@njit
+def need_proximity(idx, body, world, prox, buf, valid):
+    """Proximity readings of robots ``idx`` into rows of ``buf`` (once per tick each)."""
+    pos, heading, radius = body
+    discs, segs, _ = world
+    angles, ray_len, sat, num, off, _, _ = prox
+    count = 0
+    for i in idx:
+        if not valid[i]:
+            count += 1
+    if count == 0:
+        return
+    missing = np.empty(count, np.int64)
+    count = 0
+    for i in idx:
+        if not valid[i]:
+            missing[count] = i
+            valid[i] = True
+            count += 1
+    proximity(missing, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
+                      off, buf)  # fmt: skip
+
+
+@njit
+def near_flags(idx, body, world, prox, buf, valid):
+    """Whether some proximity reading of each robot of ``idx`` exceeds the near threshold."""
+    pos, heading, radius = body
+    discs, segs, _ = world
+    angles, ray_len, sat, num, off, threshold, use_kernel = prox
+    k = idx.shape[0]
+    out = np.zeros(k, np.bool_)
+    if use_kernel:
+        flags = np.zeros(pos.shape[0], np.bool_)
+        near_obstacle(idx, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
+                              off, threshold, flags)  # fmt: skip
+        for q in range(k):
+            out[q] = flags[idx[q]]
+        return out
+    need_proximity(idx, body, world, prox, buf, valid)
+    for q in range(k):
+        for r in range(buf.shape[1]):
+            if buf[idx[q], r] > threshold:
+                out[q] = True
+                break
+    return out

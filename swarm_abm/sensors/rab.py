@@ -167,3 +167,23 @@ def _grown(rows, m, cap):
         for c in range(rows.shape[1]):
             out[r, c] = rows[r, c]
     return out
+
+
+@njit
+def heard(receivers, channel, max_range, body, world, broadcast):
+    """Rows ``receivers``: ``(count, nearest range)`` of last tick's messages on ``channel``."""
+    pos, _, radius = body
+    discs, segs, _ = world
+    m = 0
+    for j in range(broadcast.shape[0]):
+        if broadcast[j, channel] != 0:
+            m += 1
+    emitters = np.empty(m, np.int64)
+    m = 0
+    for j in range(broadcast.shape[0]):
+        if broadcast[j, channel] != 0:
+            emitters[m] = j
+            m += 1
+    summary = np.empty((pos.shape[0], 2))
+    line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, summary)
+    return summary
