@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from swarm_abm.behaviour import Behaviour, Param, RobotView
+from swarm_abm.compiling import njit
+from swarm_abm.physics import _polar
 
 if TYPE_CHECKING:
     from swarm_abm.robot import RobotSpec
@@ -23,12 +25,12 @@ def basis(spec: RobotSpec, offset: float) -> tuple[np.ndarray, np.ndarray]:
 def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
     """Sum of the readings as vectors at (sensor angle + offset), / sensors, × gain.
 
-    Computed by :func:`swarm_abm.kernels.ring_field`, the compiled tick's own code.
+    Computed by :func:`ring_field`, the compiled tick's own code.
     """
-    from swarm_abm import kernels  # Numba: loaded by the first tick, not by listing plugins
-
     bx, by = basis(view.spec, offset)
-    return kernels.ring_field(view.proximity, bx, by, gain)
+    out = np.empty((view.size, 2))
+    ring_field(view.proximity, np.arange(view.size), bx, by, gain, out)
+    return out
 
 
 class TangentialAvoidance(Behaviour):
@@ -72,3 +74,15 @@ class WallField(Behaviour):
     def compiled_form(self) -> tuple[str, tuple[float, ...]]:
         """The compiled tick's kernel: the ring field at sensor angle + π (swarm_abm.tick)."""
         return "ring_field", (self.values["gain"], np.pi)
+
+
+@njit
+def ring_field(readings, rows, bx, by, gain, out):
+    """Per row ``rows[q]`` of ``readings``: ``gain × Σ_i r_i (bx_i, by_i)`` (ring order), polar."""
+    for q in range(rows.shape[0]):
+        x = 0.0
+        y = 0.0
+        for i in range(bx.shape[0]):
+            x += readings[rows[q], i] * bx[i]
+            y += readings[rows[q], i] * by[i]
+        out[q, 0], out[q, 1] = _polar(gain * x, gain * y)
