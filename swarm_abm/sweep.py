@@ -399,7 +399,10 @@ def _worker_died(futures: dict, collected: _Collected, executor, started: int) -
     A worker that died before its initialiser ran died importing the main script
     again (spawn does that); one that died later died in a run.
     """
-    codes = sorted({p.exitcode for p in getattr(executor, "_processes", {}).values()
+    processes = list((getattr(executor, "_processes", None) or {}).values())
+    for process in processes:  # the pool ends the others; their codes are then known
+        process.join(timeout=2.0)
+    codes = sorted({p.exitcode for p in processes
                     if p.exitcode not in (None, 0, -signal.SIGTERM)})  # fmt: skip
     code = f" (exit code {', '.join(map(str, codes))})" if codes else ""
     main = getattr(sys.modules.get("__main__"), "__file__", None)
