@@ -93,6 +93,8 @@ _API = {
     "InvalidFileError": "swarm_abm.errors",
     "LayoutError": "swarm_abm.errors",
     "compare": "swarm_abm.comparison",
+    "validate": "swarm_abm.validation",
+    "Validation": "swarm_abm.validation",
     "read_results": "swarm_abm.store",
     "Comparison": "swarm_abm.comparison",
 }

@@ -37,10 +37,9 @@ from matplotlib.figure import Figure
 from mesa.visualization.solara_viz import ModelController
 from mesa.visualization.utils import update_counter
 
-from swarm_abm import defaults
-from swarm_abm.arena import load_arena
 from swarm_abm.drawing import CONTROLS_ENV, arena_figure, line_colour, make_model, state_label
 from swarm_abm.errors import SwarmConfigError
+from swarm_abm.parameters import PARAMETERS
 
 __all__ = ["CONTROLS_ENV", "Page", "SwarmApp", "model_params", "page"]
 CONTROLLER_WALK = "(the controller's walk)"
@@ -52,24 +51,22 @@ CONTROLLER_WALK = "(the controller's walk)"
 TICKS_PER_STEP = 50
 #: Pause between two frames of *Play* (ms): about ten frames a second at most.
 PLAY_INTERVAL_MS = 50
-#: The controls' starting values: the study's basic configuration (swarm_abm.defaults).
-DEFAULTS = {"arena": defaults.ARENA, "robots": defaults.ROBOTS,
-            "cluster_size": defaults.CLUSTER_SIZE, "boxes": load_arena(defaults.ARENA).boxes,
-            "ticks": defaults.TICKS, "join": defaults.JOIN, "walk": None, "controller": None,
-            "seed": 0}  # fmt: skip
+#: The top of a slider at first (it reaches further when its value does).
+SLIDER_MAX = {"robots": 100, "cluster_size": 10, "boxes": 40}
 
 
 def initial_controls() -> dict:
-    """The defaults of the controls: :data:`DEFAULTS` updated from :data:`CONTROLS_ENV`."""
-    controls = dict(DEFAULTS)
-    text = os.environ.get(CONTROLS_ENV)
-    if text:
-        # a flag not given (None) keeps the default
-        controls.update({k: v for k, v in json.loads(text).items()
-                         if k in DEFAULTS and v is not None})  # fmt: skip
-    if controls["seed"] is None:
-        controls["seed"] = 0
-    return controls
+    """The controls' first values: the run the study's defaults make, or what ``viz`` passes.
+
+    ``swarm-abm viz`` passes, in :data:`CONTROLS_ENV`, the run parameters resolved as
+    ``swarm-abm run`` resolves them (the arena's and the controller file's values
+    spelled out) and the seed; a value not given (None) is resolved here alike.
+    """
+    from swarm_abm.parameters import run_config, values_of
+
+    given = json.loads(os.environ.get(CONTROLS_ENV) or "{}")
+    config = run_config(**{k: v for k, v in given.items() if k in PARAMETERS})
+    return {**values_of(config), "seed": given.get("seed") or 0}
 
 
 def parse_seed(text) -> int:
@@ -95,20 +92,14 @@ class SwarmApp(mesa.Model):
     ``swarm`` None and the reason in ``error``, which the page shows.
     """
 
-    def __init__(self, arena: str = DEFAULTS["arena"], robots: int = DEFAULTS["robots"],
-                 cluster_size: int = DEFAULTS["cluster_size"], boxes: int = DEFAULTS["boxes"],
-                 walk: str | None = None, join: str = DEFAULTS["join"], seed: int | str = 0,
-                 ticks: int = DEFAULTS["ticks"],
-                 controller: str | None = None) -> None:  # fmt: skip
+    def __init__(self, seed: int | str = 0, **run) -> None:
         super().__init__()
         self.error: str | None = None
         self.swarm = None
+        if run.get("walk") in ("", CONTROLLER_WALK):
+            run["walk"] = None
         try:
-            self.swarm = make_model(
-                arena=arena, robots=int(robots), cluster_size=int(cluster_size),
-                boxes=int(boxes), walk=None if walk in (None, "", CONTROLLER_WALK) else walk,
-                join=join, seed=parse_seed(seed), ticks=int(ticks), controller=controller,
-            )  # fmt: skip
+            self.swarm = make_model(seed=parse_seed(seed), **run)
         except SwarmConfigError as err:
             self.error = str(err)
             self.running = False
@@ -129,45 +120,37 @@ def _walk_names() -> list[str]:
 
 
 def model_params(controls: dict | None = None) -> dict:
-    """The model parameters, in SolaraViz's format: one control per keyword of :class:`SwarmApp`.
+    """The model parameters, in SolaraViz's format: one per run parameter and the seed.
 
-    The arenas are the built-in ones (and a file given on the command line), the
-    walks every registered behaviour of kind ``walk`` (plugins included), the
-    join rules those of the controller; ticks and controller file stay fixed.
+    A parameter declared with a ``control`` (:data:`swarm_abm.parameters.PARAMETERS`)
+    is an input: the arenas are the built-in ones (and a file given on the command
+    line), the walks every registered behaviour of kind ``walk`` (plugins included),
+    the join rules those declared; the others (ticks, controller file, ...) stay fixed.
+    ``controls``: values over :func:`initial_controls`.
     """
     from swarm_abm.arena import list_builtin_arenas
-    from swarm_abm.controller import JOIN_RULES
 
-    c = initial_controls() if controls is None else {**DEFAULTS, **controls}
-    arenas = list(list_builtin_arenas())
-    if c["arena"] not in arenas:
-        arenas.insert(0, c["arena"])
+    c = {**initial_controls(), **(controls or {})}
     walks = _walk_names()
-    walk = c["walk"]
     if c["controller"]:
         walks.insert(0, CONTROLLER_WALK)
-        walk = walk or CONTROLLER_WALK
-    walk = walk or "ballistic"
-    if walk not in walks:
-        walks.insert(0, walk)
-    robots_max = max(100, int(c["robots"]))
-    boxes = 10 if c["boxes"] is None else int(c["boxes"])
-    return {
-        "arena": {"type": "Select", "value": c["arena"], "values": arenas, "label": "arena"},
-        "robots": {"type": "SliderInt", "value": int(c["robots"]), "min": 1, "max": robots_max,
-                   "step": 1, "label": "robots"},
-        "cluster_size": {"type": "SliderInt", "value": int(c["cluster_size"]), "min": 1,
-                         "max": max(10, int(c["cluster_size"])), "step": 1,
-                         "label": "cluster size N"},
-        "boxes": {"type": "SliderInt", "value": boxes, "min": 0, "max": max(40, boxes),
-                  "step": 1, "label": "boxes"},
-        "walk": {"type": "Select", "value": walk, "values": walks, "label": "walk"},
-        "join": {"type": "Select", "value": c["join"], "values": list(JOIN_RULES),
-                 "label": "join rule"},
-        "seed": {"type": "InputText", "value": str(c["seed"]), "label": "seed (whole number)"},
-        "ticks": int(c["ticks"]),
-        "controller": c["controller"],
-    }  # fmt: skip
+    c["walk"] = c["walk"] or (CONTROLLER_WALK if c["controller"] else "ballistic")
+    options = {"arena": list(list_builtin_arenas()), "walk": walks}
+    out = {}
+    for name, p in PARAMETERS.items():
+        value, label = c[name], p.label or p.name.replace("_", " ")
+        if p.control == "SliderInt":
+            out[name] = {"type": "SliderInt", "value": int(value), "min": p.minimum,
+                         "max": max(SLIDER_MAX.get(name, 10), int(value)), "step": 1,
+                         "label": label}  # fmt: skip
+        elif p.control == "Select":
+            values = list(p.choices or options[name])
+            out[name] = {"type": "Select", "value": value, "label": label,
+                         "values": values if value in values else [value, *values]}  # fmt: skip
+        else:
+            out[name] = value
+    out["seed"] = {"type": "InputText", "value": str(c["seed"]), "label": "seed (whole number)"}
+    return out
 
 
 def first_values(params: dict) -> dict:

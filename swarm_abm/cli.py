@@ -11,10 +11,11 @@ import json
 import sys
 from pathlib import Path
 
-from swarm_abm import __version__, defaults
+from swarm_abm import __version__
 from swarm_abm.console import COMPILING, NoticeIfSlow
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.outputs import check_output_file, make_output_dir
+from swarm_abm.parameters import PARAMETERS, axes, fresh_seed, values_of
 
 EPILOG_RUN = """\
 examples:
@@ -76,18 +77,11 @@ def _whole_in(minimum: int, maximum: int, meaning: str = ""):
     return parse
 
 
-#: What a flag is wherever it appears; each command adds its default and help.
+#: Flags other than the run parameters, wherever they appear; each command adds its help.
 _FLAGS: dict[str, dict] = {
-    "--robots": {"type": _positive, "metavar": "N"},
-    "--cluster-size": {"type": _positive, "metavar": "N"},
-    "--boxes": {"type": _non_negative, "metavar": "N"},
-    "--ticks": {"type": _positive, "metavar": "T"},
-    "--join": {"choices": defaults.JOIN_RULES},
-    "--controller": {"metavar": "FILE"},
     "--seeds": {"metavar": "K"},
     "--root-seed": {"type": _non_negative, "metavar": "S"},
     "--jobs": {"type": _positive, "metavar": "N"},
-    "--arena": {"metavar": "NAME|FILE"},
 }
 
 
@@ -96,66 +90,25 @@ def _flag(p: argparse.ArgumentParser, name: str, **kwargs) -> None:
     p.add_argument(name, **{**_FLAGS[name], **kwargs})
 
 
-def _add_run_arguments(p: argparse.ArgumentParser) -> None:
+def _run_flags(p: argparse.ArgumentParser, names, *, many: bool = False, default=None,
+               helps: dict | None = None, required=()) -> None:  # fmt: skip
+    """A flag per run parameter of ``names``, as swarm_abm.parameters declares it.
 
-    _flag(
-        p,
-        "--arena",
-        default=defaults.ARENA,
-        help="built-in arena name (see 'swarm-abm arenas') or path to an arena "
-        "TOML file (default: side, the study's basic arena)",
-    )
-    _flag(
-        p,
-        "--robots",
-        default=defaults.ROBOTS,
-        help=f"swarm size (default: {defaults.ROBOTS})",
-    )
-    _flag(
-        p,
-        "--cluster-size",
-        default=None,
-        help="robots needed to explore a landmark (default: the controller "
-        f"file's, else {defaults.CLUSTER_SIZE})",
-    )
-    _flag(
-        p,
-        "--boxes",
-        default=None,
-        help="random 0.2 x 0.2 m boxes (default: the arena file's count, 10 in the study's arenas)",
-    )
-    _flag(
-        p,
-        "--ticks",
-        default=defaults.TICKS,
-        help=f"horizon in ticks of 0.1 s (default: {defaults.TICKS})",
-    )
-    _flag(
-        p,
-        "--join",
-        default=None,
-        help="join rule: 'always' (the study's controller code: join at once "
-        "within 0.30 m of a landmark; the default) or 'formula' (the paper's "
-        "equation P2 = f(t) tanh(n/lambda)/(lambda kappa), which the study's "
-        "code did not use)",
-    )
-    _flag(
-        p,
-        "--controller",
-        default=None,
-        help="controller file (TOML): behaviours, weights and parameters of each "
-        "state's motor schema (default: the study's, see 'swarm-abm plugins')",
-    )
+    Every flag's value is None when not given (:func:`swarm_abm.parameters.resolve`
+    fills it in); ``many``: it takes several values (an axis); ``default``: the
+    default in words for all of them; ``helps``: a command's own help of some;
+    ``required``: those that must be given.
+    """
+    for name in names:
+        param = PARAMETERS[name]
+        text = (helps or {}).get(name, param.help)
+        p.add_argument(param.flag, type=None if param.choices else param.parse,
+                       choices=param.choices, nargs="+" if many else None, default=None,
+                       metavar=param.metavar, required=name in required,
+                       help=f"{text} (default: {default or param.describe_default()})")  # fmt: skip
 
 
-def _add_walk_and_seed(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--walk",
-        default=None,
-        metavar="NAME[:k=v,...]",
-        help="exploration walk of the exploring and biased-exploration states "
-        "(default: the controller's, ballistic)",
-    )
+def _add_seed(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--seed",
         type=_non_negative,
@@ -177,8 +130,8 @@ def _add_picture_parsers(sub) -> None:
                "then open the printed address (default http://127.0.0.1:8765).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    _add_run_arguments(viz)
-    _add_walk_and_seed(viz)
+    _run_flags(viz, axes())
+    _add_seed(viz)
     viz.add_argument("--host", default="127.0.0.1", help="address to listen on "
                      "(default: 127.0.0.1, this machine only)")  # fmt: skip
     viz.add_argument(
@@ -198,8 +151,8 @@ def _add_picture_parsers(sub) -> None:
                "  swarm-abm animate --join always --seed 7 --every 20 --out run.mp4",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    _add_run_arguments(anim)
-    _add_walk_and_seed(anim)
+    _run_flags(anim, axes())
+    _add_seed(anim)
     anim.add_argument(
         "--every",
         type=_positive,
@@ -247,43 +200,15 @@ def _add_picture_parsers(sub) -> None:
     nfa.add_argument(
         "--out", type=Path, required=True, metavar="FILE", help="the diagram: FILE.png or FILE.svg"
     )
-    _flag(
+    _run_flags(
         nfa,
-        "--controller",
-        default=None,
-        help="controller file (TOML) whose state machine to draw (default: the study's)",
+        ("controller", "join", "cluster_size"),
+        helps={
+            "controller": "controller file (TOML) whose state machine to draw",
+            "join": "join rule to draw",
+            "cluster_size": "cluster size N to draw",
+        },
     )
-    _flag(
-        nfa,
-        "--join",
-        default=None,
-        help=f"join rule to draw (default: the controller's, {defaults.JOIN})",
-    )
-    _flag(
-        nfa,
-        "--cluster-size",
-        default=None,
-        help="cluster size N to draw (default: the controller's, 3)",
-    )
-
-
-def _add_many_runs_arguments(p: argparse.ArgumentParser, *, controller_help: str) -> None:
-    """The flags of commands that run many simulations on all cores (compare, validate)."""
-    _flag(
-        p,
-        "--ticks",
-        default=defaults.TICKS,
-        help=f"horizon of every run in ticks (default: {defaults.TICKS})",
-    )
-    _flag(
-        p,
-        "--join",
-        default=None,
-        help="join rule (default: the controller's, 'always')",
-    )
-    p.add_argument("--controller", default=None, metavar="FILE", help=controller_help)
-    p.add_argument("--jobs", type=_positive, default=None, metavar="N",
-                   help="worker processes (default: all cores)")  # fmt: skip
 
 
 EPILOG_SWEEP = """\
@@ -330,31 +255,7 @@ def _add_sweep_parsers(sub) -> None:
         help="experiment file (TOML: grid, fixed parameters, seeds, root seed) or a shipped "
         "one: study (the default), random_layouts, arena_6x6",
     )
-    axes = (
-        ("--arena", "NAME|FILE", str, "arenas"),
-        ("--robots", "N", _positive, "swarm sizes"),
-        ("--cluster-size", "N", _positive, "cluster sizes"),
-        ("--boxes", "N", _non_negative, "box counts"),
-        ("--ticks", "T", _positive, "horizons in ticks"),
-        ("--walk", "NAME[:k=v,...]", str, "walks, paired on each cell's seeds"),
-        ("--controller", "FILE", str, "controller files"),
-    )
-    for flag, metavar, kind, text in axes:
-        sweep.add_argument(
-            flag,
-            nargs="+",
-            type=kind,
-            default=None,
-            metavar=metavar,
-            help=f"{text} (default: the experiment's)",
-        )
-    _flag(
-        sweep,
-        "--join",
-        nargs="+",
-        default=None,
-        help="join rules (default: the experiment's, else the controller's)",
-    )
+    _run_flags(sweep, axes(), many=True, default="the experiment's")
     _flag(
         sweep,
         "--seeds",
@@ -617,35 +518,8 @@ def _build_parser() -> argparse.ArgumentParser:
                                      "times, the goodness and the wall time.",
                          epilog=EPILOG_RUN,
                          formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    _add_run_arguments(run)
-    run.add_argument(
-        "--walk",
-        default=None,
-        metavar="NAME[:k=v,...]",
-        help="exploration walk of the exploring and biased-exploration states, "
-        "e.g. levy or levy:alpha=1.2,step_scale=0.3 (default: ballistic)",
-    )
-    run.add_argument(
-        "--seed",
-        type=_non_negative,
-        default=None,
-        help="seed of the run (default: a fresh one, printed)",
-    )
-    run.add_argument(
-        "--argos-seed",
-        type=_non_negative,
-        default=None,
-        metavar="S",
-        help="start from the boxes and robots that the study's simulator (ARGoS) placed for "
-        "its random_seed S (its placement reproduced; default: drawn from --seed)",
-    )
-    run.add_argument(
-        "--agent-every",
-        type=_non_negative,
-        default=0,
-        metavar="K",
-        help="also collect state, x, y, heading of every agent every K ticks (default: 0, off)",
-    )
+    _run_flags(run, PARAMETERS)
+    _add_seed(run)
     run.add_argument(
         "--out",
         type=Path,
@@ -717,21 +591,9 @@ def _build_parser() -> argparse.ArgumentParser:
                "--seeds 10",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    compare.add_argument(
-        "--walk",
-        nargs="+",
-        required=True,
-        metavar="NAME[:k=v,...]",
-        help="two or more walks (see 'swarm-abm plugins')",
-    )
-    for flag, default, text in (
-        ("--arena", [defaults.ARENA], "arenas / landmark layouts (default: side)"),
-        ("--robots", [defaults.ROBOTS], f"swarm sizes (default: {defaults.ROBOTS})"),
-        ("--cluster-size", [defaults.CLUSTER_SIZE],
-         f"cluster sizes (default: {defaults.CLUSTER_SIZE})"),
-        ("--boxes", [None], "box counts (default: the arena file's, 10 in the study's arenas)"),
-    ):  # fmt: skip
-        _flag(compare, flag, nargs="+", default=default, help=text)
+    _run_flags(compare, ("walk", "arena", "robots", "cluster_size", "boxes"), many=True,
+               helps={"walk": "two or more walks (see 'swarm-abm plugins')"},
+               required=("walk",))  # fmt: skip
     compare.add_argument(
         "--seeds",
         type=_positive,
@@ -745,9 +607,10 @@ def _build_parser() -> argparse.ArgumentParser:
         default=None,
         help="root of all seeds (default: a fresh one, printed and saved)",
     )
-    _add_many_runs_arguments(
-        compare, controller_help="controller file whose walk is replaced (default: the study's)"
-    )
+    _run_flags(compare, ("ticks", "join"))
+    _run_flags(compare, ("controller",), helps={"controller": "controller file whose walk is "
+                                                              "replaced"})  # fmt: skip
+    _flag(compare, "--jobs", default=None, help="worker processes (default: all cores)")
     compare.add_argument(
         "--out-dir",
         type=Path,
@@ -828,22 +691,11 @@ def _build_parser() -> argparse.ArgumentParser:
         "<distribute> placement, reproduced), so both samples share their layouts; "
         "'model': every layout is drawn from the model run's own seed",
     )
-    _add_many_runs_arguments(
-        validate, controller_help="controller file of the model (default: the study's)"
-    )
-    validate.add_argument(
-        "--walk",
-        default=None,
-        metavar="NAME[:k=v,...]",
-        help="exploration walk of the model (default: the controller's)",
-    )
-    _flag(
-        validate,
-        "--arena",
-        default=None,
-        help="arena for every configuration instead of the file's layout "
-        "column (e.g. a variant of the basic arena)",
-    )
+    _run_flags(validate, ("ticks", "join", "controller", "walk"))
+    _run_flags(validate, ("arena",), default="the reference's layout column",
+               helps={"arena": "arena for every configuration instead of the reference's "
+                               "layout (e.g. a variant of the basic arena)"})  # fmt: skip
+    _flag(validate, "--jobs", default=None, help="worker processes (default: all cores)")
     validate.add_argument(
         "--out-dir",
         type=Path,
@@ -859,14 +711,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     schema = sub.add_parser(
         "schema",
-        help="print the JSON Schema of arena or controller files",
+        help="print the JSON Schema of arena, controller or experiment files",
         description="Print the JSON Schema (draft 2020-12) of a file format, so editors can "
         "complete and check the files: e.g. with the Even Better TOML extension, put "
         "'#:schema ./arena.schema.json' on the first line of an arena file. The controller "
         "schema lists every installed behaviour with its parameters and ranges.",
     )
-    schema.add_argument("kind", choices=("arena", "controller"),
-                        help="which file format: arena or controller")  # fmt: skip
+    schema.add_argument("kind", choices=("arena", "controller", "experiment"),
+                        help="which file format: arena, controller or experiment")  # fmt: skip
     schema.add_argument("--out", type=Path, metavar="FILE",
                         help="write the schema to FILE instead of printing it")  # fmt: skip
 
@@ -917,22 +769,15 @@ def _write_frame(frame, path: Path) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     import time
 
-    import numpy as np
-
     from swarm_abm.model import warm_up
-    from swarm_abm.runner import RunConfig, record
+    from swarm_abm.parameters import run_config
+    from swarm_abm.runner import record
 
     if args.out is not None:
         check_output_file(args.out, (".parquet", ".csv"), "results table")
-    seed = args.seed if args.seed is not None else int(np.random.SeedSequence().entropy % 2**32)
-    from swarm_abm.experiment import resolve
-
+    seed = args.seed if args.seed is not None else fresh_seed()
     # the record states what ran: the controller's and the arena's values spelled out
-    config = resolve(RunConfig(arena=str(args.arena), robots=args.robots,
-                               cluster_size=args.cluster_size, boxes=args.boxes,
-                               ticks=args.ticks, join=args.join, walk=args.walk,
-                               controller=args.controller, agent_every=args.agent_every,
-                               argos_seed=args.argos_seed))  # fmt: skip
+    config = run_config(**values_of(args))
     from swarm_abm import tick
 
     compiled = {"compiled": True, "numpy": False}.get(args.tick)
@@ -1117,6 +962,8 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
     if args.kind == "arena":
         from swarm_abm.arena.fileformat import arena_json_schema as make
+    elif args.kind == "experiment":
+        from swarm_abm.experiment import experiment_json_schema as make
     else:
         from swarm_abm.composition import controller_json_schema as make
     text = json.dumps(make(), indent=2, ensure_ascii=False) + "\n"
@@ -1130,14 +977,18 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    import math
+
     from swarm_abm import comparison as cmp
 
     cmp.check_walks(args.walk, args.controller)
     make_output_dir(args.out_dir)
     store = args.store or args.out_dir / "runs"
-    n_cells = len(args.arena) * len(args.robots) * len(args.cluster_size) * len(args.boxes)
+    grid = {k: v for k, v in values_of(args, ("arena", "robots", "cluster_size", "boxes")).items()
+            if v is not None}  # fmt: skip
+    n_cells = math.prod(len(v) for v in grid.values())
     runs = len(args.walk) * n_cells * args.seeds
-    root = _fresh_seed(args.root_seed)
+    root = args.root_seed if args.root_seed is not None else fresh_seed()
     print(
         f"swarm-abm compare: {len(args.walk)} walks x {n_cells} cell(s) x {args.seeds} seeds "
         f"= {runs} runs, root seed {root}, store {store}",
@@ -1148,8 +999,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     try:
         result = cmp.compare(
-            args.walk, arena=args.arena, robots=args.robots, cluster_size=args.cluster_size,
-            boxes=args.boxes, seeds=args.seeds, root_seed=root, ticks=args.ticks,
+            args.walk, **grid, seeds=args.seeds, root_seed=root, ticks=args.ticks,
             join=args.join, controller=args.controller, store=store, force=args.force,
             jobs=args.jobs, scheduler=args.scheduler,
         )  # fmt: skip
@@ -1171,88 +1021,55 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    import numpy as np
+    from swarm_abm.validation import validate
 
-    from swarm_abm import validate as val
-    from swarm_abm.runner import RunConfig
-    from swarm_abm.sweep import run_jobs
-
-    if not 0.0 < args.alpha < 1.0:
-        raise SwarmConfigError("not a test level", key="--alpha", value=args.alpha,
-                               allowed="a number in (0, 1)")  # fmt: skip
-    reference = val.read_reference(val.shipped(args.reference))
-    states = val.read_states(val.shipped(args.states, "states")) if args.states else None
-    base = RunConfig(ticks=args.ticks, join=args.join, controller=args.controller,
-                     walk=args.walk)  # fmt: skip
-    jobs = val.make_jobs(reference, args.seeds, args.root_seed, base, arena=args.arena,
-                         layouts=args.layouts)  # fmt: skip
-    jobs, unplaced = val.place_layouts(reference, jobs)
-    for line in unplaced:
-        print(f"swarm-abm: warning: {line}", file=sys.stderr)
-    for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
-        job.config.build(0)
     make_output_dir(args.out_dir)
-    print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
-          f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "
-          f"root seed {args.root_seed}", file=sys.stderr, flush=True)  # fmt: skip
-    result = run_jobs(jobs, args.jobs)
-    model = val.model_frame(result, reference.times)
-    if not model.empty:
-        model.to_csv(args.out_dir / "model_runs.csv", index=False)
-    if not result.complete:
-        print(f"swarm-abm: error: {result.summary(len(jobs))}; the finished runs are in "
-              f"{args.out_dir / 'model_runs.csv'}", file=sys.stderr)  # fmt: skip
-        return 130 if result.interrupted else 1
-    rng = np.random.default_rng(args.root_seed)
-    table = val.compare(reference, model, args.ticks, args.alpha, rng)
-    floor = val.noise_floor(reference, model, args.ticks, rng)
-    table["null_difference_median"] = floor.difference_median
-    table["null_times_ok_share"] = floor.times_ok_share
-    table.to_csv(args.out_dir / "validation.csv", index=False)
-    val.plot(table, args.out_dir / "validation.png")
+
+    def say(reference, jobs, unplaced) -> None:
+        for line in unplaced:
+            print(f"swarm-abm: warning: {line}", file=sys.stderr)
+        print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
+              f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "
+              f"root seed {args.root_seed}", file=sys.stderr, flush=True)  # fmt: skip
+
+    found = validate(args.reference, states=args.states, seeds=args.seeds,
+                     root_seed=args.root_seed, alpha=args.alpha, layouts=args.layouts,
+                     processes=args.jobs, on_start=say,
+                     **values_of(args, ("ticks", "join", "controller", "walk", "arena")),
+                     )  # fmt: skip
+    written = found.write(args.out_dir)
+    if not found.result.complete:
+        print(f"swarm-abm: error: {found.result.summary(found.settings['runs'])}; the finished "
+              f"runs are in {args.out_dir / 'model_runs.csv'}", file=sys.stderr)  # fmt: skip
+        return 130 if found.result.interrupted else 1
     print(
-        f"swarm-abm {__version__} validate  reference {reference.path}  root seed "
-        f"{args.root_seed}  ticks {args.ticks}"
+        f"swarm-abm {__version__} validate  reference {found.reference.path}  root seed "
+        f"{args.root_seed}  ticks {found.settings['ticks']}"
     )
-    print(val.format_table(table, reference.times, args.alpha))
-    written = ["validation.csv", "model_runs.csv", "validation.png"]
-    if states is not None:
-        compared = val.compare_states(states, model, reference.configurations())
-        compared.to_csv(args.out_dir / "states.csv", index=False)
-        written.append("states.csv")
-        print("\nwhere the time goes (share of robot-time; transitions per run):")
-        print(val.format_states(compared))
-    print("\n" + val.summary_line(table))
-    print(val.noise_line(table, floor))
+    print(found.text())
     print(f"wrote {', '.join(written)} in {args.out_dir}")
     return 0
-
-
-def _fresh_seed(seed: int | None) -> int:
-    import numpy as np
-
-    return seed if seed is not None else int(np.random.SeedSequence().entropy % 2**32)
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
     import time
 
     from swarm_abm.animate import animate, check_out, n_frames
-    from swarm_abm.drawing import controls_from_args, make_model
+    from swarm_abm.drawing import make_model
 
     check_out(args.out)
-    controls = controls_from_args(args)
-    controls["seed"] = _fresh_seed(args.seed)
-    model = make_model(**controls)
-    total = n_frames(args.ticks, args.every)
+    seed = args.seed if args.seed is not None else fresh_seed()
+    model = make_model(seed=seed, **values_of(args, axes()))
+    ticks = model.horizon
+    total = n_frames(ticks, args.every)
     print(
         f"swarm-abm {__version__} animate  arena={model.layout.spec.name}  "
-        f"robots={args.robots}  cluster size={model.params.cluster_size}  "
-        f"boxes={model.layout.n_boxes}  ticks={args.ticks}  join={model.params.join}  "
-        f"seed={controls['seed']}  every={args.every}  frames={total}",
+        f"robots={model.n_robots}  cluster size={model.params.cluster_size}  "
+        f"boxes={model.layout.n_boxes}  ticks={ticks}  join={model.params.join}  "
+        f"seed={seed}  every={args.every}  frames={total}",
         flush=True,
     )
-    bar, progress = _progress(args.ticks, args.quiet)
+    bar, progress = _progress(ticks, args.quiet)
     if bar is not None:
         bar.set_description("animating")
     start = time.perf_counter()
@@ -1260,7 +1077,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         frames = animate(model, args.out, every=args.every, fps=args.fps, height_px=args.size,
                          ranges=args.ranges, progress=progress)  # fmt: skip
     except KeyboardInterrupt:
-        print(f"swarm-abm: interrupted at tick {model.steps} of {args.ticks}; the frames so "
+        print(f"swarm-abm: interrupted at tick {model.steps} of {ticks}; the frames so "
               f"far are in {args.out}", file=sys.stderr)  # fmt: skip
         return 130
     finally:
@@ -1309,16 +1126,17 @@ def _cmd_viz(args: argparse.Namespace) -> int:
             f"the browser app needs {' and '.join(missing)}, not installed here", key="viz",
             allowed="install them with: pip install 'swarm-abm[viz]'",
         )  # fmt: skip
-    from swarm_abm.arena import load_arena
     from swarm_abm.composition import load_composition, parse_walk
-    from swarm_abm.drawing import CONTROLS_ENV, controls_from_args
+    from swarm_abm.drawing import CONTROLS_ENV
+    from swarm_abm.parameters import run_config
 
-    load_arena(args.arena)  # bad input fails here, in one line, before the server starts
-    composition = load_composition(args.controller)
-    if args.walk is not None:
-        composition.with_walk(parse_walk(args.walk))
-    controls = controls_from_args(args)
-    controls["seed"] = _fresh_seed(args.seed)
+    # the app starts from the run that 'run' would make of these flags (the files' values
+    # spelled out); bad input fails here, in one line, before the server starts
+    config = run_config(**values_of(args, axes()))
+    if config.walk is not None:
+        load_composition(config.controller).with_walk(parse_walk(config.walk))
+    controls = {**values_of(config, axes()), "seed": args.seed if args.seed is not None
+                else fresh_seed()}  # fmt: skip
     import socket
 
     try:  # a busy port or an address not of this machine: one line now, not a traceback later

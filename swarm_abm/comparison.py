@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from swarm_abm import __version__, defaults
+from swarm_abm import __version__, defaults, sweep
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, explored_curve
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, SweepOutcome, SweepResult, paired_seeds
+from swarm_abm.sweep import Job, SweepOutcome, SweepResult
 
 
 @dataclass(frozen=True)
@@ -55,17 +55,9 @@ class Cell:
 
 def make_jobs(walks: Sequence[str], cells: Sequence[Cell], replicates: int, root: int,
               base: RunConfig) -> list[Job]:  # fmt: skip
-    """Every (cell, replicate, walk) run, walks paired on the cell's seeds."""
-    from swarm_abm.experiment import resolve
-
-    seeds = paired_seeds(root, len(cells), replicates)
-    jobs = []
-    for c, cell in enumerate(cells):
-        configs = {walk: resolve(cell.config(base, walk)) for walk in walks}
-        for r in range(replicates):
-            for walk in walks:
-                jobs.append(Job(configs[walk], int(seeds[c, r]), c, r, walk))
-    return jobs
+    """Every (cell, replicate, walk) run, walks paired on the cell's seeds (sweep.make_jobs)."""
+    return sweep.make_jobs([{w: cell.config(base, w) for w in walks} for cell in cells],
+                           replicates, root)  # fmt: skip
 
 
 def results_frame(result: SweepResult, root: int) -> pd.DataFrame:
@@ -332,11 +324,11 @@ def compare(
     *,
     arena: Sequence[str] = (defaults.ARENA,),
     robots: Sequence[int] = (defaults.ROBOTS,),
-    cluster_size: Sequence[int] = (defaults.CLUSTER_SIZE,),
+    cluster_size: Sequence[int | None] = (None,),
     boxes: Sequence[int | None] = (None,),
     seeds: int = 20,
     root_seed: int | None = None,
-    ticks: int = defaults.TICKS,
+    ticks: int | None = defaults.TICKS,
     join: str | None = None,
     controller: str | None = None,
     store=None,
@@ -351,7 +343,7 @@ def compare(
         walks: two or more walks, ``NAME[:param=value,...]``.
         arena: arenas of the grid (every combination of the four is a cell).
         robots: swarm sizes of the grid.
-        cluster_size: cluster sizes of the grid.
+        cluster_size: cluster sizes of the grid (None: the controller file's).
         boxes: box counts of the grid (None: the arena file's count).
         seeds: paired seeds per cell.
         root_seed: root of every seed (default: a fresh one, in the result).
@@ -376,22 +368,18 @@ def compare(
     """
     import tempfile
 
-    import numpy as np
-
-    from swarm_abm.arena import load_arena
-    from swarm_abm.experiment import resolve
+    from swarm_abm.parameters import fresh_seed, resolve, run_config
     from swarm_abm.store import ResultsStore
     from swarm_abm.sweep import RunsFailedError, run_sweep
 
     labels = check_walks(walks, controller)
-    base = resolve(RunConfig(ticks=ticks, join=join, controller=controller))
+    base = run_config(ticks=ticks, join=join, controller=controller)
     cells = []
     for a, r, n, b in itertools.product(arena, robots, cluster_size, boxes):
-        load_arena(str(a))
         config = resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b))
         config.build(0)  # every layout must be placeable before anything runs
         cells.append(Cell(config.arena, config.robots, config.cluster_size, config.boxes))
-    root = root_seed if root_seed is not None else int(np.random.SeedSequence().entropy % 2**32)
+    root = root_seed if root_seed is not None else fresh_seed()
     job_list = make_jobs(labels, cells, seeds, root, base)
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
         if store is None:
@@ -412,7 +400,8 @@ def compare(
     summary = summary_table(frame, rng) if not frame.empty else pd.DataFrame()
     tests = paired_tests(frame) if not frame.empty else pd.DataFrame()
     result = Comparison(labels, cells, root, seeds, frame, summary, tests, outcome,
-                        {"ticks": ticks, "join": base.join, "controller": controller})  # fmt: skip
+                        {"ticks": base.ticks, "join": base.join,
+                         "controller": controller})  # fmt: skip
     if outcome.failed:
         where = (f"; the finished runs are in {store.path} (the same call resumes)"
                  if isinstance(store, ResultsStore) and str(store.path) != tmp

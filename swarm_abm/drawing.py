@@ -27,8 +27,6 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.patches import Rectangle
 
-from swarm_abm import defaults
-
 FLOOR = "#e9e6df"
 WALL = "#4d4d4d"
 OBSTACLE = "#9c6b3c"
@@ -288,28 +286,14 @@ def arena_figure(model, *, height_px: int = 480, dpi: int = 100, ranges: bool = 
 CONTROLS_ENV = "SWARM_ABM_VIZ_CONTROLS"
 
 
-def make_model(*, arena: str = defaults.ARENA, robots: int = defaults.ROBOTS,
-               cluster_size: int | None = None, boxes: int | None = None,
-               ticks: int = defaults.TICKS, join: str | None = None, walk: str | None = None,
-               controller: str | None = None, seed: int = 0):  # fmt: skip
+def make_model(*, seed: int = 0, **values):
     """The model a picture shows, built as ``swarm-abm run`` builds it.
 
-    Every model the app, ``animate`` and ``nfa`` draw comes from here, through
-    :meth:`swarm_abm.runner.RunConfig.build`: the keyword arguments are the
-    run flags (``--robots``, ``--cluster-size``, ...), so a change of the
-    model's own keyword names is a change in ``RunConfig`` only.
+    Every model the app, ``animate`` and ``nfa`` draw comes from here: the keyword
+    arguments are run parameters (:data:`swarm_abm.parameters.PARAMETERS`; None or
+    not given: the default, the arena's or the controller file's value, as
+    :func:`swarm_abm.parameters.resolve` decides for every command).
     """
-    from swarm_abm.runner import RunConfig
+    from swarm_abm.parameters import run_config
 
-    config = RunConfig(arena=str(arena), robots=robots, cluster_size=cluster_size, boxes=boxes,
-                       ticks=ticks, join=join, walk=walk or None,
-                       controller=controller or None)  # fmt: skip
-    return config.build(seed)
-
-
-def controls_from_args(args) -> dict:
-    """The :func:`make_model` keyword arguments of parsed run flags (``_add_run_arguments``)."""
-    return {"arena": str(args.arena), "robots": args.robots, "cluster_size": args.cluster_size,
-            "boxes": args.boxes, "ticks": args.ticks, "join": args.join,
-            "walk": getattr(args, "walk", None), "controller": args.controller,
-            "seed": getattr(args, "seed", None)}  # fmt: skip
+    return run_config(**values).build(seed)

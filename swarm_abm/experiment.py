@@ -46,7 +46,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from swarm_abm import defaults
 from swarm_abm.controller import ControllerParams
 from swarm_abm.errors import (
     InvalidFileError,
@@ -55,60 +54,41 @@ from swarm_abm.errors import (
     UnknownNameError,
     did_you_mean,
 )
+from swarm_abm.parameters import PARAMETERS as RUN_PARAMETERS
+from swarm_abm.parameters import Parameter, axes, resolve, run_config
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, paired_seeds
+from swarm_abm.sweep import Job, make_jobs
 
 
-@dataclass(frozen=True)
-class Parameter:
-    """One run parameter as an experiment file (and a ``sweep`` flag) takes it."""
-
-    name: str
-    kind: type
-    doc: str
-    minimum: int | None = None
-    choices: tuple[str, ...] | None = None
-    state_machine: bool = False
-
-    def allowed(self) -> str:
-        """What a value may be, in words."""
-        if self.choices:
-            return " or ".join(repr(c) for c in self.choices)
-        if self.kind is int:
-            return f"a whole number >= {self.minimum or 0}"
-        if self.kind is float:
-            return "a number"
-        return f"text: {self.doc}"
-
-
-def _state_machine_parameters() -> tuple[Parameter, ...]:
+@cache
+def _state_machine_parameters() -> dict[str, Parameter]:
     """Every number of the state machine (ControllerParams) but those a run sets itself."""
-    out = []
+    out = {}
     for name, f in ControllerParams.model_fields.items():
-        if name in ("cluster_size", "join") or not isinstance(f.default, int | float | str):
+        if name in RUN_PARAMETERS or not isinstance(f.default, int | float | str):
             continue
         kind = type(f.default)
-        doc = "a state-machine parameter (docs/model.md section 5)"
-        out.append(Parameter(name, kind, doc, minimum=0 if kind is int else None,
-                             state_machine=True))  # fmt: skip
-    return tuple(out)
+        doc = f.description or "a state-machine parameter (docs/model.md section 5)"
+        out[name] = Parameter(name, kind, doc, default=f.default,
+                              minimum=0 if kind is int else None, state_machine=True)  # fmt: skip
+    return out
 
 
-#: The parameters a grid can vary, in the order cells are numbered.
-PARAMETERS: dict[str, Parameter] = {
-    p.name: p
-    for p in (
-        Parameter("arena", str, "a built-in arena name or an arena file"),
-        Parameter("robots", int, "swarm size", minimum=1),
-        Parameter("cluster_size", int, "robots needed to explore a landmark", minimum=1),
-        Parameter("boxes", int, "random boxes", minimum=0),
-        Parameter("ticks", int, "horizon in ticks", minimum=1),
-        Parameter("join", str, "join rule", choices=defaults.JOIN_RULES),
-        Parameter("controller", str, "a controller file"),
-        *_state_machine_parameters(),
-        Parameter("walk", str, "an exploration walk NAME[:param=value,...]"),
-    )
-}
+def grid_parameters() -> dict[str, Parameter]:
+    """The parameters a grid can vary, in the order cells are numbered.
+
+    The run's (:data:`swarm_abm.parameters.PARAMETERS` that are an ``axis``) and the
+    state machine's; ``experiment.PARAMETERS`` is the same.
+    """
+    return {**{n: RUN_PARAMETERS[n] for n in axes()}, **_state_machine_parameters()}
+
+
+def __getattr__(name: str) -> Any:
+    if name == "PARAMETERS":  # always the declaration's, never a copy of it
+        return grid_parameters()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: The axis whose values are paired on the seeds of a cell.
 PAIRED = "walk"
 #: Keys of an experiment file's top level.
@@ -142,7 +122,7 @@ class Experiment:
 
     def cells(self) -> list[dict[str, Any]]:
         """Every combination of the values of the parameters but the walk, in a fixed order."""
-        names = [n for n in PARAMETERS if n in self.values and n != PAIRED]
+        names = [n for n in grid_parameters() if n in self.values and n != PAIRED]
         return [
             dict(zip(names, combo, strict=True))
             for combo in itertools.product(*(self.values[n] for n in names))
@@ -154,15 +134,9 @@ class Experiment:
 
     def jobs(self) -> list[Job]:
         """Every run: cells x replicates x walks, walks paired on each cell's seeds."""
-        cells = self.cells()
-        seeds = paired_seeds(self.root_seed, len(cells), self.seeds)
-        jobs = []
-        for c, cell in enumerate(cells):
-            configs = [(walk, resolve(_config(cell, walk))) for walk in self.walks()]
-            for r in range(self.seeds):
-                for walk, config in configs:
-                    jobs.append(Job(config, int(seeds[c, r]), c, r, walk or "default"))
-        return jobs
+        cells = [{walk or "default": _config(cell, walk) for walk in self.walks()}
+                 for cell in self.cells()]  # fmt: skip
+        return make_jobs(cells, self.seeds, self.root_seed)
 
     def with_values(self, **values: Sequence | None) -> Experiment:
         """The same experiment with some parameters' values replaced (``None``: kept)."""
@@ -200,42 +174,10 @@ def describe_grid(values: Mapping[str, Sequence]) -> str:
 
 def _config(cell: Mapping[str, Any], walk: str | None) -> RunConfig:
     """A cell's run: its run fields, and its state-machine parameters as ``params``."""
-    fields = {k: v for k, v in cell.items() if not PARAMETERS[k].state_machine}
-    params = tuple((k, v) for k, v in cell.items() if PARAMETERS[k].state_machine)
-    return RunConfig(**fields, walk=walk, params=params)
-
-
-# ---------------------------------------------------------------- defaults made explicit
-
-
-@cache
-def _controller_defaults(controller: str | None) -> tuple[int, str]:
-    from swarm_abm.composition import load_composition
-
-    params = load_composition(controller).controller_params()
-    return params.cluster_size, params.join
-
-
-@cache
-def _arena_boxes(arena: str) -> int:
-    from swarm_abm.arena import load_arena
-
-    return load_arena(arena).boxes
-
-
-def resolve(config: RunConfig) -> RunConfig:
-    """``config`` with the controller's cluster size and join rule and the arena's box count.
-
-    The same run either way; the stored row then says what ran, and a run has one key
-    whether its defaults were spelled out or not.
-    """
-    cluster_size, join = _controller_defaults(config.controller)
-    return dataclasses.replace(
-        config,
-        cluster_size=config.cluster_size if config.cluster_size is not None else cluster_size,
-        join=config.join if config.join is not None else join,
-        boxes=config.boxes if config.boxes is not None else _arena_boxes(config.arena),
-    )
+    machine = _state_machine_parameters()
+    fields = {k: v for k, v in cell.items() if k not in machine}
+    params = tuple((k, v) for k, v in cell.items() if k in machine)
+    return run_config(**fields, walk=walk, params=params)
 
 
 # ---------------------------------------------------------------- reading and checking
@@ -243,11 +185,12 @@ def resolve(config: RunConfig) -> RunConfig:
 
 def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple:
     """One parameter's values, checked and normalised (walks in their canonical form)."""
-    param = PARAMETERS.get(name)
+    known = grid_parameters()
+    param = known.get(name)
     if param is None:
-        hint = did_you_mean(name, list(PARAMETERS))
+        hint = did_you_mean(name, list(known))
         raise InvalidFileError(
-            f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(PARAMETERS)
+            f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(known)
         )
     if not isinstance(values, list | tuple):
         values = [values]
@@ -277,25 +220,13 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
 
 def _check_value(param: Parameter, value: Any, key: str, source: str | None) -> Any:
     """One value of a parameter, checked and normalised."""
-    if param.kind is int:
-        ok = isinstance(value, int) and not isinstance(value, bool) and value >= param.minimum
-    elif param.kind is float:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        value = float(value) if ok else value
-    else:
-        ok = isinstance(value, str) and value != ""
-        ok = ok and (param.choices is None or value in param.choices)
-    if not ok:
-        raise InvalidFileError(
-            "invalid value", source=source, key=key, value=value, allowed=param.allowed()
-        )
-    return _normalise(param.name, value, key, source)
+    return _normalise(param.name, param.check(value, key, source), key, source)
 
 
 def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
     """A walk in its canonical spelling; an arena or controller that can be loaded."""
     try:
-        if PARAMETERS[name].state_machine:
+        if name in _state_machine_parameters():
             ControllerParams(**{name: value})  # its own checks: ranges, allowed rules
         if name == "walk":
             from swarm_abm.composition import parse_walk
@@ -373,7 +304,7 @@ def experiment_from_dict(
             "the grid is empty: there is nothing to run", source=source, key="grid",
             value=dict(tables["grid"]) if "grid" in data else None,
             allowed="a [grid] table with one or more parameters, each a "
-            f"list of values; parameters: {', '.join(PARAMETERS)}",
+            f"list of values; parameters: {', '.join(grid_parameters())}",
         ))  # fmt: skip
     folder = folder or Path(".")
     values: dict[str, tuple] = {}
@@ -409,6 +340,46 @@ def _check_entry(table: str, key: str, value: Any, seen: bool, source: str) -> N
         raise InvalidFileError("a grid axis is a list of values", source=source,
                                key=f"grid.{key}", value=value,
                                allowed=f"e.g. {key} = [{value!r}]")  # fmt: skip
+
+
+def experiment_schema() -> type:
+    """The pydantic model of an experiment file, made from the parameters' declaration."""
+    from typing import Optional
+
+    from pydantic import Field, create_model
+
+    from swarm_abm.schema import Table, Text, integer
+
+    params = grid_parameters()
+
+    def table(name: str, many: bool) -> type:
+        return create_model(name, __base__=Table, **{n: (
+            Optional[list[p.annotation()] if many else p.annotation()],  # noqa: UP045
+            Field(None, min_length=1 if many else None, description=_described(p)),
+        ) for n, p in params.items()})  # fmt: skip
+
+    return create_model(
+        "ExperimentFile", __base__=Table,
+        name=(Optional[Text], Field(None, description="a short name (default: the file's)")),  # noqa: UP045
+        description=(Text, Field("", description="one line")),
+        seeds=(integer(ge=1), Field(SEEDS, description="runs per configuration (and walk)")),
+        root_seed=(integer(ge=0), Field(ROOT_SEED, description="root of every run's seed")),
+        fixed=(table("Fixed", False), Field(None, description="the same in every run")),
+        grid=(table("Grid", True), Field(description="every combination runs")),
+    )  # fmt: skip
+
+
+def _described(p: Parameter) -> str:
+    unit = f" [{p.unit}]" if p.unit else ""
+    return f"{p.help}{unit} (default: {p.describe_default()})"
+
+
+def experiment_json_schema() -> dict:
+    """The JSON Schema of experiment files (``swarm-abm schema experiment``)."""
+    from swarm_abm.schema import json_schema
+
+    text = "A grid of runs: fixed parameters, grid axes, seeds, root seed."
+    return json_schema(experiment_schema(), "swarm-abm experiment file", text)
 
 
 def _builtin_dir() -> Any:
@@ -466,9 +437,9 @@ def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
 
 
 __all__ = [
-    "PARAMETERS",
+    "experiment_json_schema",
+    "grid_parameters",
     "Experiment",
-    "Parameter",
     "builtin_experiments",
     "experiment_from_dict",
     "load_experiment",

@@ -33,6 +33,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
+from swarm_abm.parameters import fresh_seed
 from swarm_abm.robot import RobotSpec, drive
 from swarm_abm.schema import whole
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
@@ -49,7 +50,7 @@ DEFAULT_HORIZON = defaults.TICKS
 def seed_of(rng: int | np.random.SeedSequence | np.random.Generator | None) -> int:
     """The integer seed a model runs from (see :class:`SwarmModel`'s ``rng``)."""
     if rng is None:
-        return int(np.random.SeedSequence().entropy % (2**63))
+        return fresh_seed()
     if isinstance(rng, np.random.SeedSequence):
         return int(rng.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
     if isinstance(rng, np.random.Generator):

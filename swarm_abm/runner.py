@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,58 +19,22 @@ import numpy as np
 
 from swarm_abm import __version__
 from swarm_abm.metrics import goodness_rows, time_in_states, transition_counts
-from swarm_abm.model import DEFAULT_HORIZON, DEFAULT_ROBOTS, SwarmModel
+from swarm_abm.model import SwarmModel
+from swarm_abm.parameters import PARAMETERS, Parameter
 
 
-@dataclass(frozen=True)
-class RunConfig:
-    """One simulated configuration (the seed is separate).
-
-    Attributes:
-        arena: built-in arena name or path to an arena file.
-        robots: swarm size.
-        cluster_size: expected cluster size N (None: the controller's, 3 by default).
-        boxes: random boxes (None: the arena file's count).
-        ticks: horizon T.
-        join: join rule, "always" or "formula" (None: the controller's, "always" by
-            default).
-        walk: exploration walk ``NAME[:param=value,...]`` (None: the controller's).
-        controller: controller file (None: the built-in study composition).
-        agent_every: agent-level data every k ticks (0: off).
-        params: state-machine parameters set for this run, as ``(name, value)`` pairs
-            of :class:`~swarm_abm.controller.ControllerParams` fields over the
-            controller file's, e.g. ``(("p_return", 0.002),)``; a results row has a
-            column of each name.
-        argos_seed: start from the layout the study's simulator (ARGoS) placed for
-            this ``random_seed`` of its (None: the layout is drawn from the run's seed).
-
-    """
-
-    arena: str = "side"
-    robots: int = DEFAULT_ROBOTS
-    cluster_size: int | None = None
-    boxes: int | None = None
-    ticks: int = DEFAULT_HORIZON
-    join: str | None = None
-    walk: str | None = None
-    controller: str | None = None
-    agent_every: int = 0
-    params: tuple[tuple[str, Any], ...] = ()
-    argos_seed: int | None = None
+class _RunMethods:
+    """What a run configuration does (its fields: :data:`swarm_abm.parameters.PARAMETERS`)."""
 
     def build(self, seed: int, compiled: bool | None = None) -> SwarmModel:
         """The model of this configuration for one seed (``compiled`` as for SwarmModel)."""
-        params = None
-        if self.params:
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        params = values.pop("params")
+        if params:
             from swarm_abm.composition import load_composition
 
-            params = load_composition(self.controller).controller_params(**dict(self.params))
-        return SwarmModel(
-            arena=self.arena, robots=self.robots, cluster_size=self.cluster_size,
-            boxes=self.boxes, ticks=self.ticks, join=self.join, walk=self.walk,
-            controller=self.controller, params=params, agent_every=self.agent_every,
-            rng=seed, compiled=compiled, argos_seed=self.argos_seed,
-        )  # fmt: skip
+            params = load_composition(self.controller).controller_params(**dict(params))
+        return SwarmModel(**values, params=params or None, rng=seed, compiled=compiled)
 
     def row(self) -> dict:
         """The configuration as flat columns: one per field, one per set parameter."""
@@ -79,6 +43,29 @@ class RunConfig:
         if row["argos_seed"] is None:  # a column only where a run has one
             del row["argos_seed"]
         return row
+
+
+def config_class(parameters: Mapping[str, Parameter]) -> type:
+    """A frozen dataclass with a field per parameter (its default) and ``params``."""
+    fields = [(p.name, p.kind if p.default is not None else p.kind | None,
+               field(default=p.default)) for p in parameters.values()]  # fmt: skip
+    fields.append(("params", tuple[tuple[str, Any], ...], field(default=())))
+    cls = dataclasses.make_dataclass("RunConfig", fields, bases=(_RunMethods,), frozen=True)
+    cls.__module__ = __name__  # so that a RunConfig pickles (to worker processes)
+    return cls
+
+
+RunConfig = config_class(PARAMETERS)
+RunConfig.__doc__ = """One simulated configuration (the seed is separate).
+
+Its fields are the run parameters (:data:`swarm_abm.parameters.PARAMETERS`: arena,
+robots, cluster_size, boxes, ticks, join, controller, walk, agent_every, argos_seed,
+each with its declared default; None: the arena's or controller's value, see
+:func:`swarm_abm.parameters.resolve`) and ``params``: state-machine parameters set
+for this run, as ``(name, value)`` pairs of
+:class:`~swarm_abm.controller.ControllerParams` fields over the controller file's,
+e.g. ``(("p_return", 0.002),)``; a results row has a column of each name.
+"""
 
 
 @dataclass

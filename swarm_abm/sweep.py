@@ -28,13 +28,14 @@ import signal
 import sys
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from swarm_abm.console import FIRST_RUNS, NoticeIfSlow
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
+from swarm_abm.parameters import resolve
 from swarm_abm.runner import RunConfig, RunRecord, run_one
 
 #: Seconds between progress lines when stderr is not a terminal.
@@ -59,6 +60,25 @@ class Job:
     cell: int
     replicate: int
     variant: str
+
+
+def make_jobs(cells: Sequence[Mapping[str, RunConfig]], replicates: int | Sequence[int],
+              root: int) -> list[Job]:  # fmt: skip
+    """Every run of a grid, each configuration resolved (:func:`~swarm_abm.parameters.resolve`).
+
+    ``cells[c]`` maps each variant of cell ``c`` (e.g. a walk) to its configuration;
+    replicate ``r`` of every variant of cell ``c`` runs on ``paired_seeds(root, ...)[c, r]``,
+    so the variants of a cell are paired. ``replicates``: runs per cell (or one count
+    per cell).
+    """
+    counts = [replicates] * len(cells) if isinstance(replicates, int) else list(replicates)
+    seeds = paired_seeds(root, len(cells), max(counts, default=0))
+    jobs = []
+    for c, (variants, count) in enumerate(zip(cells, counts, strict=True)):
+        configs = {variant: resolve(config) for variant, config in variants.items()}
+        for r in range(count):
+            jobs.extend(Job(cfg, int(seeds[c, r]), c, r, v) for v, cfg in configs.items())
+    return jobs
 
 
 @dataclass

@@ -6,7 +6,7 @@ import pytest
 import shapely
 
 from swarm_abm import SwarmModel
-from swarm_abm import validate as val
+from swarm_abm import validation as val
 from swarm_abm.arena import load_arena
 from swarm_abm.arena.argos import ARGOS_BODY_RADIUS, MersenneTwister, argos_placement
 from swarm_abm.errors import LayoutError, SwarmConfigError

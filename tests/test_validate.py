@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from scipy.stats import mannwhitneyu
 
-from swarm_abm import validate as val
+from swarm_abm import validation as val
 from swarm_abm.cli import main
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import goodness_rows
@@ -31,7 +31,8 @@ def test_validate_runs_every_configuration_of_the_file_and_writes_table_runs_and
                  "--jobs", "1", "--out-dir", str(out)])  # fmt: skip
     assert code == 0
     table = pd.read_csv(out / "validation.csv")
-    assert table[["robots", "cluster_size", "obstacles"]].values.tolist() == [[4, 1, 0], [4, 1, 2]]
+    # the model's names, as in model_runs.csv (the reference file's are obstacles, layout)
+    assert table[["robots", "cluster_size", "boxes"]].values.tolist() == [[4, 1, 0], [4, 1, 2]]
     assert table["runs_reference"].tolist() == [2, 2] and table["runs_model"].tolist() == [3, 3]
     # goodness = sum(T - t_i) / (T M): (200 + 100) / 1200 and 150 / 1200; 0 and 50 / 1200
     assert table["goodness_reference"].tolist() == pytest.approx([0.1875, 50 / 2400])

@@ -2,6 +2,7 @@
 
 import importlib.util
 import io
+import os
 
 import numpy as np
 import pytest
@@ -355,15 +356,57 @@ def test_viz_on_a_busy_port_is_one_line_and_exit_2(capsys):
     assert err.startswith("swarm-abm: error: --port") and f"127.0.0.1:{port}" in err
 
 
-def test_flags_not_given_keep_the_apps_defaults(monkeypatch):
+CONTROLLER = """
+[states.exploring]
+behaviours = [{ name = "ballistic" }]
+[states.biased_exploration]
+behaviours = [{ name = "ballistic" }]
+[states.returning]
+gain = 0.1
+behaviours = [{ name = "phototaxis", weight = 0.5 },
+              { name = "tangential_avoidance", weight = 0.5 }]
+[parameters]
+cluster_size = 5
+join = "formula"
+"""
+
+
+@needs_app
+def test_viz_starts_from_the_run_that_run_makes_of_the_same_flags_and_files(
+    tmp_path, monkeypatch, capsys
+):
     import json
 
-    from swarm_abm.app import CONTROLS_ENV, DEFAULTS, initial_controls
+    import solara.__main__
 
-    monkeypatch.setenv(
-        CONTROLS_ENV, json.dumps({"robots": 12, "cluster_size": None, "boxes": None, "join": None})
-    )
+    from swarm_abm.parameters import axes
+
+    controller = tmp_path / "c.toml"
+    controller.write_text(CONTROLLER)
+    flags = ["--arena", "open_10x10", "--controller", str(controller), "--seed", "3"]
+    flags += ["--ticks", "2"]
+    served = {}
+    monkeypatch.setattr(solara.__main__, "cli", lambda *a, **k: served.update(
+        json.loads(os.environ[app.CONTROLS_ENV])))  # fmt: skip
+    monkeypatch.setenv(app.CONTROLS_ENV, "{}")  # restored afterwards; viz sets it
+    assert main(["viz", "--port", "0", *flags]) == 0
+    assert main(["run", "--quiet", "--out", str(tmp_path / "r.csv"), *flags]) == 0
+    ran = json.loads((tmp_path / "r.csv.json").read_text())["config"]
+    # the controller file's cluster size and join rule, the arena file's 40 boxes
+    assert (ran["cluster_size"], ran["join"], ran["boxes"]) == (5, "formula", 40)
+    assert {k: served[k] for k in axes()} == {k: ran[k] for k in axes()}
+    swarm = app.SwarmApp(**app.first_values(app.model_params())).swarm  # what the page builds
+    built = (swarm.params.cluster_size, swarm.params.join, swarm.layout.n_boxes)
+    assert built == (5, "formula", 40)
+
+
+@needs_app
+def test_the_apps_first_controls_are_the_studys_run_when_no_flag_is_given(monkeypatch):
+    import json
+
+    from swarm_abm.app import CONTROLS_ENV, initial_controls
+
+    monkeypatch.setenv(CONTROLS_ENV, json.dumps({"robots": 12, "cluster_size": None}))
     controls = initial_controls()
     assert controls["robots"] == 12
     assert [controls[k] for k in ("cluster_size", "boxes", "join")] == [3, 10, "always"]
-    assert DEFAULTS["join"] == "always"

@@ -1,5 +1,8 @@
 """``swarm-abm validate``: the model against runs of a reference simulator.
 
+:func:`validate` is the whole command as a library function (the package root
+exports it: ``swarm_abm.validate("study")``); the functions below are its steps.
+
 A *reference file* is a CSV with one row per run of the reference simulator
 (for the study, ARGoS running the study's own controllers)::
 
@@ -34,14 +37,16 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from swarm_abm import sweep
 from swarm_abm.errors import InvalidFileError, LayoutError, SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, goodness_rows
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, SweepResult, paired_seeds
+from swarm_abm.sweep import Job, SweepResult
 
 #: The columns that define a configuration, and the model's name for each.
 CONFIG_COLUMNS = {"robots": "robots", "cluster_size": "cluster_size", "obstacles": "boxes",
@@ -172,21 +177,17 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
         raise SwarmConfigError("unknown layouts", key="--layouts", value=layouts,
                                allowed=" or ".join(LAYOUTS))  # fmt: skip
     configurations = reference.configurations()
-    counts = [seeds or len(reference.runs(c)) for c in configurations]
-    table = paired_seeds(root, len(configurations), max(counts))
-    jobs = []
-    for c, (configuration, count) in enumerate(zip(configurations, counts, strict=True)):
+    cells = []
+    for configuration in configurations:
         values = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
-        if arena is not None:
-            values["arena"] = arena
-        config = replace(base, **values)
-        ref_seeds = reference.runs(configuration)["seed"].tolist()
-        for r in range(count):
-            run = config
-            if layouts == "reference":
-                run = replace(config, argos_seed=int(ref_seeds[r % len(ref_seeds)]))
-            jobs.append(Job(run, int(table[c, r]), c, r, "model"))
-    return jobs
+        cells.append({"model": replace(base, **values, **({"arena": arena} if arena else {}))})
+    counts = [seeds or len(reference.runs(c)) for c in configurations]
+    jobs = sweep.make_jobs(cells, counts, root)
+    if layouts == "model":
+        return jobs
+    ref_seeds = [reference.runs(c)["seed"].tolist() for c in configurations]
+    return [replace(j, config=replace(j.config, argos_seed=int(
+        ref_seeds[j.cell][j.replicate % len(ref_seeds[j.cell])]))) for j in jobs]  # fmt: skip
 
 
 def place_layouts(reference: Reference, jobs: Sequence[Job]) -> tuple[list[Job], list[str]]:
@@ -291,7 +292,7 @@ def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: floa
         g_ref, g_mod = goodness_rows(ref_t, horizon), goodness_rows(mod_t, horizon)
         lo, hi = _mean_difference_ci(g_mod, g_ref, rng)
         p = _mann_whitney(g_mod, g_ref)
-        row = dict(zip(CONFIG_COLUMNS, configuration, strict=True))
+        row = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
         row.update(runs_reference=len(g_ref), runs_model=len(g_mod),
                    goodness_reference=float(g_ref.mean()), goodness_model=float(g_mod.mean()),
                    difference=float(g_mod.mean() - g_ref.mean()), difference_lo=lo,
@@ -381,7 +382,7 @@ def compare_states(states: pd.DataFrame, model: pd.DataFrame,
         ref, mod = states[mask], model[model["cell"] == c]
         if ref.empty or mod.empty:
             continue
-        base = dict(zip(CONFIG_COLUMNS, configuration, strict=True))
+        base = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
         for theirs, ours in STATE_NAMES.items():
             if f"frac_{theirs}" in ref and f"share_{ours}" in mod:
                 rows.append({**base, "quantity": f"share {ours}",
@@ -439,7 +440,7 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
     rows = []
     for _, r in table.iterrows():
         rows.append([
-            str(r["robots"]), str(r["cluster_size"]), str(r["obstacles"]),
+            str(r["robots"]), str(r["cluster_size"]), str(r["boxes"]),
             f"{r['runs_reference']}/{r['runs_model']}",
             f"{r['goodness_reference']:.3f}", f"{r['goodness_model']:.3f}",
             f"{r['difference']:+.3f} [{r['difference_lo']:+.3f}, {r['difference_hi']:+.3f}]",
@@ -464,7 +465,7 @@ def format_states(states: pd.DataFrame) -> str:
 
     states = states.assign(config=[f"{r}/{n}/{b}" for r, n, b in
                                    zip(states["robots"], states["cluster_size"],
-                                       states["obstacles"], strict=True)])  # fmt: skip
+                                       states["boxes"], strict=True)])  # fmt: skip
     configs = list(dict.fromkeys(states["config"]))
     head = ["quantity (reference / model)", *configs]
     rows = []
@@ -483,7 +484,7 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
 
     labels = [
         f"{r}/{n}/{b}"
-        for r, n, b in zip(table["robots"], table["cluster_size"], table["obstacles"], strict=True)
+        for r, n, b in zip(table["robots"], table["cluster_size"], table["boxes"], strict=True)
     ]
     x = np.arange(len(table))
     fig = Figure(figsize=(max(6.0, 0.75 * len(table) + 2), 4.0))
@@ -521,3 +522,112 @@ def shipped(name: str | None, kind: str = "reference") -> str | None:
     from importlib import resources
 
     return str(resources.files("swarm_abm.data").joinpath(SHIPPED[kind]))
+
+
+@dataclass
+class Validation:
+    """What :func:`validate` found.
+
+    Attributes:
+        reference: the reference runs.
+        model: one row per finished model run (configuration, seed, sorted times, states).
+        table: one row per configuration (see :func:`compare`), with the noise floor's
+            ``null_difference_median`` and ``null_times_ok_share``; empty if runs failed.
+        floor: the noise floor, or None if runs failed.
+        states: the states comparison (with a states file), else None.
+        result: what the runs did (``complete``, ``failures``, ``interrupted``).
+        warnings: reference seeds whose layout could not be placed (their runs drew their own).
+        settings: root seed, ticks, alpha and the number of model runs.
+
+    """
+
+    reference: Reference
+    model: pd.DataFrame
+    table: pd.DataFrame
+    floor: NoiseFloor | None
+    states: pd.DataFrame | None
+    result: SweepResult
+    warnings: list[str]
+    settings: dict
+
+    def text(self) -> str:
+        """The tables, the summary and the noise floor (what ``swarm-abm validate`` prints)."""
+        out = [format_table(self.table, self.reference.times, self.settings["alpha"])]
+        if self.states is not None:
+            out += ["\nwhere the time goes (share of robot-time; transitions per run):",
+                    format_states(self.states)]  # fmt: skip
+        out += ["\n" + summary_line(self.table), noise_line(self.table, self.floor)]
+        return "\n".join(out)
+
+    def write(self, out_dir: str | Path) -> list[str]:
+        """model_runs.csv, and if every run finished validation.csv, .png and states.csv."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
+        if not self.model.empty:
+            self.model.to_csv(out / "model_runs.csv", index=False)
+            written.append("model_runs.csv")
+        if self.floor is None:
+            return written
+        self.table.to_csv(out / "validation.csv", index=False)
+        plot(self.table, out / "validation.png")
+        written = ["validation.csv", *written, "validation.png"]
+        if self.states is not None:
+            self.states.to_csv(out / "states.csv", index=False)
+            written.append("states.csv")
+        return written
+
+
+def validate(reference: str | Path = "study", *, states: str | Path | None = None,
+             seeds: int | None = None, root_seed: int = 1, alpha: float = 0.01,
+             layouts: str = "reference", processes: int | None = None, progress: bool = True,
+             on_start=None, **run: Any) -> Validation:  # fmt: skip
+    """Run every configuration of a reference file with the model and compare the two.
+
+    Args:
+        reference: a reference CSV, or ``"study"`` for the shipped ARGoS runs.
+        states: a states CSV (``"study"``: the shipped one), or None.
+        seeds: model runs per configuration (default: as many as the reference has).
+        root_seed: root of the model's seeds.
+        alpha: level of the Mann-Whitney test.
+        layouts: ``"reference"`` (each model run on a reference run's layout) or ``"model"``.
+        processes: worker processes (default: all cores).
+        progress: show progress.
+        on_start: called with the reference, the jobs and the layout warnings before any
+            run starts (a caller's line saying what runs).
+        **run: run parameters of every model run (``ticks``, ``join``, ``controller``,
+            ``walk``, ``arena``: see :data:`swarm_abm.parameters.PARAMETERS`).
+
+    Raises:
+        SwarmConfigError: on bad input, before anything runs.
+
+    """
+    from swarm_abm.runner import RunConfig
+    from swarm_abm.sweep import run_jobs
+
+    if not 0.0 < alpha < 1.0:
+        raise SwarmConfigError("not a test level", key="--alpha", value=alpha,
+                               allowed="a number in (0, 1)")  # fmt: skip
+    ref = read_reference(shipped(str(reference)))
+    state_runs = read_states(shipped(str(states), "states")) if states is not None else None
+    arena = run.pop("arena", None)
+    base = RunConfig(**{k: v for k, v in run.items() if v is not None})
+    jobs, unplaced = place_layouts(ref, make_jobs(ref, seeds, root_seed, base, arena, layouts))
+    for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
+        job.config.build(0)
+    if on_start is not None:
+        on_start(ref, jobs, unplaced)
+    result = run_jobs(jobs, processes, progress)
+    model = model_frame(result, ref.times)
+    settings = {"root_seed": root_seed, "ticks": base.ticks, "alpha": alpha, "runs": len(jobs)}
+    if not result.complete:
+        return Validation(ref, model, pd.DataFrame(), None, None, result, unplaced, settings)
+    rng = np.random.default_rng(root_seed)
+    table = compare(ref, model, base.ticks, alpha, rng)
+    floor = noise_floor(ref, model, base.ticks, rng)
+    table["null_difference_median"] = floor.difference_median
+    table["null_times_ok_share"] = floor.times_ok_share
+    compared = None
+    if state_runs is not None:
+        compared = compare_states(state_runs, model, ref.configurations())
+    return Validation(ref, model, table, floor, compared, result, unplaced, settings)
