@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from swarm_abm import __version__
-from swarm_abm.console import COMPILING, NoticeIfSlow
+from swarm_abm.console import COMPILING, NoticeIfSlow, Progress
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.outputs import check_output_file, make_output_dir
 from swarm_abm.parameters import PARAMETERS, axes, fresh_seed, values_of
@@ -117,10 +117,18 @@ def _add_seed(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _one_run_parser(sub, name: str, **texts) -> argparse.ArgumentParser:
+    """A subcommand that shows one run: the grid's run flags and ``--seed``."""
+    p = sub.add_parser(name, formatter_class=argparse.RawDescriptionHelpFormatter, **texts)
+    _run_flags(p, axes())
+    _add_seed(p)
+    return p
+
+
 def _add_picture_parsers(sub) -> None:
     """The ``viz``, ``animate`` and ``nfa`` subcommands."""
-    viz = sub.add_parser(
-        "viz", help="watch a run in the browser (a Mesa app served by solara)",
+    viz = _one_run_parser(
+        sub, "viz", help="watch a run in the browser (a Mesa app served by solara)",
         description="Serve the browser app on HOST:PORT: the arena to scale with robots "
                     "coloured by state, live plots of E(t) and of the robots per state, the "
                     "goodness so far; step, play and reset it, change the run's parameters. "
@@ -128,64 +136,33 @@ def _add_picture_parsers(sub) -> None:
                     "pip install 'swarm-abm[viz]'.",
         epilog="example:\n  swarm-abm viz --join always --robots 40 --seed 7\n"
                "then open the printed address (default http://127.0.0.1:8765).",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    _run_flags(viz, axes())
-    _add_seed(viz)
     viz.add_argument("--host", default="127.0.0.1", help="address to listen on "
                      "(default: 127.0.0.1, this machine only)")  # fmt: skip
-    viz.add_argument(
-        "--port",
-        type=_whole_in(0, 65535, " (0: any free port)"),
-        default=8765,
-        help="port to listen on; 0 picks a free one (default: 8765)",
-    )
+    viz.add_argument("--port", type=_whole_in(0, 65535, " (0: any free port)"), default=8765,
+                     help="port to listen on; 0 picks a free one (default: 8765)")  # fmt: skip
 
-    anim = sub.add_parser(
-        "animate", help="record a run as an animated GIF or MP4",
+    anim = _one_run_parser(
+        sub, "animate", help="record a run as an animated GIF or MP4",
         description="Run one simulation and draw every K-th tick (the app's picture, with the "
                     "tick, landmarks explored and goodness so far) into a GIF (Pillow) or an "
                     "MP4 (needs the video extra: pip install 'swarm-abm[video]'). Frames are "
                     "written as they are drawn, so memory stays flat however long the run.",
         epilog="examples:\n  swarm-abm animate --ticks 3000 --every 10 --out run.gif\n"
                "  swarm-abm animate --join always --seed 7 --every 20 --out run.mp4",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    _run_flags(anim, axes())
-    _add_seed(anim)
-    anim.add_argument(
-        "--every",
-        type=_positive,
-        default=10,
-        metavar="K",
-        help="draw every K-th tick (default: 10)",
-    )
-    anim.add_argument(
-        "--out",
-        type=Path,
-        required=True,
-        metavar="FILE",
-        help="the animation: FILE.gif or FILE.mp4",
-    )
-    anim.add_argument(
-        "--fps",
-        type=_positive,
-        default=20,
-        metavar="N",
-        help="frames per second of the animation (default: 20)",
-    )
-    anim.add_argument(
-        "--size",
-        type=_whole_at_least(160),
-        default=480,
-        metavar="PIXELS",
-        help="frame height in pixels (default: 480; the legend adds width)",
-    )
-    anim.add_argument(
-        "--ranges",
-        action="store_true",
-        help="also draw each robot's proximity and range-and-bearing ranges",
-    )
+    anim.add_argument("--every", type=_positive, default=10, metavar="K",
+                      help="draw every K-th tick (default: 10)")  # fmt: skip
+    anim.add_argument("--out", type=Path, required=True, metavar="FILE",
+                      help="the animation: FILE.gif or FILE.mp4")  # fmt: skip
+    anim.add_argument("--fps", type=_positive, default=20, metavar="N",
+                      help="frames per second of the animation (default: 20)")  # fmt: skip
+    anim.add_argument("--size", type=_whole_at_least(160), default=480, metavar="PIXELS",
+                      help="frame height in pixels (default: 480; the legend adds width)",
+                      )  # fmt: skip
+    anim.add_argument("--ranges", action="store_true",
+                      help="also draw each robot's proximity and range-and-bearing ranges",
+                      )  # fmt: skip
     anim.add_argument("--quiet", action="store_true", help="no progress bar")
 
     nfa = sub.add_parser(
@@ -248,45 +225,22 @@ def _add_sweep_parsers(sub) -> None:
         epilog=EPILOG_SWEEP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sweep.add_argument(
-        "--experiment",
-        default=None,
-        metavar="NAME|FILE",
-        help="experiment file (TOML: grid, fixed parameters, seeds, root seed) or a shipped "
-        "one: study (the default), random_layouts, arena_6x6",
-    )
+    sweep.add_argument("--experiment", default=None, metavar="NAME|FILE",
+                       help="experiment file (TOML: grid, fixed parameters, seeds, root seed) "
+                       "or a shipped one: study (the default), random_layouts, arena_6x6",
+                       )  # fmt: skip
     _run_flags(sweep, axes(), many=True, default="the experiment's")
-    _flag(
-        sweep,
-        "--seeds",
-        type=_positive,
-        default=None,
-        help="runs per configuration (default: the experiment's, 10)",
-    )
-    _flag(
-        sweep,
-        "--root-seed",
-        default=None,
-        help="root of every seed (default: the experiment's, 1)",
-    )
-    _add_store_arguments(
-        sweep,
-        default_store="results/EXPERIMENT_NAME, or results/EXPERIMENT_NAME-HASH for a grid "
-        "the flags changed; a store of another grid is refused",
-    )
-    _flag(
-        sweep,
-        "--jobs",
-        default=None,
-        help="local worker processes (default: all cores)",
-    )
-    sweep.add_argument(
-        "--batch",
-        type=_positive,
-        default=None,
-        metavar="N",
-        help="runs per Dask task (default: about 4 tasks per worker thread, at most 16 runs)",
-    )
+    _flag(sweep, "--seeds", type=_positive, default=None,
+          help="runs per configuration (default: the experiment's, 10)")  # fmt: skip
+    _flag(sweep, "--root-seed", default=None,
+          help="root of every seed (default: the experiment's, 1)")  # fmt: skip
+    _add_store_arguments(sweep, default_store="results/EXPERIMENT_NAME, or "
+                         "results/EXPERIMENT_NAME-HASH for a grid the flags changed; a store "
+                         "of another grid is refused")  # fmt: skip
+    _flag(sweep, "--jobs", default=None, help="local worker processes (default: all cores)")
+    sweep.add_argument("--batch", type=_positive, default=None, metavar="N",
+                       help="runs per Dask task (default: about 4 tasks per worker thread, at "
+                       "most 16 runs)")  # fmt: skip
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -732,33 +686,6 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-#: Seconds between progress lines when stderr is not a terminal (a log file, CI).
-PROGRESS_EVERY = 5.0
-
-
-def _progress(total: int, quiet: bool):
-    """A tqdm bar on a terminal; elsewhere a short line every few seconds (nothing looks hung)."""
-    if quiet:
-        return None, None
-    if not sys.stderr.isatty():
-        import time
-
-        last = [time.monotonic()]
-
-        def report(tick: int) -> None:
-            now = time.monotonic()
-            if now - last[0] >= PROGRESS_EVERY and tick < total:
-                last[0] = now
-                print(f"swarm-abm: tick {tick} of {total} ({100 * tick / total:.0f} %)",
-                      file=sys.stderr, flush=True)  # fmt: skip
-
-        return None, report
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="tick", desc="simulating", leave=False, file=sys.stderr)
-    return bar, lambda tick: bar.update(1)
-
-
 def _write_frame(frame, path: Path) -> None:
     if path.suffix == ".parquet":
         frame.to_parquet(path)
@@ -796,16 +723,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                    ) from None  # fmt: skip
         # so that the wall time below is the run's own
         compile_seconds = warm_up(model.compiled, walk=config.walk, controller=config.controller)
-    bar, progress = _progress(config.ticks, args.quiet)
+    progress = Progress(config.ticks, "tick", enabled=not args.quiet)
     start = time.perf_counter()
     interrupted = False
     try:
-        model.run(progress)
+        model.run(lambda tick: progress.update())
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        if bar is not None:
-            bar.close()
+        progress.close()
     rec = record(model, config, time.perf_counter() - start)
     if interrupted:
         print(f"swarm-abm: interrupted at tick {model.steps} of {config.ticks} (seed {seed}); "
@@ -1069,20 +995,18 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         f"seed={seed}  every={args.every}  frames={total}",
         flush=True,
     )
-    bar, progress = _progress(ticks, args.quiet)
-    if bar is not None:
-        bar.set_description("animating")
+    progress = Progress(ticks, "tick", "animating", enabled=not args.quiet)
     start = time.perf_counter()
     try:
         frames = animate(model, args.out, every=args.every, fps=args.fps, height_px=args.size,
-                         ranges=args.ranges, progress=progress)  # fmt: skip
+                         ranges=args.ranges,
+                         progress=lambda tick: progress.update())  # fmt: skip
     except KeyboardInterrupt:
         print(f"swarm-abm: interrupted at tick {model.steps} of {ticks}; the frames so "
               f"far are in {args.out}", file=sys.stderr)  # fmt: skip
         return 130
     finally:
-        if bar is not None:
-            bar.close()
+        progress.close()
     print(
         f"explored   {model.n_explored} of {model.n_landmarks} landmarks, goodness "
         f"{model.goodness:.3f}"

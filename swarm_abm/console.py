@@ -47,3 +47,97 @@ class NoticeIfSlow:
 
     def __exit__(self, *exc) -> None:
         self.cancel()
+
+
+#: Seconds between progress lines when stderr is not a terminal (a log file, CI).
+PROGRESS_EVERY = 5.0
+
+
+class Progress:
+    """The one progress display: a tqdm bar on a terminal; elsewhere a line every few seconds.
+
+    The time left is shown only once it can be trusted: it is the rate of the units
+    (ticks, runs) done after the first ``warm`` (for runs, the first wave, one per
+    worker, which includes each worker's start and, after an install, its kernel
+    compilation), measured on at least ``measured`` of them. ``notice``: said if
+    nothing is done after 10 s. Off when not ``enabled``.
+    """
+
+    def __init__(self, total: int, unit: str = "run", desc: str = "simulating",
+                 enabled: bool = True, warm: int = 0, measured: int = 1,
+                 notice: str | None = None) -> None:  # fmt: skip
+        import time
+
+        self.total, self.unit, self.warm, self.measured = total, unit, warm, measured
+        self.done = self.failed = 0
+        self.warm_at = time.monotonic() if warm == 0 else None
+        self.notice = NoticeIfSlow(notice or "", after=10.0, quiet=not (enabled and notice))
+        self.notice.start()
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            # tqdm's own estimate would count the first wave's compilation: ours replaces it
+            kind = tqdm if sys.stderr.isatty() else _lines()
+            self.bar = kind(total=total, unit=unit, desc=desc, file=sys.stderr, leave=False,
+                            mininterval=0.1 if kind is tqdm else PROGRESS_EVERY,
+                            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} "
+                                       "[{elapsed}{postfix}]")  # fmt: skip
+
+    def left(self, now: float) -> float | None:
+        """Seconds left, once the units after the first ``warm`` give a rate; else None."""
+        if self.warm_at is None or self.done - self.warm < self.measured:
+            return None
+        rate = (self.done - self.warm) / max(now - self.warm_at, 1e-9)
+        return (self.total - self.done) / rate
+
+    def update(self, ok: bool = True) -> None:
+        """One more unit done (``ok``: not failed)."""
+        import time
+
+        self.notice.cancel()
+        self.done += 1
+        self.failed += not ok
+        now = time.monotonic()
+        if self.done == self.warm:
+            self.warm_at = now
+        if self.bar is None:
+            return
+        left = self.left(now)
+        words = [f"{self.failed} failed"] if self.failed else []
+        words += [f"about {duration(left)} left"] if left is not None else []
+        self.bar.set_postfix_str(", ".join(words), refresh=False)
+        self.bar.update(1)
+
+    def close(self) -> None:
+        """The work is over (or stopped)."""
+        self.notice.cancel()
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _lines():
+    from tqdm import tqdm
+
+    class Lines(tqdm):
+        """tqdm's bar as a line now and then (``mininterval``), for a log rather than a terminal."""
+
+        def display(self, msg=None, pos=None) -> bool:
+            if msg is None and 0 < self.n < self.total:  # not the first, last or closing one
+                post = f", {self.postfix}" if self.postfix else ""
+                print(f"swarm-abm: {self.unit} {self.n} of {self.total} "
+                      f"({100 * self.n / self.total:.0f} %){post}", file=sys.stderr,
+                      flush=True)  # fmt: skip
+            return True
+
+    return Lines
+
+
+def duration(seconds: float) -> str:
+    """``"42 s"``, ``"3 min 5 s"``, ``"2 h 10 min"``."""
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60} min"

@@ -26,20 +26,16 @@ import multiprocessing as mp
 import os
 import signal
 import sys
-import time
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from swarm_abm.console import FIRST_RUNS, NoticeIfSlow
+from swarm_abm.console import FIRST_RUNS, Progress
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.parameters import resolve
 from swarm_abm.runner import RunConfig, RunRecord, run_one
-
-#: Seconds between progress lines when stderr is not a terminal.
-PROGRESS_EVERY = 5.0
 
 
 def paired_seeds(root: int, cells: int, replicates: int) -> np.ndarray:
@@ -263,81 +259,14 @@ def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
     return position, record, None
 
 
-class _Progress:
-    """One progress bar on a terminal; elsewhere a line every few seconds.
+def run_progress(total: int, enabled: bool, workers: int = 1) -> Progress:
+    """The progress display of ``total`` runs on ``workers``: no time left before it is trusted.
 
-    The time left is shown only once it can be trusted: it is the rate of the runs
-    finished after the first wave (one run per worker, which includes each worker's
-    start and, after an install, its kernel compilation), measured on at least
-    :data:`ESTIMATE_AFTER` runs and one per worker.
+    The first wave (:data:`WARM_UP_WAVES` runs per worker) is left out of the rate, and
+    the rate is measured on at least :data:`ESTIMATE_AFTER` runs and one per worker.
     """
-
-    def __init__(self, total: int, enabled: bool, desc: str = "simulating",
-                 workers: int = 1) -> None:  # fmt: skip
-        self.total = total
-        self.enabled = enabled
-        self.done = 0
-        self.failed = 0
-        self.warm = max(1, workers) * WARM_UP_WAVES
-        self.measured = max(ESTIMATE_AFTER, workers)
-        self.warm_at: float | None = None
-        self.start = self.last = time.monotonic()
-        self.bar = None
-        # the first runs after an install compile the kernels in every worker first
-        self.notice = NoticeIfSlow(FIRST_RUNS, after=10.0, quiet=not enabled).start()
-        if enabled and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            # tqdm's own estimate would count the first wave's compilation: ours replaces it
-            self.bar = tqdm(total=total, unit="run", desc=desc, file=sys.stderr,
-                            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} "
-                                       "[{elapsed}{postfix}]")  # fmt: skip
-
-    def left(self, now: float) -> float | None:
-        """Seconds left, once the runs after the first wave give a rate; else None."""
-        if self.warm_at is None or self.done - self.warm < self.measured:
-            return None
-        rate = (self.done - self.warm) / max(now - self.warm_at, 1e-9)
-        return (self.total - self.done) / rate
-
-    def update(self, ok: bool) -> None:
-        self.notice.cancel()
-        self.done += 1
-        self.failed += not ok
-        now = time.monotonic()
-        if self.done == self.warm:
-            self.warm_at = now
-        left = self.left(now)
-        if self.bar is not None:
-            postfix = {}
-            if left is not None:
-                postfix["left"] = _duration(left)
-            if self.failed:
-                postfix["failed"] = self.failed
-            self.bar.set_postfix(postfix, refresh=False)
-            self.bar.update(1)
-            return
-        if self.enabled and now - self.last >= PROGRESS_EVERY and self.done < self.total:
-            self.last = now
-            failed = f", {self.failed} failed" if self.failed else ""
-            eta = f", about {_duration(left)} left" if left is not None else ""
-            print(f"swarm-abm: {self.done} of {self.total} runs done{failed}{eta}",
-                  file=sys.stderr, flush=True)  # fmt: skip
-
-    def close(self) -> None:
-        self.notice.cancel()
-        if self.bar is not None:
-            self.bar.close()
-
-
-def _duration(seconds: float) -> str:
-    """``"42 s"``, ``"3 min 5 s"``, ``"2 h 10 min"``."""
-    seconds = int(round(seconds))
-    if seconds < 60:
-        return f"{seconds} s"
-    if seconds < 3600:
-        return f"{seconds // 60} min {seconds % 60} s"
-    return f"{seconds // 3600} h {seconds % 3600 // 60} min"
+    return Progress(total, "run", enabled=enabled, warm=max(1, workers) * WARM_UP_WAVES,
+                    measured=max(ESTIMATE_AFTER, workers), notice=FIRST_RUNS)  # fmt: skip
 
 
 #: Called with each job's outcome as it arrives: the job, its record or None, the error.
@@ -432,7 +361,7 @@ class _Collected:
         self.failed: dict[int, str] = {}
         self.interrupted = False
         self.on_result = on_result
-        self.bar = _Progress(len(jobs), progress, workers=workers)
+        self.bar = run_progress(len(jobs), progress, workers)
 
     def keep(self, position: int, record: RunRecord | None, error: str | None) -> None:
         if position in self.done or position in self.failed:

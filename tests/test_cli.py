@@ -208,9 +208,9 @@ def test_an_output_path_that_is_a_folder_is_refused_before_the_run(tmp_path, cap
 
 
 def test_a_long_run_shows_progress_lines_when_stderr_is_not_a_terminal(monkeypatch, capsys):
-    from swarm_abm import cli
+    from swarm_abm import cli, console
 
-    monkeypatch.setattr(cli, "PROGRESS_EVERY", 0.0)
+    monkeypatch.setattr(console, "PROGRESS_EVERY", 0.0)
     assert cli.main(["run", "--robots", "3", "--ticks", "40", "--seed", "1"]) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("swarm-abm: tick")]
     assert lines and lines[0].startswith("swarm-abm: tick 1 of 40")

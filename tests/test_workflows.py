@@ -18,7 +18,7 @@ import pytest
 from swarm_abm import Behaviour, SwarmModel
 from swarm_abm.errors import BehaviourError, SwarmConfigError
 from swarm_abm.registry import REGISTRY, Registry
-from swarm_abm.sweep import ESTIMATE_AFTER, _Progress, unguarded_main_call
+from swarm_abm.sweep import ESTIMATE_AFTER, run_progress, unguarded_main_call
 
 ZIGZAG = '''
 import numpy as np
@@ -173,7 +173,7 @@ def test_a_shipped_registration_keeps_a_workers_own_class_of_that_name():
 
 
 def test_the_time_left_appears_only_after_the_first_wave_and_enough_runs_after_it():
-    bar = _Progress(total=40, enabled=False, workers=2)
+    bar = run_progress(total=40, enabled=False, workers=2)
     shown = []
     for _ in range(12):
         bar.update(True)
