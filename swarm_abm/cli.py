@@ -669,7 +669,8 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Print the JSON Schema (draft 2020-12) of a file format, so editors can "
         "complete and check the files: e.g. with the Even Better TOML extension, put "
         "'#:schema ./arena.schema.json' on the first line of an arena file. The controller "
-        "schema lists every installed behaviour with its parameters and ranges.",
+        "schema lists every installed behaviour with its parameters and ranges, the experiment "
+        "schema every run parameter with its unit, range and default.",
     )
     schema.add_argument("kind", choices=("arena", "controller", "experiment"),
                         help="which file format: arena, controller or experiment")  # fmt: skip

@@ -96,6 +96,11 @@ TOP_KEYS = ("name", "description", "seeds", "root_seed", "fixed", "grid")
 #: Runs per configuration and root seed when a file or the flags do not say.
 SEEDS = 10
 ROOT_SEED = 1
+#: The numbers of an experiment file's top level.
+TOP = {p.name: p for p in (
+    Parameter("seeds", int, "runs per configuration (and per walk)", default=SEEDS, minimum=1),
+    Parameter("root_seed", int, "root of every run's seed", default=ROOT_SEED, minimum=0),
+)}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -273,73 +278,79 @@ def experiment_from_dict(
             and each in the error's ``problems``.
 
     """
+    from pydantic import ValidationError
+
     problems = Problems()  # every mistake of the file, reported together
-    for key in data:
-        if key not in TOP_KEYS:
-            problems.add(InvalidFileError(f"unknown key{did_you_mean(key, TOP_KEYS)}",
-                                          source=source, key=key,
-                                          allowed=", ".join(TOP_KEYS)))  # fmt: skip
-    name = data.get("name", Path(source).stem)
-    description = data.get("description", "")
-    for key, value in (("name", name), ("description", description)):
-        if not isinstance(value, str):
-            problems.add(InvalidFileError("expected text", source=source, key=key, value=value))
-    numbers = {}
-    for key, default, minimum in (("seeds", SEEDS, 1), ("root_seed", ROOT_SEED, 0)):
-        value = data.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            problems.add(InvalidFileError("invalid value", source=source, key=key, value=value,
-                                          allowed=f"a whole number >= {minimum}"))  # fmt: skip
-        numbers[key] = value
-    tables: dict[str, Mapping] = {}
-    for table in ("fixed", "grid"):
-        value = data.get(table, {})
-        if isinstance(value, Mapping):
-            tables[table] = value
-        else:  # reported; its entries cannot be read
-            problems.add(InvalidFileError(f"expected a table [{table}]", source=source,
-                                          key=table, value=value))  # fmt: skip
-    if "grid" in tables and not tables["grid"]:
-        problems.add(InvalidFileError(
-            "the grid is empty: there is nothing to run", source=source, key="grid",
-            value=dict(tables["grid"]) if "grid" in data else None,
-            allowed="a [grid] table with one or more parameters, each a "
-            f"list of values; parameters: {', '.join(grid_parameters())}",
-        ))  # fmt: skip
+    failed: set[tuple] = set()  # (table, key) of the entries the schema refused
+    try:
+        parsed = experiment_schema().model_validate(data)
+    except ValidationError as exc:
+        parsed = None
+        for error in exc.errors(include_url=False):
+            failed.add(tuple(error["loc"][:2]))
+            problems.add(_file_error(error, source))
+    grid = data.get("grid")
+    if grid == {}:
+        problems.add(_file_error({"type": "missing", "loc": ("grid",), "input": {}}, source))
     folder = folder or Path(".")
     values: dict[str, tuple] = {}
-    seen: set[str] = set()
-    for table, entries in tables.items():
-        for key, value in entries.items():
+    for table in ("fixed", "grid"):  # each entry the schema took: normalised and checked
+        entries = data.get(table)
+        for key, value in entries.items() if isinstance(entries, Mapping) else ():
+            if (table, key) in failed or (table,) in failed:
+                continue  # reported
             with problems.check():
-                _check_entry(table, key, value, key in seen, source)
-                listed = value if table == "grid" else [value]
-                listed = [_relative_to(folder, key, v) for v in listed]
+                if key in values:
+                    raise InvalidFileError("both fixed and a grid axis", source=source,
+                                           key=f"grid.{key}", allowed="one of the two")  # fmt: skip
+                listed = [_relative_to(folder, key, v) for v in (value if table == "grid"
+                                                                 else [value])]  # fmt: skip
                 values[key] = _check_values(key, listed, f"{table}.{key}", source)
-            seen.add(key)
     problems.raise_any()
-    return Experiment(
-        name=name,
-        values=values,
-        description=description,
-        source=source,
-        grid_keys=tuple(tables["grid"]),
-        **numbers,
-    )
+    return Experiment(name=parsed.name or Path(source).stem, values=values,
+                      description=parsed.description, source=source, grid_keys=tuple(grid),
+                      seeds=parsed.seeds, root_seed=parsed.root_seed)  # fmt: skip
 
 
-def _check_entry(table: str, key: str, value: Any, seen: bool, source: str) -> None:
-    """An entry of [fixed] or [grid] in the shape of its table (its values are checked apart)."""
-    if seen:
-        raise InvalidFileError("both fixed and a grid axis", source=source, key=f"grid.{key}",
-                               allowed="one of the two")  # fmt: skip
-    if table == "fixed" and isinstance(value, list):
-        raise InvalidFileError("a fixed parameter has one value; a list belongs in [grid]",
-                               source=source, key=f"fixed.{key}", value=value)  # fmt: skip
-    if table == "grid" and not isinstance(value, list):
-        raise InvalidFileError("a grid axis is a list of values", source=source,
-                               key=f"grid.{key}", value=value,
-                               allowed=f"e.g. {key} = [{value!r}]")  # fmt: skip
+def _file_error(error: dict, source: str) -> InvalidFileError:
+    """One of the schema's errors of an experiment file, in the project's words."""
+    loc, kind, value = error["loc"], error["type"], error.get("input")
+    key = ".".join(str(part) for part in loc[:2])
+    known = grid_parameters()
+    if loc[0] in ("fixed", "grid") and len(loc) > 1:
+        table, name = loc[:2]
+        param = known.get(name)
+        if param is None:
+            return InvalidFileError(f"unknown parameter{did_you_mean(name, list(known))}",
+                                    source=source, key=key, allowed=", ".join(known))  # fmt: skip
+        if kind == "too_short":
+            return InvalidFileError("an empty grid axis: no run would have a value for it",
+                                    source=source, key=key, value=value,
+                                    allowed=f"a list of one or more values, each "
+                                            f"{param.allowed()}")  # fmt: skip
+        if kind == "list_type":
+            return InvalidFileError("a grid axis is a list of values", source=source, key=key,
+                                    value=value, allowed=f"e.g. {name} = [{value!r}]")  # fmt: skip
+        if table == "fixed" and isinstance(value, list):
+            return InvalidFileError("a fixed parameter has one value; a list belongs in [grid]",
+                                    source=source, key=key, value=value)  # fmt: skip
+        return InvalidFileError("invalid value", source=source, key=key, value=value,
+                                allowed=param.allowed())  # fmt: skip
+    if loc == ("grid",) and kind == "missing":
+        return InvalidFileError(
+            "the grid is empty: there is nothing to run", source=source, key="grid", value=value,
+            allowed="a [grid] table with one or more parameters, each a list of values; "
+            f"parameters: {', '.join(known)}",
+        )  # fmt: skip
+    if loc[0] in ("fixed", "grid"):
+        return InvalidFileError(f"expected a table [{loc[0]}]", source=source, key=key,
+                                value=value)  # fmt: skip
+    if kind == "extra_forbidden":
+        return InvalidFileError(f"unknown key{did_you_mean(key, TOP_KEYS)}", source=source,
+                                key=key, allowed=", ".join(TOP_KEYS))  # fmt: skip
+    param = TOP.get(key)
+    allowed = param.allowed() if param else "text"
+    return InvalidFileError("invalid value", source=source, key=key, value=value, allowed=allowed)
 
 
 def experiment_schema() -> type:
@@ -348,7 +359,7 @@ def experiment_schema() -> type:
 
     from pydantic import Field, create_model
 
-    from swarm_abm.schema import Table, Text, integer
+    from swarm_abm.schema import Table, Text
 
     params = grid_parameters()
 
@@ -362,8 +373,7 @@ def experiment_schema() -> type:
         "ExperimentFile", __base__=Table,
         name=(Optional[Text], Field(None, description="a short name (default: the file's)")),  # noqa: UP045
         description=(Text, Field("", description="one line")),
-        seeds=(integer(ge=1), Field(SEEDS, description="runs per configuration (and walk)")),
-        root_seed=(integer(ge=0), Field(ROOT_SEED, description="root of every run's seed")),
+        **{n: (p.annotation(), Field(p.default, description=p.help)) for n, p in TOP.items()},
         fixed=(table("Fixed", False), Field(None, description="the same in every run")),
         grid=(table("Grid", True), Field(description="every combination runs")),
     )  # fmt: skip

@@ -40,6 +40,19 @@ def test_the_arena_schema_accepts_every_built_in_arena_and_names_mistakes(capsys
     assert not validator.is_valid({"boxes": {"count": 2.5}})
 
 
+def test_the_experiment_schema_accepts_every_shipped_experiment_and_names_mistakes(capsys):
+    validator = _schema(capsys, "experiment")
+    names = [name for name, data in _builtin("swarm_abm.experiments") if validator.is_valid(data)]
+    assert {"study.toml", "random_layouts.toml", "arena_6x6.toml"} <= set(names)
+    assert not validator.is_valid({"grid": {"robots": [0]}})  # the declared range
+    assert not validator.is_valid({"grid": {"join": ["sometimes"]}})
+    assert not validator.is_valid({"grid": {"robots": []}})
+    assert not validator.is_valid({"grid": {"clustr_size": [1]}})
+    assert not validator.is_valid({"fixed": {"robots": 4}})  # no grid
+    grid = validator.schema["$defs"]["Grid"]["properties"]
+    assert "p_return" in grid and "[robots]" in grid["robots"]["description"]
+
+
 def test_the_controller_schema_knows_every_behaviour_and_its_parameters(capsys):
     validator = _schema(capsys, "controller")
     ((name, study),) = [(n, d) for n, d in _builtin("swarm_abm.behaviours") if n == "study.toml"]
