@@ -16,14 +16,16 @@ An experiment file::
     cluster_size = [1, 3, 5]
     boxes = [0, 10, 20]
 
-Any parameter of a run (:data:`PARAMETERS`: the fields of
-:class:`~swarm_abm.runner.RunConfig` but ``agent_every``, and every number of
-the state machine, :class:`~swarm_abm.controller.ControllerParams`, e.g.
-``p_return = [0.001, 0.002]``) may be fixed or a grid axis; a walk's own
+Any run parameter declared an ``axis`` (:func:`grid_parameters`: those of
+:data:`swarm_abm.parameters.PARAMETERS` but ``agent_every`` and ``argos_seed``,
+and every number of the state machine, :class:`~swarm_abm.controller.ControllerParams`,
+e.g. ``p_return = [0.001, 0.002]``) may be fixed or a grid axis; the file's
+schema (:func:`experiment_schema`, ``swarm-abm schema experiment``) is made
+from the same declaration and checks the file. A walk's own
 parameters are part of its value (``walk = ["levy:alpha=1.2", "levy:alpha=1.6"]``).
 Walks are *paired*: every walk of a grid cell runs on the cell's seeds, as in
 ``swarm-abm compare``.
-Cells are numbered in a fixed axis order (that of :data:`PARAMETERS`, whatever
+Cells are numbered in a fixed axis order (that of :func:`grid_parameters`, whatever
 the file's order) and cell ``c``, replicate ``r`` gets seed
 ``paired_seeds(root_seed, cells, seeds)[c, r]``, so a run's seed depends on
 the experiment alone, never on where or in which order it runs.

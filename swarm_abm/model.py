@@ -33,7 +33,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
-from swarm_abm.parameters import fresh_seed
+from swarm_abm.parameters import PARAMETERS, fresh_seed
 from swarm_abm.robot import RobotSpec, drive
 from swarm_abm.schema import whole
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, Sensors
@@ -168,9 +168,10 @@ class SwarmModel(mesa.Model):
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
         self.dt = TICK_SECONDS
-        self.horizon = whole(ticks, "ticks", 1)
-        self.agent_every = whole(agent_every, "agent_every", 0)
-        n_robots = whole(robots, "robots", 1)
+        # each in its declared range (swarm_abm.parameters)
+        self.horizon = whole(ticks, "ticks", PARAMETERS["ticks"].minimum)
+        self.agent_every = whole(agent_every, "agent_every", PARAMETERS["agent_every"].minimum)
+        n_robots = whole(robots, "robots", PARAMETERS["robots"].minimum)
         if params is not None and not isinstance(params, ControllerParams):
             raise TypeError(f"params must be a ControllerParams, not {type(params).__name__}")
         composition = controller
