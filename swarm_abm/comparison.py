@@ -31,32 +31,19 @@ from swarm_abm.metrics import bootstrap_ci, explored_curve
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import Job, SweepOutcome, SweepResult
 
-
-@dataclass(frozen=True)
-class Cell:
-    """One grid cell: everything but the walk and the seed."""
-
-    arena: str
-    robots: int
-    cluster_size: int
-    boxes: int | None
-
-    def label(self) -> str:
-        """Short text label."""
-        boxes = "the arena's boxes" if self.boxes is None else f"{self.boxes} boxes"
-        return f"{self.arena}, {self.robots} robots, N={self.cluster_size}, {boxes}"
-
-    def config(self, base: RunConfig, walk: str | None = None) -> RunConfig:
-        """``base`` with this cell's arena, robots, cluster size and boxes (and ``walk``)."""
-        return replace(base, arena=self.arena, robots=self.robots,
-                       cluster_size=self.cluster_size, boxes=self.boxes,
-                       walk=walk if walk is not None else base.walk)  # fmt: skip
+#: The run parameters a comparison's grid varies: every combination of their values is a cell.
+GRID = ("arena", "robots", "cluster_size", "boxes")
 
 
-def make_jobs(walks: Sequence[str], cells: Sequence[Cell], replicates: int, root: int,
-              base: RunConfig) -> list[Job]:  # fmt: skip
+def cell_label(cell: RunConfig) -> str:
+    """A grid cell's short label: ``side, 30 robots, N=3, 10 boxes``."""
+    return f"{cell.arena}, {cell.robots} robots, N={cell.cluster_size}, {cell.boxes} boxes"
+
+
+def make_jobs(walks: Sequence[str], cells: Sequence[RunConfig], replicates: int,
+              root: int) -> list[Job]:  # fmt: skip
     """Every (cell, replicate, walk) run, walks paired on the cell's seeds (sweep.make_jobs)."""
-    return sweep.make_jobs([{w: cell.config(base, w) for w in walks} for cell in cells],
+    return sweep.make_jobs([{w: replace(cell, walk=w) for w in walks} for cell in cells],
                            replicates, root)  # fmt: skip
 
 
@@ -126,14 +113,14 @@ def paired_tests(frame: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def format_summary(summary: pd.DataFrame, tests: pd.DataFrame, cells: Sequence[Cell]) -> str:
+def format_summary(summary: pd.DataFrame, tests: pd.DataFrame, cells: Sequence[RunConfig]) -> str:
     """The tables as text, one block per cell."""
     out = []
     for c, cell in enumerate(cells):
         block = summary[summary["cell"] == c]
         if block.empty:
             continue
-        out.append(f"\n{cell.label()}")
+        out.append(f"\n{cell_label(cell)}")
         t_cols = [k for k in block.columns if k.startswith("mean_t")]
         head = ["walk", "runs", "mean goodness [95% CI]", "median [95% CI]", "never expl.",
                 "coverage"] + [f"mean t{k[6:]}" for k in t_cols]  # fmt: skip
@@ -164,7 +151,7 @@ def format_rows(head: list[str], rows: list[list[str]]) -> str:
                      + [fmt.format(*r) for r in rows])  # fmt: skip
 
 
-def plot_curves(frame: pd.DataFrame, cells: Sequence[Cell], path) -> None:
+def plot_curves(frame: pd.DataFrame, cells: Sequence[RunConfig], path) -> None:
     """Mean E(t) per walk with a 95 % band (normal approximation), one panel per cell."""
     from matplotlib.figure import Figure  # no pyplot: leaves the user's backend alone
 
@@ -187,7 +174,7 @@ def plot_curves(frame: pd.DataFrame, cells: Sequence[Cell], path) -> None:
                 else np.zeros_like(mean)  # fmt: skip
             ax.step(t, mean, where="post", label=f"{variant} (n={len(curves)})")
             ax.fill_between(t, mean - half, mean + half, step="post", alpha=0.25)
-        ax.set_title(cells[c].label(), fontsize=9)
+        ax.set_title(cell_label(cells[c]), fontsize=9)
         ax.set_xlabel("tick")
         ax.set_ylabel("landmarks explored E(t)")
         ax.set_ylim(0, times.shape[1] + 0.2)
@@ -207,7 +194,7 @@ class Comparison:
 
     Attributes:
         walks: the walks compared, in their canonical spelling.
-        cells: the grid cells.
+        cells: the grid cells, each the (resolved) configuration its walks replace the walk of.
         root_seed: root of every seed (give it again to resume or repeat).
         seeds: paired seeds per cell.
         frame: one row per finished run (the store's columns, labelled by this comparison).
@@ -219,7 +206,7 @@ class Comparison:
     """
 
     walks: list[str]
-    cells: list[Cell]
+    cells: list[RunConfig]
     root_seed: int
     seeds: int
     frame: pd.DataFrame
@@ -260,7 +247,7 @@ class Comparison:
             "walks": self.walks,
             "seeds": self.seeds,
             **self.settings,
-            "cells": [c.__dict__ for c in self.cells],
+            "cells": [{k: getattr(c, k) for k in GRID} for c in self.cells],
             "summary": self.summary.to_dict(orient="records"),
             "tests": self.tests.to_dict(orient="records"),
         }
@@ -378,9 +365,9 @@ def compare(
     for a, r, n, b in itertools.product(arena, robots, cluster_size, boxes):
         config = resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b))
         config.build(0)  # every layout must be placeable before anything runs
-        cells.append(Cell(config.arena, config.robots, config.cluster_size, config.boxes))
+        cells.append(config)
     root = root_seed if root_seed is not None else fresh_seed()
-    job_list = make_jobs(labels, cells, seeds, root, base)
+    job_list = make_jobs(labels, cells, seeds, root)
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
         if store is None:
             store = tmp

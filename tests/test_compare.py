@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarm_abm.comparison import Cell, make_jobs, paired_tests
+from swarm_abm.comparison import make_jobs, paired_tests
 from swarm_abm.runner import RunConfig
 from swarm_abm.sweep import paired_seeds
 
@@ -22,7 +22,8 @@ def test_paired_seeds_come_from_one_root_and_do_not_depend_on_the_grid_size():
 
 
 def test_every_walk_gets_the_same_seeds_in_a_cell():
-    jobs = make_jobs(["levy", "ballistic"], [Cell("side", 10, 3, 0)], 4, 1, RunConfig())
+    cell = RunConfig(robots=10, cluster_size=3, boxes=0)
+    jobs = make_jobs(["levy", "ballistic"], [cell], 4, 1)
     by_walk = {w: [j.seed for j in jobs if j.variant == w] for w in ("levy", "ballistic")}
     assert by_walk["levy"] == by_walk["ballistic"] and len(by_walk["levy"]) == 4
 
@@ -123,7 +124,7 @@ def test_swarm_abm_compare_is_callable_straight_after_import_swarm_abm():
     code = ("import swarm_abm\n"
             "assert callable(swarm_abm.compare) and swarm_abm.Comparison\n"
             "from swarm_abm import compare\n"
-            "from swarm_abm.comparison import Cell, compare as defined\n"
-            "assert compare is defined is swarm_abm.compare and Cell\n")  # fmt: skip
+            "from swarm_abm.comparison import compare as defined, make_jobs\n"
+            "assert compare is defined is swarm_abm.compare and make_jobs\n")  # fmt: skip
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

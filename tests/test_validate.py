@@ -166,3 +166,18 @@ def test_a_missing_reference_file_or_unknown_layout_is_one_clear_line(tmp_path, 
 def test_read_reference_raises_the_one_error_type(tmp_path):
     with pytest.raises(SwarmConfigError):
         val.read_reference(tmp_path / "nope.csv")
+
+
+def test_swarm_abm_validate_is_the_function_also_after_its_module_is_imported(tmp_path):
+    import subprocess
+    import sys
+
+    ref = reference_file(tmp_path, [(3, 1, 0, "side", 1, 10, 20, 30, 30)])
+    code = ("import swarm_abm\n"
+            "from swarm_abm.validation import validate as defined, read_reference\n"
+            "assert swarm_abm.validate is defined and swarm_abm.Validation\n"
+            f"found = swarm_abm.validate({str(ref)!r}, ticks=30, processes=1, progress=False)\n"
+            "assert found.table['runs_model'].tolist() == [1], found.table\n"
+            "assert 'mean |difference|' in found.text()\n")  # fmt: skip
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
