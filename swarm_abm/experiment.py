@@ -16,14 +16,16 @@ An experiment file::
     cluster_size = [1, 3, 5]
     boxes = [0, 10, 20]
 
-Any parameter of a run (:data:`PARAMETERS`: the fields of
-:class:`~swarm_abm.runner.RunConfig` but ``agent_every``, and every number of
-the state machine, :class:`~swarm_abm.controller.ControllerParams`, e.g.
-``p_return = [0.001, 0.002]``) may be fixed or a grid axis; a walk's own
+Any run parameter declared an ``axis`` (:func:`grid_parameters`: those of
+:data:`swarm_abm.parameters.PARAMETERS` but ``agent_every`` and ``argos_seed``,
+and every number of the state machine, :class:`~swarm_abm.controller.ControllerParams`,
+e.g. ``p_return = [0.001, 0.002]``) may be fixed or a grid axis; the file's
+schema (:func:`experiment_schema`, ``swarm-abm schema experiment``) is made
+from the same declaration and checks the file. A walk's own
 parameters are part of its value (``walk = ["levy:alpha=1.2", "levy:alpha=1.6"]``).
 Walks are *paired*: every walk of a grid cell runs on the cell's seeds, as in
 ``swarm-abm compare``.
-Cells are numbered in a fixed axis order (that of :data:`PARAMETERS`, whatever
+Cells are numbered in a fixed axis order (that of :func:`grid_parameters`, whatever
 the file's order) and cell ``c``, replicate ``r`` gets seed
 ``paired_seeds(root_seed, cells, seeds)[c, r]``, so a run's seed depends on
 the experiment alone, never on where or in which order it runs.
@@ -46,7 +48,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from swarm_abm import defaults
 from swarm_abm.controller import ControllerParams
 from swarm_abm.errors import (
     InvalidFileError,
@@ -55,60 +56,41 @@ from swarm_abm.errors import (
     UnknownNameError,
     did_you_mean,
 )
+from swarm_abm.parameters import PARAMETERS as RUN_PARAMETERS
+from swarm_abm.parameters import Parameter, axes, resolve, run_config
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, paired_seeds
+from swarm_abm.sweep import Job, make_jobs
 
 
-@dataclass(frozen=True)
-class Parameter:
-    """One run parameter as an experiment file (and a ``sweep`` flag) takes it."""
-
-    name: str
-    kind: type
-    doc: str
-    minimum: int | None = None
-    choices: tuple[str, ...] | None = None
-    state_machine: bool = False
-
-    def allowed(self) -> str:
-        """What a value may be, in words."""
-        if self.choices:
-            return " or ".join(repr(c) for c in self.choices)
-        if self.kind is int:
-            return f"a whole number >= {self.minimum or 0}"
-        if self.kind is float:
-            return "a number"
-        return f"text: {self.doc}"
-
-
-def _state_machine_parameters() -> tuple[Parameter, ...]:
+@cache
+def _state_machine_parameters() -> dict[str, Parameter]:
     """Every number of the state machine (ControllerParams) but those a run sets itself."""
-    out = []
+    out = {}
     for name, f in ControllerParams.model_fields.items():
-        if name in ("cluster_size", "join") or not isinstance(f.default, int | float | str):
+        if name in RUN_PARAMETERS or not isinstance(f.default, int | float | str):
             continue
         kind = type(f.default)
-        doc = "a state-machine parameter (docs/model.md section 5)"
-        out.append(Parameter(name, kind, doc, minimum=0 if kind is int else None,
-                             state_machine=True))  # fmt: skip
-    return tuple(out)
+        doc = f.description or "a state-machine parameter (docs/model.md section 5)"
+        out[name] = Parameter(name, kind, doc, default=f.default,
+                              minimum=0 if kind is int else None, state_machine=True)  # fmt: skip
+    return out
 
 
-#: The parameters a grid can vary, in the order cells are numbered.
-PARAMETERS: dict[str, Parameter] = {
-    p.name: p
-    for p in (
-        Parameter("arena", str, "a built-in arena name or an arena file"),
-        Parameter("robots", int, "swarm size", minimum=1),
-        Parameter("cluster_size", int, "robots needed to explore a landmark", minimum=1),
-        Parameter("boxes", int, "random boxes", minimum=0),
-        Parameter("ticks", int, "horizon in ticks", minimum=1),
-        Parameter("join", str, "join rule", choices=defaults.JOIN_RULES),
-        Parameter("controller", str, "a controller file"),
-        *_state_machine_parameters(),
-        Parameter("walk", str, "an exploration walk NAME[:param=value,...]"),
-    )
-}
+def grid_parameters() -> dict[str, Parameter]:
+    """The parameters a grid can vary, in the order cells are numbered.
+
+    The run's (:data:`swarm_abm.parameters.PARAMETERS` that are an ``axis``) and the
+    state machine's; ``experiment.PARAMETERS`` is the same.
+    """
+    return {**{n: RUN_PARAMETERS[n] for n in axes()}, **_state_machine_parameters()}
+
+
+def __getattr__(name: str) -> Any:
+    if name == "PARAMETERS":  # always the declaration's, never a copy of it
+        return grid_parameters()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: The axis whose values are paired on the seeds of a cell.
 PAIRED = "walk"
 #: Keys of an experiment file's top level.
@@ -116,6 +98,11 @@ TOP_KEYS = ("name", "description", "seeds", "root_seed", "fixed", "grid")
 #: Runs per configuration and root seed when a file or the flags do not say.
 SEEDS = 10
 ROOT_SEED = 1
+#: The numbers of an experiment file's top level.
+TOP = {p.name: p for p in (
+    Parameter("seeds", int, "runs per configuration (and per walk)", default=SEEDS, minimum=1),
+    Parameter("root_seed", int, "root of every run's seed", default=ROOT_SEED, minimum=0),
+)}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -142,7 +129,7 @@ class Experiment:
 
     def cells(self) -> list[dict[str, Any]]:
         """Every combination of the values of the parameters but the walk, in a fixed order."""
-        names = [n for n in PARAMETERS if n in self.values and n != PAIRED]
+        names = [n for n in grid_parameters() if n in self.values and n != PAIRED]
         return [
             dict(zip(names, combo, strict=True))
             for combo in itertools.product(*(self.values[n] for n in names))
@@ -154,15 +141,9 @@ class Experiment:
 
     def jobs(self) -> list[Job]:
         """Every run: cells x replicates x walks, walks paired on each cell's seeds."""
-        cells = self.cells()
-        seeds = paired_seeds(self.root_seed, len(cells), self.seeds)
-        jobs = []
-        for c, cell in enumerate(cells):
-            configs = [(walk, resolve(_config(cell, walk))) for walk in self.walks()]
-            for r in range(self.seeds):
-                for walk, config in configs:
-                    jobs.append(Job(config, int(seeds[c, r]), c, r, walk or "default"))
-        return jobs
+        cells = [{walk or "default": _config(cell, walk) for walk in self.walks()}
+                 for cell in self.cells()]  # fmt: skip
+        return make_jobs(cells, self.seeds, self.root_seed)
 
     def with_values(self, **values: Sequence | None) -> Experiment:
         """The same experiment with some parameters' values replaced (``None``: kept)."""
@@ -200,42 +181,10 @@ def describe_grid(values: Mapping[str, Sequence]) -> str:
 
 def _config(cell: Mapping[str, Any], walk: str | None) -> RunConfig:
     """A cell's run: its run fields, and its state-machine parameters as ``params``."""
-    fields = {k: v for k, v in cell.items() if not PARAMETERS[k].state_machine}
-    params = tuple((k, v) for k, v in cell.items() if PARAMETERS[k].state_machine)
-    return RunConfig(**fields, walk=walk, params=params)
-
-
-# ---------------------------------------------------------------- defaults made explicit
-
-
-@cache
-def _controller_defaults(controller: str | None) -> tuple[int, str]:
-    from swarm_abm.composition import load_composition
-
-    params = load_composition(controller).controller_params()
-    return params.cluster_size, params.join
-
-
-@cache
-def _arena_boxes(arena: str) -> int:
-    from swarm_abm.arena import load_arena
-
-    return load_arena(arena).boxes
-
-
-def resolve(config: RunConfig) -> RunConfig:
-    """``config`` with the controller's cluster size and join rule and the arena's box count.
-
-    The same run either way; the stored row then says what ran, and a run has one key
-    whether its defaults were spelled out or not.
-    """
-    cluster_size, join = _controller_defaults(config.controller)
-    return dataclasses.replace(
-        config,
-        cluster_size=config.cluster_size if config.cluster_size is not None else cluster_size,
-        join=config.join if config.join is not None else join,
-        boxes=config.boxes if config.boxes is not None else _arena_boxes(config.arena),
-    )
+    machine = _state_machine_parameters()
+    fields = {k: v for k, v in cell.items() if k not in machine}
+    params = tuple((k, v) for k, v in cell.items() if k in machine)
+    return run_config(**fields, walk=walk, params=params)
 
 
 # ---------------------------------------------------------------- reading and checking
@@ -243,11 +192,12 @@ def resolve(config: RunConfig) -> RunConfig:
 
 def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple:
     """One parameter's values, checked and normalised (walks in their canonical form)."""
-    param = PARAMETERS.get(name)
+    known = grid_parameters()
+    param = known.get(name)
     if param is None:
-        hint = did_you_mean(name, list(PARAMETERS))
+        hint = did_you_mean(name, list(known))
         raise InvalidFileError(
-            f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(PARAMETERS)
+            f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(known)
         )
     if not isinstance(values, list | tuple):
         values = [values]
@@ -277,25 +227,13 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
 
 def _check_value(param: Parameter, value: Any, key: str, source: str | None) -> Any:
     """One value of a parameter, checked and normalised."""
-    if param.kind is int:
-        ok = isinstance(value, int) and not isinstance(value, bool) and value >= param.minimum
-    elif param.kind is float:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        value = float(value) if ok else value
-    else:
-        ok = isinstance(value, str) and value != ""
-        ok = ok and (param.choices is None or value in param.choices)
-    if not ok:
-        raise InvalidFileError(
-            "invalid value", source=source, key=key, value=value, allowed=param.allowed()
-        )
-    return _normalise(param.name, value, key, source)
+    return _normalise(param.name, param.check(value, key, source), key, source)
 
 
 def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
     """A walk in its canonical spelling; an arena or controller that can be loaded."""
     try:
-        if PARAMETERS[name].state_machine:
+        if name in _state_machine_parameters():
             ControllerParams(**{name: value})  # its own checks: ranges, allowed rules
         if name == "walk":
             from swarm_abm.composition import parse_walk
@@ -342,73 +280,118 @@ def experiment_from_dict(
             and each in the error's ``problems``.
 
     """
+    from pydantic import ValidationError
+
     problems = Problems()  # every mistake of the file, reported together
-    for key in data:
-        if key not in TOP_KEYS:
-            problems.add(InvalidFileError(f"unknown key{did_you_mean(key, TOP_KEYS)}",
-                                          source=source, key=key,
-                                          allowed=", ".join(TOP_KEYS)))  # fmt: skip
-    name = data.get("name", Path(source).stem)
-    description = data.get("description", "")
-    for key, value in (("name", name), ("description", description)):
-        if not isinstance(value, str):
-            problems.add(InvalidFileError("expected text", source=source, key=key, value=value))
-    numbers = {}
-    for key, default, minimum in (("seeds", SEEDS, 1), ("root_seed", ROOT_SEED, 0)):
-        value = data.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            problems.add(InvalidFileError("invalid value", source=source, key=key, value=value,
-                                          allowed=f"a whole number >= {minimum}"))  # fmt: skip
-        numbers[key] = value
-    tables: dict[str, Mapping] = {}
-    for table in ("fixed", "grid"):
-        value = data.get(table, {})
-        if isinstance(value, Mapping):
-            tables[table] = value
-        else:  # reported; its entries cannot be read
-            problems.add(InvalidFileError(f"expected a table [{table}]", source=source,
-                                          key=table, value=value))  # fmt: skip
-    if "grid" in tables and not tables["grid"]:
-        problems.add(InvalidFileError(
-            "the grid is empty: there is nothing to run", source=source, key="grid",
-            value=dict(tables["grid"]) if "grid" in data else None,
-            allowed="a [grid] table with one or more parameters, each a "
-            f"list of values; parameters: {', '.join(PARAMETERS)}",
-        ))  # fmt: skip
+    failed: set[tuple] = set()  # (table, key) of the entries the schema refused
+    try:
+        parsed = experiment_schema().model_validate(data)
+    except ValidationError as exc:
+        parsed = None
+        for error in exc.errors(include_url=False):
+            failed.add(tuple(error["loc"][:2]))
+            problems.add(_file_error(error, source))
+    grid = data.get("grid")
+    if grid == {}:
+        problems.add(_file_error({"type": "missing", "loc": ("grid",), "input": {}}, source))
     folder = folder or Path(".")
     values: dict[str, tuple] = {}
-    seen: set[str] = set()
-    for table, entries in tables.items():
-        for key, value in entries.items():
+    for table in ("fixed", "grid"):  # each entry the schema took: normalised and checked
+        entries = data.get(table)
+        for key, value in entries.items() if isinstance(entries, Mapping) else ():
+            if (table, key) in failed or (table,) in failed:
+                continue  # reported
             with problems.check():
-                _check_entry(table, key, value, key in seen, source)
-                listed = value if table == "grid" else [value]
-                listed = [_relative_to(folder, key, v) for v in listed]
+                if key in values:
+                    raise InvalidFileError("both fixed and a grid axis", source=source,
+                                           key=f"grid.{key}", allowed="one of the two")  # fmt: skip
+                listed = [_relative_to(folder, key, v) for v in (value if table == "grid"
+                                                                 else [value])]  # fmt: skip
                 values[key] = _check_values(key, listed, f"{table}.{key}", source)
-            seen.add(key)
     problems.raise_any()
-    return Experiment(
-        name=name,
-        values=values,
-        description=description,
-        source=source,
-        grid_keys=tuple(tables["grid"]),
-        **numbers,
-    )
+    return Experiment(name=parsed.name or Path(source).stem, values=values,
+                      description=parsed.description, source=source, grid_keys=tuple(grid),
+                      seeds=parsed.seeds, root_seed=parsed.root_seed)  # fmt: skip
 
 
-def _check_entry(table: str, key: str, value: Any, seen: bool, source: str) -> None:
-    """An entry of [fixed] or [grid] in the shape of its table (its values are checked apart)."""
-    if seen:
-        raise InvalidFileError("both fixed and a grid axis", source=source, key=f"grid.{key}",
-                               allowed="one of the two")  # fmt: skip
-    if table == "fixed" and isinstance(value, list):
-        raise InvalidFileError("a fixed parameter has one value; a list belongs in [grid]",
-                               source=source, key=f"fixed.{key}", value=value)  # fmt: skip
-    if table == "grid" and not isinstance(value, list):
-        raise InvalidFileError("a grid axis is a list of values", source=source,
-                               key=f"grid.{key}", value=value,
-                               allowed=f"e.g. {key} = [{value!r}]")  # fmt: skip
+def _file_error(error: dict, source: str) -> InvalidFileError:
+    """One of the schema's errors of an experiment file, in the project's words."""
+    loc, kind, value = error["loc"], error["type"], error.get("input")
+    key = ".".join(str(part) for part in loc[:2])
+    known = grid_parameters()
+    if loc[0] in ("fixed", "grid") and len(loc) > 1:
+        table, name = loc[:2]
+        param = known.get(name)
+        if param is None:
+            return InvalidFileError(f"unknown parameter{did_you_mean(name, list(known))}",
+                                    source=source, key=key, allowed=", ".join(known))  # fmt: skip
+        if kind == "too_short":
+            return InvalidFileError("an empty grid axis: no run would have a value for it",
+                                    source=source, key=key, value=value,
+                                    allowed=f"a list of one or more values, each "
+                                            f"{param.allowed()}")  # fmt: skip
+        if kind == "list_type":
+            return InvalidFileError("a grid axis is a list of values", source=source, key=key,
+                                    value=value, allowed=f"e.g. {name} = [{value!r}]")  # fmt: skip
+        if table == "fixed" and isinstance(value, list):
+            return InvalidFileError("a fixed parameter has one value; a list belongs in [grid]",
+                                    source=source, key=key, value=value)  # fmt: skip
+        return InvalidFileError("invalid value", source=source, key=key, value=value,
+                                allowed=param.allowed())  # fmt: skip
+    if loc == ("grid",) and kind == "missing":
+        return InvalidFileError(
+            "the grid is empty: there is nothing to run", source=source, key="grid", value=value,
+            allowed="a [grid] table with one or more parameters, each a list of values; "
+            f"parameters: {', '.join(known)}",
+        )  # fmt: skip
+    if loc[0] in ("fixed", "grid"):
+        return InvalidFileError(f"expected a table [{loc[0]}]", source=source, key=key,
+                                value=value)  # fmt: skip
+    if kind == "extra_forbidden":
+        return InvalidFileError(f"unknown key{did_you_mean(key, TOP_KEYS)}", source=source,
+                                key=key, allowed=", ".join(TOP_KEYS))  # fmt: skip
+    param = TOP.get(key)
+    allowed = param.allowed() if param else "text"
+    return InvalidFileError("invalid value", source=source, key=key, value=value, allowed=allowed)
+
+
+def experiment_schema() -> type:
+    """The pydantic model of an experiment file, made from the parameters' declaration."""
+    from typing import Optional
+
+    from pydantic import Field, create_model
+
+    from swarm_abm.schema import Table, Text
+
+    params = grid_parameters()
+
+    def table(name: str, many: bool) -> type:
+        return create_model(name, __base__=Table, **{n: (
+            Optional[list[p.annotation()] if many else p.annotation()],  # noqa: UP045
+            Field(None, min_length=1 if many else None, description=_described(p)),
+        ) for n, p in params.items()})  # fmt: skip
+
+    return create_model(
+        "ExperimentFile", __base__=Table,
+        name=(Optional[Text], Field(None, description="a short name (default: the file's)")),  # noqa: UP045
+        description=(Text, Field("", description="one line")),
+        **{n: (p.annotation(), Field(p.default, description=p.help)) for n, p in TOP.items()},
+        fixed=(table("Fixed", False), Field(None, description="the same in every run")),
+        grid=(table("Grid", True), Field(description="every combination runs")),
+    )  # fmt: skip
+
+
+def _described(p: Parameter) -> str:
+    unit = f" [{p.unit}]" if p.unit else ""
+    return f"{p.help}{unit} (default: {p.describe_default()})"
+
+
+def experiment_json_schema() -> dict:
+    """The JSON Schema of experiment files (``swarm-abm schema experiment``)."""
+    from swarm_abm.schema import json_schema
+
+    text = "A grid of runs: fixed parameters, grid axes, seeds, root seed."
+    return json_schema(experiment_schema(), "swarm-abm experiment file", text)
 
 
 def _builtin_dir() -> Any:
@@ -466,9 +449,9 @@ def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
 
 
 __all__ = [
-    "PARAMETERS",
+    "experiment_json_schema",
+    "grid_parameters",
     "Experiment",
-    "Parameter",
     "builtin_experiments",
     "experiment_from_dict",
     "load_experiment",

@@ -33,6 +33,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
+from swarm_abm.parameters import PARAMETERS, fresh_seed
 from swarm_abm.robot import RobotSpec
 from swarm_abm.schema import whole
 from swarm_abm.sensors import LANDMARK_SIGNAL, Sensors
@@ -49,7 +50,7 @@ DEFAULT_HORIZON = defaults.TICKS
 def seed_of(rng: int | np.random.SeedSequence | np.random.Generator | None) -> int:
     """The integer seed a model runs from (see :class:`SwarmModel`'s ``rng``)."""
     if rng is None:
-        return int(np.random.SeedSequence().entropy % (2**63))
+        return fresh_seed()
     if isinstance(rng, np.random.SeedSequence):
         return int(rng.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
     if isinstance(rng, np.random.Generator):
@@ -167,9 +168,10 @@ class SwarmModel(mesa.Model):
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
         self.dt = TICK_SECONDS
-        self.horizon = whole(ticks, "ticks", 1)
-        self.agent_every = whole(agent_every, "agent_every", 0)
-        n_robots = whole(robots, "robots", 1)
+        # each in its declared range (swarm_abm.parameters)
+        self.horizon = whole(ticks, "ticks", PARAMETERS["ticks"].minimum)
+        self.agent_every = whole(agent_every, "agent_every", PARAMETERS["agent_every"].minimum)
+        n_robots = whole(robots, "robots", PARAMETERS["robots"].minimum)
         if params is not None and not isinstance(params, ControllerParams):
             raise TypeError(f"params must be a ControllerParams, not {type(params).__name__}")
         composition = controller

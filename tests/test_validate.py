@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from scipy.stats import mannwhitneyu
 
-from swarm_abm import validate as val
+from swarm_abm import validation as val
 from swarm_abm.cli import main
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import goodness_rows
@@ -31,7 +31,8 @@ def test_validate_runs_every_configuration_of_the_file_and_writes_table_runs_and
                  "--jobs", "1", "--out-dir", str(out)])  # fmt: skip
     assert code == 0
     table = pd.read_csv(out / "validation.csv")
-    assert table[["robots", "cluster_size", "obstacles"]].values.tolist() == [[4, 1, 0], [4, 1, 2]]
+    # the model's names, as in model_runs.csv (the reference file's are obstacles, layout)
+    assert table[["robots", "cluster_size", "boxes"]].values.tolist() == [[4, 1, 0], [4, 1, 2]]
     assert table["runs_reference"].tolist() == [2, 2] and table["runs_model"].tolist() == [3, 3]
     # goodness = sum(T - t_i) / (T M): (200 + 100) / 1200 and 150 / 1200; 0 and 50 / 1200
     assert table["goodness_reference"].tolist() == pytest.approx([0.1875, 50 / 2400])
@@ -175,3 +176,18 @@ def test_a_missing_reference_file_or_unknown_layout_is_one_clear_line(tmp_path, 
 def test_read_reference_raises_the_one_error_type(tmp_path):
     with pytest.raises(SwarmConfigError):
         val.read_reference(tmp_path / "nope.csv")
+
+
+def test_swarm_abm_validate_is_the_function_also_after_its_module_is_imported(tmp_path):
+    import subprocess
+    import sys
+
+    ref = reference_file(tmp_path, [(3, 1, 0, "side", 1, 10, 20, 30, 30)])
+    code = ("import swarm_abm\n"
+            "from swarm_abm.validation import validate as defined, read_reference\n"
+            "assert swarm_abm.validate is defined and swarm_abm.Validation\n"
+            f"found = swarm_abm.validate({str(ref)!r}, ticks=30, processes=1, progress=False)\n"
+            "assert found.table['runs_model'].tolist() == [1], found.table\n"
+            "assert 'mean |difference|' in found.text()\n")  # fmt: skip
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
