@@ -486,12 +486,13 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--tick",
-        choices=("auto", "compiled", "numpy"),
+        choices=("auto", "compiled", "python"),
         default="auto",
-        help="which implementation runs the ticks; both give the same results for a seed. "
-        "auto (default): the compiled tick when its machine code is cached or the run is "
-        "long, else the NumPy tick, which needs less compiling after an install (any "
-        "sweep, validate, compare or bench compiles and caches the compiled tick)",
+        help="how the behaviours' forces are computed; every choice gives the same results "
+        "for a seed, and every phase of a tick is compiled. auto (default): compiled for "
+        "every behaviour that has a compiled form, a plugin's forces called back in Python; "
+        "compiled: refuse a run with a behaviour that has none; python: every behaviour's "
+        "Python forces (to check a compiled form against its Python one)",
     )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -709,22 +710,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     seed = args.seed if args.seed is not None else fresh_seed()
     # the record states what ran: the controller's and the arena's values spelled out
     config = run_config(**values_of(args))
-    from swarm_abm import tick
-
-    compiled = {"compiled": True, "numpy": False}.get(args.tick)
-    if compiled is None and not tick.worth_compiling(config.robots, config.ticks):
-        compiled = False
+    compiled = {"compiled": True, "python": False}.get(args.tick)
     with NoticeIfSlow(COMPILING, quiet=args.quiet):
         try:
             model = config.build(seed, compiled=compiled)
         except SwarmConfigError as e:
             if e.key != "compiled":
                 raise
-            raise SwarmConfigError("this run cannot take the compiled tick", key="--tick",
-                                   value="compiled", allowed="auto or numpy: a behaviour "
-                                   "without a compiled form (a plugin), or a base that is "
-                                   "not a disc or an ellipse, runs the NumPy tick",
-                                   ) from None  # fmt: skip
+            raise SwarmConfigError("this run has a behaviour without a compiled form (a "
+                                   "plugin)", key="--tick", value="compiled",
+                                   allowed="auto (its forces are called back in Python) or "
+                                   "python") from None  # fmt: skip
         # so that the wall time below is the run's own
         compile_seconds = warm_up(model.compiled, walk=config.walk, controller=config.controller)
     progress = Progress(config.ticks, "tick", enabled=not args.quiet)
@@ -760,7 +756,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"  {i + 1:<8} ({x:+.2f}, {y:+.2f})    {when}")
     print(f"goodness   {rec.goodness:.3f}")
     print(f"coverage   {rec.coverage:.3f} of the free floor")
-    which = "compiled tick" if model.compiled else "NumPy tick"
+    which = "compiled" if model.compiled else "forces in Python"
     print(f"wall time  {rec.wall_seconds:.2f} s ({config.ticks / rec.wall_seconds:.0f} ticks/s, "
           f"{which})")  # fmt: skip
     if compile_seconds > 2.0:

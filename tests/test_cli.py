@@ -281,7 +281,7 @@ def _run_lines(capsys, *extra):
 
 def test_run_says_which_tick_ran_and_both_give_the_same_results(capsys):
     fast = _run_lines(capsys, "--tick", "compiled")
-    slow = _run_lines(capsys, "--tick", "numpy")
+    slow = _run_lines(capsys, "--tick", "python")
 
     def wall(lines):
         return next(line for line in lines if line.startswith("wall time"))
@@ -289,7 +289,7 @@ def test_run_says_which_tick_ran_and_both_give_the_same_results(capsys):
     def results(lines):  # every line but the wall time (and a first run's compile time)
         return [ln for ln in lines if not ln.startswith("wall time") and "(plus" not in ln]
 
-    assert wall(fast).endswith("compiled tick)") and wall(slow).endswith("NumPy tick)")
+    assert wall(fast).endswith("compiled)") and wall(slow).endswith("forces in Python)")
     assert results(fast) == results(slow)
     assert sum(line.startswith(("goodness", "  ")) for line in results(fast)) == 5
 
@@ -313,6 +313,6 @@ def test_run_tick_compiled_with_a_plugin_walk_is_one_line_naming_the_flag(capsys
         assert main(["run", "--walk", "test_cli_drift", "--tick", "compiled", "--quiet"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1
-        assert "--tick" in err and "compiled" in err and "numpy" in err
+        assert "--tick" in err and "compiled" in err and "python" in err
     finally:
         REGISTRY.unregister("test_cli_drift")

@@ -304,7 +304,7 @@ def test_an_interrupted_run_is_flagged_and_scored_over_the_ticks_it_ran(tmp_path
 
     out = tmp_path / "x.parquet"
     proc = subprocess.Popen([sys.executable, "-m", "swarm_abm.cli", "run", "--ticks", "300000",
-                             "--tick", "numpy", "--seed", "4", "--out", str(out)],
+                             "--seed", "4", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)  # fmt: skip
     # after the first progress line (past any first-time compile), press Ctrl-C
