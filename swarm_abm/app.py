@@ -92,7 +92,9 @@ class SwarmApp(mesa.Model):
     ``swarm`` None and the reason in ``error``, which the page shows.
     """
 
-    def __init__(self, seed: int | str = 0, **run) -> None:
+    def __init__(self, seed: int | str = 0, scenario=None, **run) -> None:
+        # Mesa 3.5's controller passes the model's ``scenario`` to a constructor that
+        # takes keywords; the run's parameters are the controls, so it is not used
         super().__init__()
         self.error: str | None = None
         self.swarm = None
