@@ -21,8 +21,8 @@ import re
 from functools import cache
 from pathlib import Path
 
-import numba
-from numba.core import caching, config
+from numba.core import caching, config, types
+from numba.core.registry import CPUDispatcher
 
 _IMPORT = re.compile(r"^\s*from swarm_abm(?:\.([\w.]+))? import \(?([\w, \n]+)", re.M)
 
@@ -95,11 +95,26 @@ class _Cache(caching.FunctionCache):
     _impl_class = _Impl
 
 
+class _Dispatcher(CPUDispatcher):
+    """Numba's dispatcher, compiling one variant per argument type when called from compiled code.
+
+    Numba compiles a function called from compiled code with a constant argument
+    (``heard(idx, EXPLORED_NOTIFICATION, ...)``, ``select(idx, mask, True)``) for
+    that constant's literal type: one more variant per constant, each compiled and
+    linked into its callers anew. Here constants are typed as their plain types.
+    """
+
+    def get_call_template(self, args, kws):
+        return super().get_call_template(
+            tuple(types.unliteral(a) for a in args), {k: types.unliteral(v) for k, v in kws.items()}
+        )
+
+
 def njit(fn=None, **options):
     """``numba.njit(cache=True, **options)``, cached in :func:`cache_folder`."""
 
     def compile_(fn):
-        dispatcher = numba.njit(**options)(fn)
+        dispatcher = _Dispatcher(py_func=fn, locals={}, targetoptions={"nopython": True, **options})
         dispatcher._cache = _Cache(fn)  # what cache=True's enable_caching() sets
         return dispatcher
 

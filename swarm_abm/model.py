@@ -249,9 +249,6 @@ class SwarmModel(mesa.Model):
         self._v = np.zeros(n_robots)
         self._omega = np.zeros(n_robots)
         self._moving = np.zeros(n_robots, dtype=bool)
-        # state_ticks[i, s] is entry i * S + s of its flat view
-        self._state_ticks_flat = self.state_ticks.reshape(-1)
-        self._row_starts = np.arange(n_robots) * len(self.machine.names)
         #: the states the robots' broadcasts were last set from
         self.sent_state = self.state.copy()
         self._broadcast(everyone=True)

@@ -24,7 +24,6 @@ state, per behaviour, what the behaviour draws.
 from __future__ import annotations
 
 import inspect
-import os
 
 import numpy as np
 from numba import objmode
@@ -192,7 +191,6 @@ class CompiledTick:
             if call is None:
                 added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
                 self._call = _entry_point(run_tick, (rng, tick, *self.args))
-                _mark_ready()
                 return added
             return call(rng, tick, *self.args)
         finally:
@@ -211,46 +209,13 @@ def _python_reset(term: int, idx: np.ndarray) -> None:
     CompiledTick.running.behaviours[term].reset(idx)
 
 
-def cached() -> bool:
-    """Whether this version's compiled tick has been compiled and cached on this machine."""
-    return os.path.exists(_ready_file())
-
-
 def worth_compiling(robots: int, ticks: int) -> bool:
-    """Whether one run should take the compiled tick: always, now.
+    """Always True: every road runs the compiled phases, so the compile is paid either way.
 
-    Both roads (every behaviour compiled, or called back in Python) run the same
-    compiled phases, so the compile is paid either way.
+    Kept only for ``swarm-abm run`` (cli.py, owned elsewhere), which still asks; to be
+    removed with that call.
     """
     return True
-
-
-def _ready_file() -> str:
-    """The marker :class:`CompiledTick` leaves in the kernel cache once it compiled.
-
-    Numba's cache files are per Python version and dropped by another Numba, so
-    the marker's name holds both (the folder is per version of the sources).
-    """
-    import sys
-
-    import numba
-
-    from swarm_abm.compiling import cache_folder
-
-    name = f"compiled-tick-{sys.implementation.cache_tag}-numba{numba.__version__}.ready"
-    return os.path.join(cache_folder(), name)
-
-
-def _mark_ready() -> None:
-    path = _ready_file()
-    if os.path.exists(path):
-        return
-    try:
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        with open(path, "w", encoding="utf-8") as f:
-            f.write("swarm_abm.tick.run_tick is compiled and cached in this folder\n")
-    except OSError:  # a read-only cache: the next run decides again, nothing is lost
-        pass
 
 
 def _entry_point(dispatcher, args):

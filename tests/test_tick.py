@@ -152,23 +152,3 @@ def test_sensor_readings_after_a_compiled_tick_are_taken_where_the_robots_are_no
     after = m.sensors.proximity(every).copy()
     m.sensors.begin_tick()  # index the bodies afresh, as the next tick would
     assert np.array_equal(after, m.sensors.proximity(every))
-
-
-@pytest.fixture
-def kernel_cache(tmp_path, monkeypatch):
-    """An empty kernel cache folder as far as the compiled-tick marker goes."""
-    from numba.core import config
-
-    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
-    return tmp_path
-
-
-def test_the_compiled_tick_leaves_a_marker_once_it_is_cached(kernel_cache):
-    from swarm_abm import tick
-
-    (kernel_cache / "compiled-tick-cpython-30-numba0.1.ready").touch()
-    assert not tick.cached()  # another version's marker does not count
-    assert tick.worth_compiling(30, 3000)  # every road runs the compiled phases
-    SwarmModel(robots=5, ticks=3, rng=0, compiled=True).run()  # compiles (or loads) and marks
-    assert tick.cached()
-    assert len(list(kernel_cache.rglob("compiled-tick-*.ready"))) == 2
