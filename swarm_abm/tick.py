@@ -40,7 +40,7 @@ from swarm_abm.coverage import mark_visited
 from swarm_abm.physics import add_force, resultant_of
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL
 from swarm_abm.sensors.light import light as light_readings
-from swarm_abm.sensors.proximity import near_flags, need_proximity
+from swarm_abm.sensors.proximity import near_obstacle, proximity
 from swarm_abm.sensors.rab import heard
 from swarm_abm.spatial import fill_grid
 from swarm_abm.statemachine import groups, select
@@ -153,18 +153,10 @@ class CompiledTick:
                 slot[k] = next(w for w, b in enumerate(walks) if b is behaviour)
 
         codes, rules = compiled_rules(model.params, machine, sensors)
-        prox = (np.ascontiguousarray(spec.proximity_angles, np.float64),
-                float(spec.proximity_range), float(spec.proximity_saturation),
-                float(spec.proximity_numerator), float(spec.proximity_offset),
-                float(spec.near_obstacle), bool(sensors.near_by_kernel))  # fmt: skip
-        light = (sensors.body_height, float(spec.light_ring_height),
-                 np.ascontiguousarray(spec.light_angles, np.float64), sensors.lights,
-                 float(spec.light_max_distance), float(spec.light_decay))  # fmt: skip
         cx, cy, a, b = sensors.base_ellipse or (0.0, 0.0, 1.0, 1.0)
         ground = (sensors.ground_offsets, float(cx), float(cy), float(a), float(b),
                   float(spec.ground_threshold), sensors.base_ellipse is not None,
                   np.zeros(n, np.bool_))  # fmt: skip
-        world = (sensors.discs, model.world.segs, model.world.disc_grid.packed)
         swarm = (model.state, model.t_in_state, model.state_ticks, model.transitions,
                  model.join_distance, model._v, model._omega, model._moving, model.distance,
                  model.collisions)  # fmt: skip
@@ -172,8 +164,9 @@ class CompiledTick:
                  model.landmark_time, sensors.reach(model.params.explored_range))  # fmt: skip
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
                   float(spec.max_wheel_speed), float(model.dt), spec.friction)  # fmt: skip
-        args = (n, codes, rules, (model.bodies, model.body_heading, model.radius), world, prox,
-                light, ground, swarm, radio, motors, model.coverage.kernel_args)  # fmt: skip
+        args = (n, codes, rules, sensors.body, sensors.kernel_world, sensors.prox,
+                sensors.light_sensors, ground, swarm, radio, motors,
+                model.coverage.kernel_args)  # fmt: skip
         compiled = all(t[1] != _PYTHON for t in terms)
         return cls(model, args, cls.schema_key(machine), terms, compiled)
 
@@ -255,10 +248,8 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     pos, heading, radius = body
     discs, segs, disc_grid = world
     prox_angles = prox[0]
-    body_height, ring_height, light_angles, lights, max_dist, decay = light
-    prox_buf = np.zeros((n, prox_angles.shape[0]))
-    prox_valid = np.zeros(n, np.bool_)
-    light_buf = np.zeros((n, light_angles.shape[0]))
+    light_angles = light[2]
+    prox_buf = prox[7]
     for i in range(n):
         v[i] = 0.0
         omega[i] = 0.0
@@ -280,7 +271,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
         near = np.zeros(k, np.bool_)
         for t in range(lo, hi):
             if code[t] == _BALLISTIC or code[t] == _WALK:
-                near = near_flags(idx, body, world, prox, prox_buf, prox_valid)
+                near = near_obstacle(idx, body, world, prox)
                 break
         x = np.zeros(k)
         y = np.zeros(k)
@@ -292,14 +283,13 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
             if c == _BALLISTIC:
                 ballistic_forces(rng, near, par[t, 0], par[t, 1], f)
             elif c == _RING_FIELD:
-                need_proximity(idx, body, world, prox, prox_buf, prox_valid)
+                proximity(idx, body, world, prox)
                 ring_field(prox_buf, idx, basis[t, 0], basis[t, 1], par[t, 0], f)
             elif c == _PHOTOTAXIS:
-                light_readings(idx, pos, heading, radius, body_height, ring_height, light_angles,
-                               lights, max_dist, decay, discs, segs, light_buf)  # fmt: skip
-                phototaxis_forces(light_buf, idx, light_angles, f)
+                light_readings(idx, body, world, light)
+                phototaxis_forces(light[6], idx, light_angles, f)
             elif c == _WALK:
-                need_proximity(select(idx, near, True), body, world, prox, prox_buf, prox_valid)
+                proximity(select(idx, near, True), body, world, prox)
                 w = slot[t]
                 walk_forces(rng, idx, near, heading, prox_buf, idx, prox_angles, mem[w, 0],
                             mem[w, 1], par[t], dt, f)  # fmt: skip
@@ -339,6 +329,8 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     state, t_in_state, state_ticks, transitions_ = swarm[0], swarm[1], swarm[2], swarm[3]
     broadcast, sent, table, explored, explored_time, explored_range = radio
     fill_grid(pos, world[0])
+    prox[-1][:] = False  # this tick's readings are yet to be read
+    light[-1][:] = False
 
     # landmarks hear last tick's explored notifications
     any_sent = False

@@ -20,9 +20,9 @@ import shapely
 
 from swarm_abm.geometry import StaticWorld
 from swarm_abm.robot import RobotSpec
+from swarm_abm.sensors import light as _light
+from swarm_abm.sensors import proximity as _proximity
 from swarm_abm.sensors.ground import ground_ellipse
-from swarm_abm.sensors.light import light
-from swarm_abm.sensors.proximity import near_obstacle, proximity
 from swarm_abm.sensors.rab import line_of_sight_pairs, line_of_sight_summary
 from swarm_abm.spatial import fill_grid
 
@@ -73,10 +73,10 @@ class Links:
 
 
 class _Cache:
-    """Per-tick cache of one per-robot reading (``width`` None: one value per robot)."""
+    """Per-tick cache of one per-robot reading of ``width`` values."""
 
-    def __init__(self, n: int, width: int | None, dtype=np.float64) -> None:
-        self.values = np.zeros(n if width is None else (n, width), dtype=dtype)
+    def __init__(self, n: int, width: int) -> None:
+        self.values = np.zeros((n, width))
         self.valid = np.zeros(n, dtype=bool)
 
     def reset(self) -> None:
@@ -128,21 +128,16 @@ class Sensors:
         self.heading = heading
         self.radius = radius
         self.body_height = float(body_height)
-        self.lights = np.ascontiguousarray(lights, dtype=np.float64)
         self.base = base
         self.base_ellipse = base_ellipse
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
-        self._prox_angles = spec.proximity_angles
-        self._light_angles = spec.light_angles
         self.ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
-        self._prox = _Cache(self.n, spec.proximity_rays)
-        self._light = _Cache(self.n, spec.light_sensors)
+        #: the proximity ring's parameters and this tick's readings, as the kernels take them
+        self.prox = _proximity.parameters(spec, self.n)
+        #: the light sensors' parameters and this tick's readings
+        self.light_sensors = _light.parameters(spec, body_height, lights, self.n)
         self._ground = _Cache(self.n, len(spec.ground_points))
-        self._near = _Cache(self.n, None, dtype=bool)
-        # near_obstacle's kernel needs a reading that never grows with the distance
-        sat, num, off = spec.proximity_saturation, spec.proximity_numerator, spec.proximity_offset
-        self.near_by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._expired = True
         self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
@@ -150,6 +145,9 @@ class Sensors:
         #: the bodies' disc grid as the kernels take it, refilled each tick
         self.discs = (np.zeros(g.nx * g.ny + 1, np.int64),
                        np.zeros(positions.shape[0], np.int64), g.packed)  # fmt: skip
+        #: the bodies and the world as the kernels take them
+        self.body = (positions, heading, radius)
+        self.kernel_world = (self.discs, world.segs, g.packed)
         shapely.prepare(base)
 
     def expire(self) -> None:
@@ -160,10 +158,9 @@ class Sensors:
         """Index the bodies at their current positions and forget cached readings."""
         self._expired = False
         fill_grid(self.positions, self.discs)
-        self._prox.reset()
-        self._light.reset()
+        self.prox[-1][:] = False
+        self.light_sensors[-1][:] = False
         self._ground.reset()
-        self._near.reset()
         for cache in self._summaries.values():
             cache.reset()
         self._emitters = [None] * N_CHANNELS
@@ -172,7 +169,8 @@ class Sensors:
         """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
         if self._expired:
             self.begin_tick()
-        return self._prox.get(idx, self._compute_proximity)
+        _proximity.proximity(idx, self.body, self.kernel_world, self.prox)
+        return self.prox[7][idx]
 
     def near_obstacle(self, idx: np.ndarray) -> np.ndarray:
         """Whether some proximity reading of each robot exceeds ``spec.near_obstacle``.
@@ -182,15 +180,14 @@ class Sensors:
         """
         if self._expired:
             self.begin_tick()
-        if not self.near_by_kernel:
-            return np.logical_or.reduce(self.proximity(idx) > self.spec.near_obstacle, axis=1)
-        return self._near.get(idx, self._compute_near)
+        return _proximity.near_obstacle(idx, self.body, self.kernel_world, self.prox)
 
     def light(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
         if self._expired:
             self.begin_tick()
-        return self._light.get(idx, self._compute_light)
+        _light.light(idx, self.body, self.kernel_world, self.light_sensors)
+        return self.light_sensors[6][idx]
 
     def ground(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 4)`` floor grey levels under the ground sensors (0 black … 1 white)."""
@@ -267,31 +264,6 @@ class Sensors:
         return emitters
 
     # -- kernels -----------------------------------------------------------------
-
-    def _compute_proximity(self, idx: np.ndarray, out: np.ndarray) -> None:
-        s = self.spec
-        proximity(
-            idx, self.positions, self.heading, self.radius, self._prox_angles,
-            s.proximity_range, self.discs, self.world.segs,
-            s.proximity_saturation, s.proximity_numerator, s.proximity_offset, out,
-        )  # fmt: skip
-
-    def _compute_near(self, idx: np.ndarray, out: np.ndarray) -> None:
-        s = self.spec
-        near_obstacle(
-            idx, self.positions, self.heading, self.radius, self._prox_angles,
-            s.proximity_range, self.discs, self.world.segs,
-            s.proximity_saturation, s.proximity_numerator, s.proximity_offset,
-            s.near_obstacle, out,
-        )  # fmt: skip
-
-    def _compute_light(self, idx: np.ndarray, out: np.ndarray) -> None:
-        s = self.spec
-        light(
-            idx, self.positions, self.heading, self.radius, self.body_height,
-            s.light_ring_height, self._light_angles, self.lights, s.light_max_distance,
-            s.light_decay, self.discs, self.world.segs, out,
-        )  # fmt: skip
 
     def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
         if self.base_ellipse is not None:

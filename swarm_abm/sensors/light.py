@@ -7,15 +7,27 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import _EPS, _segment_blocked_by_discs, _segment_blocked_by_segments, _wrap
 
 
+def parameters(spec, body_height: float, lights: np.ndarray, n: int) -> tuple:
+    """The light sensors as :func:`light` takes them, with this tick's readings.
+
+    ``(body height, ring height, angles, lights, max distance, decay, readings,
+    valid)``: the readings of the ``n`` robots, ``valid`` where computed since the
+    tick began.
+    """
+    return (float(body_height), float(spec.light_ring_height),
+            np.ascontiguousarray(spec.light_angles, np.float64),
+            np.ascontiguousarray(lights, np.float64), float(spec.light_max_distance),
+            float(spec.light_decay), np.zeros((n, spec.light_sensors)),
+            np.zeros(n, np.bool_))  # fmt: skip
+
+
 @njit
-def light(
-    robots, pos, heading, radius, body_height, ring_height, angles,
-    lights, max_distance, decay, discs, segs, out,
-):  # fmt: skip
-    """Light readings of the given robots (docs/model.md §4), with occlusion, into ``out[robots]``.
+def light(idx, body, world, sensor):
+    """Light readings of robots ``idx`` (docs/model.md §4), with occlusion, into the readings.
 
     ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
     the sensor ring to a light, divided by its intensity, the on-axis value is
@@ -25,9 +37,12 @@ def light(
     when a body (box, wall, robot, landmark) of height h cuts the 3-D ray from
     the ring to the light below h: the horizontal crossing must happen before
     the fraction ``(h - ring) / (light height - ring)`` of the way.
+    Each robot's readings are computed once per tick.
     """
-    d_start, d_items, d_grid = discs
-    xy, seg_height, s_start, s_items, s_grid = segs
+    pos, heading, radius = body
+    (d_start, d_items, d_grid), (xy, seg_height, s_start, s_items, s_grid), _ = world
+    body_height, ring_height, angles, lights, max_distance, decay, out, valid = sensor
+    robots = unread(idx, valid)
     k = robots.shape[0]
     na = angles.shape[0]
     rmax = radius.max()

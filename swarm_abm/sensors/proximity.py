@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import (
     _closest_on_segment,
     _discs_near,
@@ -18,50 +19,11 @@ from swarm_abm.spatial import (
 
 
 @njit
-def proximity(
-    robots, pos, heading, radius, angles, ray_len, discs, segs, near_value, k_num, k_off, out
-):
-    """Proximity readings of the given robots (docs/model.md §4), written to rows ``out[robots]``.
-
-    Each ray starts on the body surface; with d the distance from the surface
-    to the nearest hit within ``ray_len`` the reading is 1 if d < near_value
-    else ``k_num / (d + k_off)``; 0 when nothing is in range.
-    """
-    _proximity_rays(robots, pos, heading, radius, angles, ray_len, ray_len, discs, segs,
-                    near_value, k_num, k_off, 0.0, out, np.zeros(0, np.bool_))  # fmt: skip
-
-
-@njit
-def near_obstacle(
-    robots, pos, heading, radius, angles, ray_len, discs, segs, near_value, k_num, k_off,
-    threshold, out,
-):  # fmt: skip
-    """Whether some proximity reading of each robot exceeds ``threshold``, into ``out[robots]``.
-
-    The same answer as reading :func:`proximity` and comparing, for a reading
-    that never grows with the distance (``near_value > 0``, ``k_off > 0``,
-    ``0 <= k_num / (near_value + k_off) <= 1``: the caller checks): then a ray
-    reads above the threshold only if something is closer than the distance
-    where the reading falls to it, so only bodies that close are looked at
-    (about a centimetre with the study's numbers instead of the rays' 10 cm).
-    """
-    # the distance from which on every reading is <= threshold, with a margin for rounding
-    reach = ray_len
-    if threshold > 0.0:
-        beyond = k_num / threshold - k_off
-        if threshold < 1.0:  # closer than near_value a ray reads 1
-            beyond = max(beyond, near_value)
-        reach = min(max(beyond, 0.0) * (1.0 + 1e-6) + 1e-9, ray_len)
-    _proximity_rays(robots, pos, heading, radius, angles, ray_len, reach, discs, segs,
-                    near_value, k_num, k_off, threshold, np.zeros((0, 0)), out)  # fmt: skip
-
-
-@njit
 def _proximity_rays(
     robots, pos, heading, radius, angles, ray_len, reach, discs, segs, near_value, k_num, k_off,
     threshold, readings, near,
 ):  # fmt: skip
-    """:func:`proximity` into ``readings``, or, when ``near`` is not empty, :func:`near_obstacle`.
+    """Readings into ``readings``, or, when ``near`` is not empty, near-obstacle flags.
 
     Only bodies whose surface comes within ``reach`` of a robot's are looked
     at. The per-robot work is written out here rather than in a helper: an
@@ -166,48 +128,74 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
     return True
 
 
-@njit
-def need_proximity(idx, body, world, prox, buf, valid):
-    """Proximity readings of robots ``idx`` into rows of ``buf`` (once per tick each)."""
-    pos, heading, radius = body
-    discs, segs, _ = world
-    angles, ray_len, sat, num, off, _, _ = prox
-    count = 0
-    for i in idx:
-        if not valid[i]:
-            count += 1
-    if count == 0:
-        return
-    missing = np.empty(count, np.int64)
-    count = 0
-    for i in idx:
-        if not valid[i]:
-            missing[count] = i
-            valid[i] = True
-            count += 1
-    proximity(missing, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
-                      off, buf)  # fmt: skip
+def parameters(spec, n: int) -> tuple:
+    """The ring as the kernels take it, with this tick's readings.
+
+    ``(angles, range, saturation, numerator, offset, near threshold, near by kernel,
+    readings, valid)``: the readings of the ``n`` robots, ``valid`` where computed
+    since the tick began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
+
+    The near-obstacle test looks only at bodies closer than the distance where the
+    reading falls to the threshold when the reading never grows with the distance
+    (``near by kernel``), else it compares the readings.
+    """
+    sat, num, off = spec.proximity_saturation, spec.proximity_numerator, spec.proximity_offset
+    by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
+    return (np.ascontiguousarray(spec.proximity_angles, np.float64), float(spec.proximity_range),
+            float(sat), float(num), float(off), float(spec.near_obstacle), bool(by_kernel),
+            np.zeros((n, spec.proximity_rays)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit
-def near_flags(idx, body, world, prox, buf, valid):
-    """Whether some proximity reading of each robot of ``idx`` exceeds the near threshold."""
+def proximity(idx, body, world, prox):
+    """Proximity readings of robots ``idx`` (docs/model.md §4) into rows of the readings.
+
+    Each robot's rays are cast once per tick. Each ray starts on the body
+    surface; with d the distance from the surface to the nearest hit within the
+    range the reading is 1 if d < saturation else ``numerator / (d + offset)``;
+    0 when nothing is in range.
+    """
     pos, heading, radius = body
     discs, segs, _ = world
-    angles, ray_len, sat, num, off, threshold, use_kernel = prox
+    angles, ray_len, sat, num, off, _, _, readings, valid = prox
+    missing = unread(idx, valid)
+    if missing.shape[0]:
+        _proximity_rays(missing, pos, heading, radius, angles, ray_len, ray_len, discs, segs,
+                        sat, num, off, 0.0, readings, np.zeros(0, np.bool_))  # fmt: skip
+
+
+@njit
+def near_obstacle(idx, body, world, prox):
+    """Whether some proximity reading of each robot of ``idx`` exceeds the near threshold.
+
+    By kernel (see :func:`parameters`): a ray reads above the threshold only if
+    something is closer than the distance where the reading falls to it, so only
+    bodies that close are looked at (about a centimetre with the study's numbers
+    instead of the rays' 10 cm).
+    """
+    pos, heading, radius = body
+    discs, segs, _ = world
+    angles, ray_len, sat, num, off, threshold, by_kernel, readings, _ = prox
     k = idx.shape[0]
     out = np.zeros(k, np.bool_)
-    if use_kernel:
-        flags = np.zeros(pos.shape[0], np.bool_)
-        near_obstacle(idx, pos, heading, radius, angles, ray_len, discs, segs, sat, num,
-                              off, threshold, flags)  # fmt: skip
+    if not by_kernel:
+        proximity(idx, body, world, prox)
         for q in range(k):
-            out[q] = flags[idx[q]]
+            for r in range(readings.shape[1]):
+                if readings[idx[q], r] > threshold:
+                    out[q] = True
+                    break
         return out
-    need_proximity(idx, body, world, prox, buf, valid)
+    # the distance from which on every reading is <= threshold, with a margin for rounding
+    reach = ray_len
+    if threshold > 0.0:
+        beyond = num / threshold - off
+        if threshold < 1.0:  # closer than the saturation a ray reads 1
+            beyond = max(beyond, sat)
+        reach = min(max(beyond, 0.0) * (1.0 + 1e-6) + 1e-9, ray_len)
+    flags = np.zeros(pos.shape[0], np.bool_)
+    _proximity_rays(idx, pos, heading, radius, angles, ray_len, reach, discs, segs, sat, num,
+                    off, threshold, np.zeros((0, 0)), flags)  # fmt: skip
     for q in range(k):
-        for r in range(buf.shape[1]):
-            if buf[idx[q], r] > threshold:
-                out[q] = True
-                break
+        out[q] = flags[idx[q]]
     return out
