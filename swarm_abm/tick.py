@@ -240,7 +240,7 @@ def _call_reset(term, idx):
         _python_reset(term, idx)
 
 
-@njit
+@njit(inline="always")  # its one caller: no library of its own to optimise and link again
 def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     """Motor schemas → wheel speeds → kinematics with contacts."""
     state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
