@@ -110,33 +110,18 @@ class _Dispatcher(CPUDispatcher):
         )
 
 
-class _Helper(_Dispatcher):
-    """A private kernel (a name with a leading underscore): called from compiled code only.
-
-    It is compiled without the CPython wrapper that unboxes arguments from Python
-    (a tenth of the first compile's time, for a wrapper no call uses), so Python
-    may not call it.
-    """
-
-    def __call__(self, *args, **kws):
-        raise TypeError(f"{self.py_func.__name__} is a helper of compiled code only")
-
-
 def njit(fn=None, **options):
     """``numba.njit(cache=True, **options)``, cached in :func:`cache_folder`.
 
-    No kernel is compiled with the wrapper that lets C code call it as a function
-    pointer (swarm-abm passes none), and private ones (:class:`_Helper`) without
-    the CPython wrapper. Numpy's error model: a float division by zero gives inf
-    or nan instead of raising (less code to compile; no run that finished changes).
+    Less to compile: no kernel gets the wrapper that lets C code call it as a
+    function pointer (swarm-abm passes none), and NumPy's error model lets a float
+    division by zero give inf or nan instead of raising (no run that finished changes).
     """
 
     def compile_(fn):
-        private = fn.__name__.startswith("_")
-        kind = _Helper if private else _Dispatcher
         targetoptions = {"nopython": True, "no_cfunc_wrapper": True, "error_model": "numpy",
-                         "no_cpython_wrapper": private, **options}  # fmt: skip
-        dispatcher = kind(py_func=fn, locals={}, targetoptions=targetoptions)
+                         **options}  # fmt: skip
+        dispatcher = _Dispatcher(py_func=fn, locals={}, targetoptions=targetoptions)
         dispatcher._cache = _Cache(fn)  # what cache=True's enable_caching() sets
         return dispatcher
 

@@ -24,6 +24,9 @@ state, per behaviour, what the behaviour draws.
 from __future__ import annotations
 
 import inspect
+import signal
+import threading
+from contextlib import contextmanager
 
 import numpy as np
 from numba import objmode
@@ -180,15 +183,42 @@ class CompiledTick:
         model.sensors.expire()
         CompiledTick.running = self
         try:
-            call = self.__dict__.get("_call")
-            if call is None:
-                added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
-                self._call = _entry_point(run_tick, (rng, tick, *self.args))
-                return added
-            return call(rng, tick, *self.args)
+            if not self.compiled:
+                with _interrupt_after_the_tick():
+                    return self._run(rng, tick)
+            return self._run(rng, tick)
         finally:
             CompiledTick.running = None
             model.sensors.expire()
+
+    def _run(self, rng, tick: int) -> int:
+        call = self.__dict__.get("_call")
+        if call is None:
+            added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
+            self._call = _entry_point(run_tick, (rng, tick, *self.args))
+            return added
+        return call(rng, tick, *self.args)
+
+
+@contextmanager
+def _interrupt_after_the_tick():
+    """Ctrl-C during a tick that calls Python back raises KeyboardInterrupt once it returned.
+
+    Raised inside the callback, in Numba's object mode, the exception was lost or
+    worse (another error, a crash): so the signal is only noted during the tick.
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):  # fmt: skip
+        yield
+        return
+    caught = []
+    signal.signal(signal.SIGINT, lambda *_: caught.append(True))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if caught:
+        raise KeyboardInterrupt
 
 
 def _python_forces(term: int, idx: np.ndarray, out: np.ndarray) -> None:
