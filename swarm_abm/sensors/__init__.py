@@ -165,12 +165,16 @@ class Sensors:
             cache.reset()
         self._emitters = [None] * N_CHANNELS
 
-    def proximity(self, idx: np.ndarray) -> np.ndarray:
-        """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
+    def _read(self, kernel, sensor: tuple, idx: np.ndarray) -> np.ndarray:
+        """Rows ``idx`` of a sensor's readings, which ``kernel`` computes where not read yet."""
         if self._expired:
             self.begin_tick()
-        _proximity.proximity(idx, self.body, self.kernel_world, self.prox)
-        return self.prox[7][idx]
+        kernel(idx, self.body, self.kernel_world, sensor)
+        return sensor[-2][idx]
+
+    def proximity(self, idx: np.ndarray) -> np.ndarray:
+        """``(k, 24)`` proximity readings of robots ``idx`` (0 … 1)."""
+        return self._read(_proximity.proximity, self.prox, idx)
 
     def near_obstacle(self, idx: np.ndarray) -> np.ndarray:
         """Whether some proximity reading of each robot exceeds ``spec.near_obstacle``.
@@ -184,10 +188,7 @@ class Sensors:
 
     def light(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
-        if self._expired:
-            self.begin_tick()
-        _light.light(idx, self.body, self.kernel_world, self.light_sensors)
-        return self.light_sensors[6][idx]
+        return self._read(_light.light, self.light_sensors, idx)
 
     def ground(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 4)`` floor grey levels under the ground sensors (0 black … 1 white)."""
