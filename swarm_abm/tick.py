@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import inspect
 import signal
-import threading
 from contextlib import contextmanager
 
 import numpy as np
@@ -205,20 +204,19 @@ def _interrupt_after_the_tick():
     """Ctrl-C during a tick that calls Python back raises KeyboardInterrupt once it returned.
 
     Raised inside the callback, in Numba's object mode, the exception was lost or
-    worse (another error, a crash): so the signal is only noted during the tick.
+    worse (another error, a crash): so SIGINT is held back during the tick.
     """
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):  # fmt: skip
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not a POSIX system
         yield
         return
-    caught = []
-    signal.signal(signal.SIGINT, lambda *_: caught.append(True))
+    signal.pthread_sigmask(signal.SIG_BLOCK, _SIGINT)
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    if caught:
-        raise KeyboardInterrupt
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGINT)
+
+
+_SIGINT = (signal.SIGINT,)
 
 
 def _python_forces(term: int, idx: np.ndarray, out: np.ndarray) -> None:
