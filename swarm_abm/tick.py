@@ -24,7 +24,8 @@ state, per behaviour, what the behaviour draws.
 from __future__ import annotations
 
 import inspect
-import os
+import signal
+from contextlib import contextmanager
 
 import numpy as np
 from numba import objmode
@@ -41,7 +42,7 @@ from swarm_abm.coverage import mark_visited
 from swarm_abm.physics import add_force, resultant_of
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL
 from swarm_abm.sensors.light import light as light_readings
-from swarm_abm.sensors.proximity import near_flags, need_proximity
+from swarm_abm.sensors.proximity import near_obstacle, proximity
 from swarm_abm.sensors.rab import heard
 from swarm_abm.spatial import fill_grid
 from swarm_abm.statemachine import groups, select
@@ -154,18 +155,10 @@ class CompiledTick:
                 slot[k] = next(w for w, b in enumerate(walks) if b is behaviour)
 
         codes, rules = compiled_rules(model.params, machine, sensors)
-        prox = (np.ascontiguousarray(spec.proximity_angles, np.float64),
-                float(spec.proximity_range), float(spec.proximity_saturation),
-                float(spec.proximity_numerator), float(spec.proximity_offset),
-                float(spec.near_obstacle), bool(sensors.near_by_kernel))  # fmt: skip
-        light = (sensors.body_height, float(spec.light_ring_height),
-                 np.ascontiguousarray(spec.light_angles, np.float64), sensors.lights,
-                 float(spec.light_max_distance), float(spec.light_decay))  # fmt: skip
         cx, cy, a, b = sensors.base_ellipse or (0.0, 0.0, 1.0, 1.0)
         ground = (sensors.ground_offsets, float(cx), float(cy), float(a), float(b),
                   float(spec.ground_threshold), sensors.base_ellipse is not None,
                   np.zeros(n, np.bool_))  # fmt: skip
-        world = (sensors.discs, model.world.segs, model.world.disc_grid.packed)
         swarm = (model.state, model.t_in_state, model.state_ticks, model.transitions,
                  model.join_distance, model._v, model._omega, model._moving, model.distance,
                  model.collisions)  # fmt: skip
@@ -173,8 +166,9 @@ class CompiledTick:
                  model.landmark_time, sensors.reach(model.params.explored_range))  # fmt: skip
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
                   float(spec.max_wheel_speed), float(model.dt), spec.friction)  # fmt: skip
-        args = (n, codes, rules, (model.bodies, model.body_heading, model.radius), world, prox,
-                light, ground, swarm, radio, motors, model.coverage.kernel_args)  # fmt: skip
+        args = (n, codes, rules, sensors.body, sensors.kernel_world, sensors.prox,
+                sensors.light_sensors, ground, swarm, radio, motors,
+                model.coverage.kernel_args)  # fmt: skip
         compiled = all(t[1] != _PYTHON for t in terms)
         return cls(model, args, cls.schema_key(machine), terms, compiled)
 
@@ -188,16 +182,41 @@ class CompiledTick:
         model.sensors.expire()
         CompiledTick.running = self
         try:
-            call = self.__dict__.get("_call")
-            if call is None:
-                added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
-                self._call = _entry_point(run_tick, (rng, tick, *self.args))
-                _mark_ready()
-                return added
-            return call(rng, tick, *self.args)
+            if not self.compiled:
+                with _interrupt_after_the_tick():
+                    return self._run(rng, tick)
+            return self._run(rng, tick)
         finally:
             CompiledTick.running = None
             model.sensors.expire()
+
+    def _run(self, rng, tick: int) -> int:
+        call = self.__dict__.get("_call")
+        if call is None:
+            added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
+            self._call = _entry_point(run_tick, (rng, tick, *self.args))
+            return added
+        return call(rng, tick, *self.args)
+
+
+@contextmanager
+def _interrupt_after_the_tick():
+    """Ctrl-C during a tick that calls Python back raises KeyboardInterrupt once it returned.
+
+    Raised inside the callback, in Numba's object mode, the exception was lost or
+    worse (another error, a crash): so SIGINT is held back during the tick.
+    """
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not a POSIX system
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, _SIGINT)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGINT)
+
+
+_SIGINT = (signal.SIGINT,)
 
 
 def _python_forces(term: int, idx: np.ndarray, out: np.ndarray) -> None:
@@ -211,46 +230,13 @@ def _python_reset(term: int, idx: np.ndarray) -> None:
     CompiledTick.running.behaviours[term].reset(idx)
 
 
-def cached() -> bool:
-    """Whether this version's compiled tick has been compiled and cached on this machine."""
-    return os.path.exists(_ready_file())
-
-
 def worth_compiling(robots: int, ticks: int) -> bool:
-    """Whether one run should take the compiled tick: always, now.
+    """Always True: every road runs the compiled phases, so the compile is paid either way.
 
-    Both roads (every behaviour compiled, or called back in Python) run the same
-    compiled phases, so the compile is paid either way.
+    Kept only for ``swarm-abm run`` (cli.py, owned elsewhere), which still asks; to be
+    removed with that call.
     """
     return True
-
-
-def _ready_file() -> str:
-    """The marker :class:`CompiledTick` leaves in the kernel cache once it compiled.
-
-    Numba's cache files are per Python version and dropped by another Numba, so
-    the marker's name holds both (the folder is per version of the sources).
-    """
-    import sys
-
-    import numba
-
-    from swarm_abm.compiling import cache_folder
-
-    name = f"compiled-tick-{sys.implementation.cache_tag}-numba{numba.__version__}.ready"
-    return os.path.join(cache_folder(), name)
-
-
-def _mark_ready() -> None:
-    path = _ready_file()
-    if os.path.exists(path):
-        return
-    try:
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        with open(path, "w", encoding="utf-8") as f:
-            f.write("swarm_abm.tick.run_tick is compiled and cached in this folder\n")
-    except OSError:  # a read-only cache: the next run decides again, nothing is lost
-        pass
 
 
 def _entry_point(dispatcher, args):
@@ -282,7 +268,7 @@ def _call_reset(term, idx):
         _python_reset(term, idx)
 
 
-@njit
+@njit(inline="always")  # its one caller: no library of its own to optimise and link again
 def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     """Motor schemas → wheel speeds → kinematics with contacts."""
     state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
@@ -290,10 +276,8 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     pos, heading, radius = body
     discs, segs, disc_grid = world
     prox_angles = prox[0]
-    body_height, ring_height, light_angles, lights, max_dist, decay = light
-    prox_buf = np.zeros((n, prox_angles.shape[0]))
-    prox_valid = np.zeros(n, np.bool_)
-    light_buf = np.zeros((n, light_angles.shape[0]))
+    light_angles = light[2]
+    prox_buf = prox[7]
     for i in range(n):
         v[i] = 0.0
         omega[i] = 0.0
@@ -315,7 +299,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
         near = np.zeros(k, np.bool_)
         for t in range(lo, hi):
             if code[t] == _BALLISTIC or code[t] == _WALK:
-                near = near_flags(idx, body, world, prox, prox_buf, prox_valid)
+                near = near_obstacle(idx, body, world, prox)
                 break
         x = np.zeros(k)
         y = np.zeros(k)
@@ -327,14 +311,13 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
             if c == _BALLISTIC:
                 ballistic_forces(rng, near, par[t, 0], par[t, 1], f)
             elif c == _RING_FIELD:
-                need_proximity(idx, body, world, prox, prox_buf, prox_valid)
+                proximity(idx, body, world, prox)
                 ring_field(prox_buf, idx, basis[t, 0], basis[t, 1], par[t, 0], f)
             elif c == _PHOTOTAXIS:
-                light_readings(idx, pos, heading, radius, body_height, ring_height, light_angles,
-                               lights, max_dist, decay, discs, segs, light_buf)  # fmt: skip
-                phototaxis_forces(light_buf, idx, light_angles, f)
+                light_readings(idx, body, world, light)
+                phototaxis_forces(light[6], idx, light_angles, f)
             elif c == _WALK:
-                need_proximity(select(idx, near, True), body, world, prox, prox_buf, prox_valid)
+                proximity(select(idx, near, True), body, world, prox)
                 w = slot[t]
                 walk_forces(rng, idx, near, heading, prox_buf, idx, prox_angles, mem[w, 0],
                             mem[w, 1], par[t], dt, f)  # fmt: skip
@@ -374,6 +357,8 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     state, t_in_state, state_ticks, transitions_ = swarm[0], swarm[1], swarm[2], swarm[3]
     broadcast, sent, table, explored, explored_time, explored_range = radio
     fill_grid(pos, world[0])
+    prox[-1][:] = False  # this tick's readings are yet to be read
+    light[-1][:] = False
 
     # landmarks hear last tick's explored notifications
     any_sent = False
