@@ -230,15 +230,6 @@ def _python_reset(term: int, idx: np.ndarray) -> None:
     CompiledTick.running.behaviours[term].reset(idx)
 
 
-def worth_compiling(robots: int, ticks: int) -> bool:
-    """Always True: every road runs the compiled phases, so the compile is paid either way.
-
-    Kept only for ``swarm-abm run`` (cli.py, owned elsewhere), which still asks; to be
-    removed with that call.
-    """
-    return True
-
-
 def _entry_point(dispatcher, args):
     """The machine code a dispatcher runs for these argument types, called without dispatch.
 
