@@ -86,9 +86,22 @@ class SwarmDataCollector(DataCollector):
         self.agent_every = agent_every
 
     def collect(self, model) -> None:
-        """Record model variables; agent variables too on every ``agent_every``-th tick."""
-        for name, reporter in self._builtin.items():
-            self.model_vars[name].append(reporter(model))
+        """Record model variables; agent variables too on every ``agent_every``-th tick.
+
+        A tick's row is added whole or not at all: Ctrl-C while it is read or added
+        (an interrupted run is saved afterwards) would otherwise leave columns of
+        different lengths, which no table can hold.
+        """
+        row = [(self.model_vars[name], reporter(model)) for name, reporter in self._builtin.items()]
+        added = 0
+        try:
+            for column, value in row:
+                column.append(value)
+                added += 1
+        except BaseException:
+            for column, _ in row[:added]:
+                column.pop()
+            raise
         # Mesa >= 3.5 stamps each collection (mesa.batch_run reads the stamps)
         stamps = getattr(self, "_collection_steps", None)
         if stamps is not None:

@@ -176,6 +176,7 @@ def test_play_at_the_defaults_runs_hundreds_of_ticks_a_second_to_a_finished_run(
     whole = time.monotonic() - start
     print(f"Play at the defaults: {rate:.0f} ticks/s at first, 3000 ticks in {whole:.1f} s")
     assert finished.inner_text().strip().startswith("finished at tick 3000")
+    _wait_for_tick(page, 3000, timeout_ms=10_000)  # the status may be drawn a moment later
     assert _tick(page) == 3000
     page.wait_for_timeout(500)
     assert page.get_by_role("button", name="Step").is_disabled()

@@ -325,3 +325,21 @@ def test_an_interrupted_run_is_flagged_and_scored_over_the_ticks_it_ran(tmp_path
         goodness(times, record["ticks_run"], explored=record["explored"])
     )
     assert f"over the {record['ticks_run']} ticks run" in stderr
+
+
+def test_a_tick_interrupted_while_its_data_is_added_leaves_no_column_longer():
+    model = SwarmModel(robots=4, ticks=20, rng=2)
+    model.step()
+    columns = model.datacollector.model_vars
+    last = list(model.datacollector._builtin)[-1]
+
+    class Interrupted(list):
+        def append(self, value):
+            raise KeyboardInterrupt
+
+    columns[last] = Interrupted(columns[last])
+    with pytest.raises(KeyboardInterrupt):
+        model.datacollector.collect(model)
+    assert len({len(c) for c in columns.values()}) == 1
+    columns[last] = list(columns[last])
+    assert len(model.datacollector.get_model_vars_dataframe()) == len(columns[last])
