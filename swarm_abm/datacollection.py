@@ -82,6 +82,8 @@ class SwarmDataCollector(DataCollector):
             raise ValueError(f"model reporter names taken by swarm-abm: {', '.join(clash)}")
         super().__init__(model_reporters={**builtin, **extra}, agent_reporters=agent_reporters)
         self._builtin = builtin
+        self._reporters = list(builtin.values())
+        self._columns = [self.model_vars[name] for name in builtin]  # the row's order
         self._extra = extra
         self.agent_every = agent_every
 
@@ -92,15 +94,15 @@ class SwarmDataCollector(DataCollector):
         (an interrupted run is saved afterwards) would otherwise leave columns of
         different lengths, which no table can hold.
         """
-        row = [(self.model_vars[name], reporter(model)) for name, reporter in self._builtin.items()]
-        added = 0
+        values = [reporter(model) for reporter in self._reporters]
+        columns = self._columns
+        rows = len(columns[0])
         try:
-            for column, value in row:
+            for column, value in zip(columns, values, strict=True):
                 column.append(value)
-                added += 1
         except BaseException:
-            for column, _ in row[:added]:
-                column.pop()
+            for column in columns:
+                del column[rows:]
             raise
         # Mesa >= 3.5 stamps each collection (mesa.batch_run reads the stamps)
         stamps = getattr(self, "_collection_steps", None)

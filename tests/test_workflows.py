@@ -330,16 +330,19 @@ def test_an_interrupted_run_is_flagged_and_scored_over_the_ticks_it_ran(tmp_path
 def test_a_tick_interrupted_while_its_data_is_added_leaves_no_column_longer():
     model = SwarmModel(robots=4, ticks=20, rng=2)
     model.step()
-    columns = model.datacollector.model_vars
-    last = list(model.datacollector._builtin)[-1]
+    collector = model.datacollector
 
     class Interrupted(list):
         def append(self, value):
             raise KeyboardInterrupt
 
-    columns[last] = Interrupted(columns[last])
+    # Ctrl-C while the last column is appended to, after the others were
+    last = list(collector._builtin)[-1]
+    collector.model_vars[last] = collector._columns[-1] = Interrupted(collector._columns[-1])
     with pytest.raises(KeyboardInterrupt):
-        model.datacollector.collect(model)
-    assert len({len(c) for c in columns.values()}) == 1
-    columns[last] = list(columns[last])
-    assert len(model.datacollector.get_model_vars_dataframe()) == len(columns[last])
+        collector.collect(model)
+    assert len({len(c) for c in collector.model_vars.values()}) == 1
+    collector.model_vars[last] = collector._columns[-1] = list(collector._columns[-1])
+    collector.collect(model)
+    frame = collector.get_model_vars_dataframe()
+    assert len(frame) == 3 and frame.index.tolist() == [0, 1, 2]
