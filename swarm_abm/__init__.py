@@ -95,6 +95,8 @@ _API = {
     "compare": "swarm_abm.comparison",
     "read_results": "swarm_abm.store",
     "Comparison": "swarm_abm.comparison",
+    "tune": "swarm_abm.tune",
+    "Tuning": "swarm_abm.tune",
 }
 
 

@@ -603,6 +603,140 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 1 if outcome.failed else 0
 
 
+EPILOG_TUNE = """\
+examples:
+  swarm-abm tune --budget 2000                   the study's controller on the side arena
+  swarm-abm tune --param p_return=1e-4:1e-2:log biased_ticks=10:1000 --budget 500
+  swarm-abm tune --arena side random --seeds 10 --test-arena cardinal
+  swarm-abm tune --param p_return_rule=constant,time returning.tangential_avoidance.gain=1:10
+  swarm-abm tune --objective coverage --out tune-coverage
+  swarm-abm tune --experiment my_tuning.toml     [tune], [fixed] and [grid] in one file
+
+Parameters: every number of the state machine (swarm-abm schema controller,
+'parameters') and every behaviour parameter as STATE.BEHAVIOUR.PARAM. Without
+--param or a [tune.params] table: the study's P1 shift and patience, P3, the P4
+constants lambda and kappa, and the reconnaissance and biased exploration times.
+Instances are the grid's cells (--arena, --robots, ...) x --seeds seeds. Each trial
+races one configuration over the instances; Optuna's WilcoxonPruner stops it once it
+is significantly worse than the best. Runs go to OUT/store as they finish and the
+tuner's state to OUT/tune.journal: the same command again resumes, and a larger
+--budget extends. OUT gets best.toml (swarm-abm run --controller OUT/best.toml),
+report.md, trials.csv, importances.csv, test.csv and convergence.png.
+"""
+
+
+def _add_tune_parser(sub) -> None:
+    """The ``tune`` subcommand."""
+    tune = sub.add_parser(
+        "tune",
+        help="tune the controller's numbers by racing (Optuna), with a held-out test",
+        description="Tune numeric parameters of the controller over ranges, spending at "
+        "most --budget simulation runs: Optuna's TPE sampler proposes configurations and "
+        "each races over the instances (arena layouts x seeds), stopped early by a paired "
+        "Wilcoxon test against the best so far. Then the best runs against the starting "
+        "controller on fresh seeds (a held-out test). Needs pip install 'swarm-abm[tune]'.",
+        epilog=EPILOG_TUNE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    tune.add_argument(
+        "--param",
+        nargs="+",
+        default=None,
+        metavar="NAME=RANGE",
+        help="tuned parameters: NAME=LOW:HIGH, NAME=LOW:HIGH:log, or NAME=A,B,... for "
+        "categorical values; whole-number parameters get whole numbers (default: the "
+        "file's [tune.params], else the study's space)",
+    )
+    tune.add_argument(
+        "--experiment",
+        default=None,
+        metavar="FILE",
+        help="a TOML file: [tune] (params, budget, objective, direction, seed, test_arena, "
+        "test_seeds) beside [fixed] and [grid] (the instances), seeds, root_seed",
+    )
+    tune.add_argument("--budget", type=_positive, default=None, metavar="N",
+                      help="simulation runs the tuning may spend, at least one race "
+                      "(default: 1000)")  # fmt: skip
+    tune.add_argument("--out", type=Path, default=Path("tune-results"), metavar="DIR",
+                      help="where the results go (default: ./tune-results)")  # fmt: skip
+    tune.add_argument("--store", type=Path, default=None, metavar="DIR",
+                      help="results store of the runs (default: OUT/store)")  # fmt: skip
+    tune.add_argument("--objective", default=None, metavar="COLUMN",
+                      help="a metric column of the results store, averaged over the "
+                      "instances (default: goodness)")  # fmt: skip
+    tune.add_argument("--minimize", action="store_const", const="minimize", dest="direction",
+                      default=None, help="minimise the objective (default: maximise)")  # fmt: skip
+    axes = (
+        ("--arena", "NAME|FILE", str, "arenas (landmark layouts) of the instances"),
+        ("--robots", "N", _positive, "swarm sizes of the instances"),
+        ("--cluster-size", "N", _positive, "cluster sizes of the instances"),
+        ("--boxes", "N", _non_negative, "box counts of the instances"),
+        ("--ticks", "T", _positive, "horizons of the instances"),
+    )
+    for flag, metavar, kind, text in axes:
+        tune.add_argument(flag, nargs="+", type=kind, default=None, metavar=metavar,
+                          help=f"{text} (default: the file's, else the study's)")  # fmt: skip
+    tune.add_argument("--controller", nargs=1, default=None, metavar="FILE",
+                      help="the controller tuned; its values are the start "
+                      "(default: the study's)")  # fmt: skip
+    _flag(tune, "--seeds", type=_positive, default=None,
+          help="instance seeds per cell (default: the file's, else 10)")  # fmt: skip
+    _flag(tune, "--root-seed", default=None,
+          help="root of the instance seeds (default: the file's, else 1)")  # fmt: skip
+    tune.add_argument("--seed", type=_non_negative, default=None, metavar="S",
+                      help="seed of the sampler and of each trial's order of instances "
+                      "(default: 1)")  # fmt: skip
+    tune.add_argument("--test-arena", nargs="+", default=None, metavar="NAME|FILE",
+                      help="more arenas for the held-out test (it always runs the tuning "
+                      "arenas on fresh seeds)")  # fmt: skip
+    tune.add_argument("--test-seeds", type=_positive, default=None, metavar="K",
+                      help="held-out seeds per test arena (default: 30)")  # fmt: skip
+    _flag(tune, "--jobs", default=None, help="local worker processes (default: all cores)")
+    tune.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                      help="run on this Dask scheduler instead of local processes")  # fmt: skip
+    tune.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise SwarmConfigError(
+            "tuning needs Optuna, not installed here",
+            key="tune",
+            allowed="install it with: pip install 'swarm-abm[tune]'",
+        ) from None
+    from swarm_abm.sweep import RunsFailedError
+    from swarm_abm.tune import tune
+
+    axes = {n: getattr(args, n) for n in ("arena", "robots", "cluster_size", "boxes", "ticks",
+                                          "controller")}  # fmt: skip
+    print(f"swarm-abm tune: results in {args.out}; the same command resumes",
+          file=sys.stderr, flush=True)  # fmt: skip
+    try:
+        result = tune(
+            args.param, out=args.out, store=args.store, experiment=args.experiment,
+            budget=args.budget, objective=args.objective, direction=args.direction,
+            seed=args.seed, seeds=args.seeds, root_seed=args.root_seed,
+            test_arena=args.test_arena, test_seeds=args.test_seeds, jobs=args.jobs,
+            scheduler=args.scheduler, progress=not args.quiet, **axes,
+        )  # fmt: skip
+    except RunsFailedError as err:
+        print(f"swarm-abm: error: {err}", file=sys.stderr)
+        return 1
+    if result.interrupted:
+        print(f"swarm-abm: interrupted after {result.runs_spent} runs: the same command "
+              "resumes", file=sys.stderr)  # fmt: skip
+        return 130
+    print(f"swarm-abm {__version__} tune  {result.spec.instances} instances "
+          f"({result.spec.experiment.describe()}, {result.spec.experiment.seeds} seeds)  "
+          f"budget {result.spec.budget}  seed {result.spec.seed}")  # fmt: skip
+    print(result.text())
+    print(f"wall time {result.wall_seconds:.0f} s ({result.runs_simulated} runs simulated now)")
+    print(f"wrote {', '.join(p.name for p in result.files)} in {args.out}")
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(
         prog="swarm-abm",
@@ -859,6 +993,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_sweep_parsers(sub)
     _add_report_parser(sub)
     _add_store_parser(sub)
+    _add_tune_parser(sub)
 
     schema = sub.add_parser(
         "schema",
@@ -1355,7 +1490,7 @@ COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "bench": _cmd_bench,
             "arenas": _cmd_arenas, "compare": _cmd_compare, "plugins": _cmd_plugins,
             "viz": _cmd_viz, "animate": _cmd_animate, "nfa": _cmd_nfa,
             "schema": _cmd_schema, "sweep": _cmd_sweep, "report": _cmd_report,
-            "store": _cmd_store}  # fmt: skip
+            "store": _cmd_store, "tune": _cmd_tune}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
