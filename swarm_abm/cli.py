@@ -728,9 +728,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         print(f"swarm-abm: interrupted after {result.runs_spent} runs: the same command "
               "resumes", file=sys.stderr)  # fmt: skip
         return 130
-    print(f"swarm-abm {__version__} tune  {result.spec.instances} instances "
-          f"({result.spec.experiment.describe()}, {result.spec.experiment.seeds} seeds)  "
-          f"budget {result.spec.budget}  seed {result.spec.seed}")  # fmt: skip
+    print(f"swarm-abm {__version__} tune  {result.spec.describe()}  budget "
+          f"{result.spec.budget}  seed {result.spec.seed}")  # fmt: skip
     print(result.text())
     print(f"wall time {result.wall_seconds:.0f} s ({result.runs_simulated} runs simulated now)")
     print(f"wrote {', '.join(p.name for p in result.files)} in {args.out}")

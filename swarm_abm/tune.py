@@ -322,6 +322,13 @@ class TuneSpec:
         """Runs of one full race: cells x seeds."""
         return len(self.experiment.cells()) * self.experiment.seeds
 
+    def describe(self) -> str:
+        """``"20 instances: arena side random x 10 seeds"``."""
+        cells = self.experiment.describe()
+        if cells == "one configuration":
+            cells = f"arena {self.experiment.values.get('arena', ('side',))[0]}"
+        return f"{self.instances} instances: {cells} x {self.experiment.seeds} seeds"
+
     def settings(self) -> dict:
         """What makes a tuning this one (``tune.json``): resuming checks it is the same."""
         return {"space": [d.spec() for d in self.space], "objective": self.objective,
@@ -806,6 +813,10 @@ class Tuning:
     files: list[Path] = field(default_factory=list)
     interrupted: bool = False
 
+    def figure(self):
+        """The convergence figure (``convergence.png``): best objective against runs spent."""
+        return convergence_figure(self.trials, self.spec)
+
     def text(self) -> str:
         """What ``swarm-abm tune`` prints: the best configuration and the held-out test."""
         lines = [
@@ -887,12 +898,50 @@ def _write_settings(folder: Path, spec: TuneSpec, rounds: int) -> None:
     _write_atomic(text + "\n", folder, SETTINGS)
 
 
+#: The process that tunes into a folder (one at a time, as one writes a store).
+OWNER = ".tune.pid"
+
+
+def _take_folder(folder: Path) -> None:
+    """Claim the folder for this process; clear what a killed one left of the journal.
+
+    A writer killed while appending may leave the journal's lock file (Optuna would wait
+    30 s before breaking it) and a last line cut short (the next line would be appended
+    to it): both are cleared, since the writer that left them is dead.
+
+    Raises:
+        SwarmConfigError: another running process tunes into the folder.
+
+    """
+    from swarm_abm.store import _alive, _write_atomic
+
+    owner = folder / OWNER
+    try:
+        pid = int(owner.read_text().strip())
+    except (OSError, ValueError):
+        pid = None
+    if pid is not None and pid != os.getpid() and _alive(pid):
+        raise SwarmConfigError(f"another swarm-abm tune (process {pid}) is writing the folder",
+                               key="--out", value=str(folder),
+                               allowed="wait for it to end, or another --out")  # fmt: skip
+    _write_atomic(f"{os.getpid()}\n", folder, OWNER)
+    journal = folder / JOURNAL
+    for stale in folder.glob(JOURNAL + ".lock*"):
+        stale.unlink(missing_ok=True)
+    if journal.exists():
+        data = journal.read_bytes()
+        if data and not data.endswith(b"\n"):  # a write cut by the kill: drop its piece
+            with open(journal, "r+b") as handle:
+                handle.truncate(data.rfind(b"\n") + 1)
+
+
 def _study(folder: Path, spec: TuneSpec):
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    _take_folder(folder)
     storage = JournalStorage(JournalFileBackend(str(folder / JOURNAL)))
     with warnings.catch_warnings():  # experimental since Optuna 3.6, and stable in use
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
@@ -1061,8 +1110,11 @@ def _held_out(spec: TuneSpec, configs: _Configurations, best_controller: str,
     return pd.DataFrame(rows)
 
 
-def plot_convergence(frame: pd.DataFrame, spec: TuneSpec, path: Path) -> None:
-    """Best objective of the full races against runs spent; every trial's mean as a dot."""
+def convergence_figure(frame: pd.DataFrame, spec: TuneSpec):
+    """Best objective of the full races against runs spent; every trial's mean as a dot.
+
+    Returns a matplotlib ``Figure`` (no pyplot: the user's backend is left alone).
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(6.4, 3.8))
@@ -1076,22 +1128,22 @@ def plot_convergence(frame: pd.DataFrame, spec: TuneSpec, path: Path) -> None:
     if not complete.empty:
         running = (complete["value"].cummax() if spec.direction == "maximize"
                    else complete["value"].cummin())  # fmt: skip
-        ax.step(complete["runs_spent"], running, where="post", color="k", label="best so far")
+        x = [*complete["runs_spent"], done["runs_spent"].max()]  # on to the budget spent
+        ax.step(x, [*running, running.iloc[-1]], where="post", color="k", label="best so far")
     ax.set_xlabel("simulation runs spent")
     ax.set_ylabel(f"mean {spec.objective} over the instances")
     ax.legend(fontsize=8, loc="lower right" if spec.direction == "maximize" else "upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    return fig
 
 
 def _report(result: Tuning) -> str:
     spec = result.spec
     lines = ["# swarm-abm tune", "",
              f"Objective: mean `{spec.objective}` per run, {spec.direction}d, over "
-             f"{spec.instances} instances ({spec.experiment.describe()}; "
-             f"{spec.experiment.seeds} seeds per cell, root seed "
-             f"{spec.experiment.root_seed}). Optuna TPE sampler (seed {spec.seed}), racing by "
-             f"its WilcoxonPruner (p < {PRUNE_P}, after {FIRST_TEST} runs).", "",
+             f"{spec.describe()} (root seed {spec.experiment.root_seed}). Optuna TPE "
+             f"sampler (seed {spec.seed}), racing by its WilcoxonPruner (p < {PRUNE_P}, "
+             f"after {FIRST_TEST} runs).", "",
              f"Budget {spec.budget} runs; spent {result.runs_spent} on "
              f"{len(result.trials)} trials "
              f"({int((result.trials['race'] == 'complete').sum())} complete races, "
@@ -1236,14 +1288,15 @@ def tune(
             raise SwarmConfigError("no configuration finished a race within the budget "
                                    "(every trial failed or was cut)", key="--budget",
                                    value=spec.budget, allowed="a larger budget")  # fmt: skip
+        (folder / OWNER).unlink(missing_ok=True)
         return result
     best = {d.name: int(best_row[d.name]) if d.integer else _plain(best_row[d.name])
             for d in spec.space}  # fmt: skip
     best_file = folder / "best.toml"
     header = (f"The best configuration of swarm-abm tune {__version__} (trial "
               f"{int(best_row['trial'])}): mean {spec.objective} {best_row['value']:.4f} over "
-              f"{spec.instances} instances\n({spec.experiment.describe()}), {spec.direction}d; "
-              f"see report.md. Use it with: swarm-abm run --controller {best_file}")  # fmt: skip
+              f"the {spec.describe()}\n({spec.direction}d); see report.md. Use it "
+              f"with: swarm-abm run --controller {best_file}")  # fmt: skip
     machine = {**configs.composition.parameters, **configs.run_level(), **configs.fixed(),
                **{k: v for k, v in best.items() if "." not in k}}  # fmt: skip
     text = controller_toml(configs.composition, machine,
@@ -1261,7 +1314,7 @@ def tune(
                     method, spent, runner.simulated, time.perf_counter() - started,
                     folder)  # fmt: skip
     frame.to_csv(folder / "trials.csv", index=False)
-    plot_convergence(frame, spec, folder / "convergence.png")
+    convergence_figure(frame, spec).savefig(folder / "convergence.png", dpi=120)
     pd.DataFrame({"parameter": list(importances), "importance": list(importances.values())}
                  ).to_csv(folder / "importances.csv", index=False)  # fmt: skip
     if not test_frame.empty:
@@ -1270,6 +1323,7 @@ def tune(
     result.files = [folder / n for n in ("best.toml", "trials.csv", "convergence.png",
                                          "importances.csv", "test.csv", "report.md")
                     if (folder / n).exists()]  # fmt: skip
+    (folder / OWNER).unlink(missing_ok=True)  # the folder is free again
     return result
 
 

@@ -98,7 +98,19 @@ def test_study_notebook_runs_a_sweep_reads_the_store_with_pandas_and_draws_the_r
     assert list(tmp_path.iterdir()) == []  # the store was in a temporary folder
 
 
-@pytest.mark.parametrize("name", ["analysis.ipynb", "plugin_authoring.ipynb", "study.ipynb"])
+def test_tuning_notebook_tunes_writes_a_controller_and_tests_it_on_fresh_seeds(
+    tmp_path, monkeypatch
+):
+    pytest.importorskip("optuna")
+    ns = run_notebook(NOTEBOOKS / "tuning.ipynb", tmp_path, monkeypatch)
+    assert ns["result"].runs_spent == 90 and (ns["result"].trials["race"] == "pruned").any()
+    assert ns["result"].test.loc[0, "pairs"] == 10 and len(ns["rows"]) == 90 + 20
+    assert list(tmp_path.iterdir()) == []  # the tuning was in a temporary folder
+
+
+@pytest.mark.parametrize(
+    "name", ["analysis.ipynb", "plugin_authoring.ipynb", "study.ipynb", "tuning.ipynb"]
+)
 def test_notebook_is_saved_with_its_figures_and_no_errors(name):
     nb = read_notebook(NOTEBOOKS / name)
     outputs = [out for cell in nb["cells"] if cell["cell_type"] == "code"

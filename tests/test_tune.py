@@ -79,6 +79,18 @@ def test_two_tunings_with_one_worker_and_the_same_seed_find_the_same_best(tmp_pa
     assert c.trials["p_return"].tolist() != a.trials["p_return"].tolist()
 
 
+def test_a_tuning_on_a_dask_cluster_gives_the_trials_local_processes_give(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    local = small_tuning(tmp_path / "local", budget=24, test=False, jobs=2)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        with distributed.Client(cluster) as client:
+            remote = small_tuning(tmp_path / "dask", budget=24, test=False, jobs=None,
+                                  scheduler=client)  # fmt: skip
+    pd.testing.assert_frame_equal(local.trials, remote.trials)  # rounds of 2 runs either way
+    assert len(read_results(tmp_path / "dask" / "store")) == 24
+
+
 def tune_command(out):
     return [sys.executable, "-m", "swarm_abm.cli", "tune", *SMALL_FLAGS, "--param", *SPACE,
             "--seeds", "6", "--budget", "90", "--jobs", "1", "--test-seeds", "2", "--quiet",
