@@ -711,8 +711,6 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
     axes = {n: getattr(args, n) for n in ("arena", "robots", "cluster_size", "boxes", "ticks",
                                           "controller")}  # fmt: skip
-    print(f"swarm-abm tune: results in {args.out}; the same command resumes",
-          file=sys.stderr, flush=True)  # fmt: skip
     try:
         result = tune(
             args.param, out=args.out, store=args.store, experiment=args.experiment,

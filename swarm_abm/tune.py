@@ -460,24 +460,28 @@ def make_spec(
                                           allowed="one of [fixed] and [tune.params]"))  # fmt: skip
     problems.raise_any()
 
-    def pick(name: str, flag: Any, default: Any) -> Any:
-        return flag if flag is not None else table.get(name, default)
+    def pick(name: str, given: Any, default: Any) -> tuple[Any, str, str | None]:
+        """A setting, with the key and file to name if it is wrong: the flag's, or the file's."""
+        if given is not None:
+            return given, "--" + name.replace("_", "-"), None
+        return table.get(name, default), f"tune.{name}", source if name in table else None
 
-    budget = _whole(pick("budget", budget, BUDGET), "--budget", 1, None)
-    direction = pick("direction", direction, "maximize")
+    value, key, where = pick("budget", budget, BUDGET)
+    budget = _whole(value, key, 1, where)
+    direction, key, where = pick("direction", direction, "maximize")
     if direction not in DIRECTIONS:
-        raise SwarmConfigError("invalid value", source=source, key="tune.direction",
-                               value=direction, allowed=" or ".join(DIRECTIONS))  # fmt: skip
-    objective = pick("objective", objective, "goodness")
+        raise SwarmConfigError("invalid value", source=where, key=key, value=direction,
+                               allowed=" or ".join(DIRECTIONS))  # fmt: skip
+    objective, key, where = pick("objective", objective, "goodness")
     if not isinstance(objective, str) or not objective:
-        raise SwarmConfigError("expected a column name", source=source, key="--objective",
-                               value=objective)  # fmt: skip
-    seed = _whole(pick("seed", seed, 1), "--seed", 0, None)
-    test_seeds = _whole(pick("test_seeds", test_seeds, TEST_SEEDS), "--test-seeds", 1, None)
-    extra = pick("test_arena", test_arena, [])
+        raise SwarmConfigError("expected a column name", source=where, key=key, value=objective)
+    value, key, where = pick("seed", seed, 1)
+    seed = _whole(value, key, 0, where)
+    value, key, where = pick("test_seeds", test_seeds, TEST_SEEDS)
+    test_seeds = _whole(value, key, 1, where)
+    extra, key, where = pick("test_arena", test_arena, [])
     if isinstance(extra, str) or not all(isinstance(a, str) for a in extra):
-        raise SwarmConfigError("expected a list of arenas", source=source, key="tune.test_arena",
-                               value=extra)  # fmt: skip
+        raise SwarmConfigError("expected a list of arenas", source=where, key=key, value=extra)
     tuning_arenas = tuple(grid.values.get("arena", ("side",)))
     for arena in extra:
         from swarm_abm.arena import load_arena
@@ -485,8 +489,8 @@ def make_spec(
         try:
             load_arena(arena)
         except SwarmConfigError as err:
-            raise SwarmConfigError(err.problem, source=err.source, key="--test-arena",
-                                   value=arena, allowed=err.allowed) from None  # fmt: skip
+            raise SwarmConfigError(err.problem, source=where, key=key, value=arena,
+                                   allowed=err.allowed) from None  # fmt: skip
     arenas = tuple(dict.fromkeys([*tuning_arenas, *extra]))
     spec = TuneSpec(tuple(space.values()), grid, budget, objective, direction, seed, arenas,
                     test_seeds, source)  # fmt: skip
@@ -978,10 +982,19 @@ def _race(trial, spec: TuneSpec, configs: _Configurations, runner: _Runner, roun
     frozen = next(t for t in trial.study.get_trials(deepcopy=False) if t.number == trial.number)
     seen = dict(frozen.intermediate_values)  # reported before a kill
     spent = 0
-    order = [i for i in _order(spec.seed, trial.number, len(jobs)) if i not in seen]
+    order = _order(spec.seed, trial.number, len(jobs))
     outcome = "complete"
+    owed = bool(seen)  # resumed: the check after the last round reported may be owed
+    results: list = []
     for start in range(0, len(order), rounds):
-        chunk = order[start : start + rounds][: max(0, room - spent)]
+        todo = [i for i in order[start : start + rounds] if i not in seen]
+        if not todo:  # reported before the kill
+            continue
+        if owed and len(todo) == len(order[start : start + rounds]) and trial.should_prune():
+            outcome = "pruned"  # the check the kill came before (the same answer if after)
+            break
+        owed = False
+        chunk = todo[: max(0, room - spent)]
         if not chunk:
             outcome = "cut"
             break
@@ -996,7 +1009,7 @@ def _race(trial, spec: TuneSpec, configs: _Configurations, runner: _Runner, roun
             trial.set_user_attr("error", errors[0])
             outcome = "failed"
             break
-        if len(chunk) < len(order[start : start + rounds]):
+        if len(chunk) < len(todo):
             outcome = "cut"
             break
         if len(seen) < len(jobs) and trial.should_prune():
@@ -1255,6 +1268,16 @@ def tune(
     if not study.get_trials(deepcopy=False) and all(d.contains(start[d.name]) for d in spec.space):
         study.enqueue_trial(start)  # the starting controller races first: the incumbent
     spent = runs_spent(study)
+    if progress:
+        plural = "es" if runner.workers > 1 else ""
+        where = f"{runner.workers} local process{plural}" if scheduler is None else "Dask"
+        state = optuna.trial.TrialState
+        told = len(study.get_trials(deepcopy=False, states=(state.COMPLETE, state.PRUNED,
+                                                            state.FAIL)))  # fmt: skip
+        again = f"; resuming: {told} trials, {spent} runs done" if spent else ""
+        print(f"swarm-abm tune: {spec.describe()}, {len(spec.space)} parameters, budget "
+              f"{spec.budget} runs, on {where}; results in {folder}{again}",
+              file=sys.stderr, flush=True)  # fmt: skip
     bar = _Progress(spec.budget, spent, progress)
     interrupted = False
     try:

@@ -174,6 +174,25 @@ def test_bad_input_is_one_line_and_exit_status_2_and_leaves_the_folder_alone(
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
 
 
+@pytest.mark.parametrize(
+    ("tune_table", "says"),
+    [
+        ("[tune]\nbugdet = 10\n", "tune.bugdet: unknown key; did you mean 'budget'?"),
+        ("[tune]\nparams = 3\n", "tune.params: expected a table [tune.params]"),
+        ("[tune.params]\nshift = { low = 1 }\n", "tune.params.shift: expected a table"),
+        ("[tune.params]\nlam = [2.0]\n", "two or more distinct values"),
+        ('[tune]\ndirection = "up"\n', "tune.direction: invalid value"),
+    ],
+)
+def test_a_bad_tune_table_is_one_line_naming_the_file_and_key(tmp_path, capsys, tune_table, says):
+    path = tmp_path / "t.toml"
+    path.write_text('[grid]\narena = ["side"]\n' + tune_table)
+    code = main(["tune", "--experiment", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and says in err[0] and str(path) in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_folder_of_another_tuning_is_refused_and_kept(tmp_path):
     small_tuning(tmp_path / "out", budget=12, test=False, seeds=3)
     before = sorted(p.name for p in (tmp_path / "out").iterdir())
