@@ -1099,7 +1099,9 @@ def _held_out(spec: TuneSpec, configs: _Configurations, best_controller: str,
             for j in fresh]  # fmt: skip
     outcome = run_sweep([*start, *best], store, root_seed=spec.experiment.root_seed,
                         processes=processes, scheduler=scheduler, progress=progress)  # fmt: skip
-    if outcome.failed or outcome.interrupted:
+    if outcome.interrupted and not outcome.failed:
+        raise KeyboardInterrupt  # the finished test runs are in the store: the same call resumes
+    if outcome.failed:
         from swarm_abm.sweep import RunsFailedError
 
         raise RunsFailedError(outcome, None, "; the held-out test's runs are in the store "
