@@ -30,6 +30,7 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--arena", nargs="+", default=["side"])
+    ap.add_argument("--test-arena", nargs="+", default=None)
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--budget", type=int, default=2000)
     ap.add_argument("--ticks", type=int, default=3000)
@@ -38,12 +39,13 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--test-seeds", type=int, default=30)
     ap.add_argument("--out", type=Path, default=Path("smac-results"))
+    ap.add_argument("--walltime", type=float, default=float("inf"), help="SMAC's limit, s")
     args = ap.parse_args()
 
     started = time.perf_counter()
     spec = make_spec(arena=args.arena, seeds=args.seeds, budget=args.budget,
                      ticks=[args.ticks], robots=[args.robots],
-                     test_seeds=args.test_seeds)  # fmt: skip
+                     test_seeds=args.test_seeds, test_arena=args.test_arena)  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
     configs = _Configurations(spec, args.out)
     start = configs.start()
@@ -68,7 +70,7 @@ def main() -> None:
     scenario = Scenario(space, name="swarm-abm", output_directory=args.out / "smac",
                         deterministic=True, n_trials=args.budget, instances=names,
                         instance_features=features, seed=args.seed,
-                        n_workers=args.workers)  # fmt: skip
+                        n_workers=args.workers, walltime_limit=args.walltime)  # fmt: skip
     client = None
     if args.workers > 1:
         from distributed import Client, LocalCluster
