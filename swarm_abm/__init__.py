@@ -48,6 +48,8 @@ _API = {
     "Validation": "swarm_abm.validation",
     "read_results": "swarm_abm.store",
     "Comparison": "swarm_abm.comparison",
+    "tune": "swarm_abm.tune",
+    "Tuning": "swarm_abm.tune",
 }
 
 
