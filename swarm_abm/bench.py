@@ -57,7 +57,7 @@ SCENARIOS = (
         ),  # fmt: skip
         repeats=3,
         note="study-heaviest with the README's outward_spiral, a Python plugin walk: the "
-        "NumPy tick, with the plugin's forces in Python",
+        "compiled tick, with the plugin's forces called back in Python",
     ),
     Scenario(
         "swarm-200",
