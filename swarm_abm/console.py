@@ -60,17 +60,20 @@ class Progress:
     (ticks, runs) done after the first ``warm`` (for runs, the first wave, one per
     worker, which includes each worker's start and, after an install, its kernel
     compilation), measured on at least ``measured`` of them. ``notice``: said if
-    nothing is done after 10 s. Off when not ``enabled``.
+    nothing is done after 10 s. ``initial``: units done before (a resumed job), left
+    out of the rate. Off when not ``enabled``.
     """
 
     def __init__(self, total: int, unit: str = "run", desc: str = "simulating",
                  enabled: bool = True, warm: int = 0, measured: int = 1,
-                 notice: str | None = None) -> None:  # fmt: skip
+                 notice: str | None = None, initial: int = 0) -> None:  # fmt: skip
         import time
 
-        self.total, self.unit, self.warm, self.measured = total, unit, warm, measured
-        self.done = self.failed = 0
+        self.total, self.unit, self.measured = total, unit, measured
+        self.warm = warm + initial
+        self.done, self.failed = initial, 0
         self.warm_at = time.monotonic() if warm == 0 else None
+        self.note = ""
         self.notice = NoticeIfSlow(notice or "", after=10.0, quiet=not (enabled and notice))
         self.notice.start()
         self.bar = None
@@ -79,7 +82,8 @@ class Progress:
 
             # tqdm's own estimate would count the first wave's compilation: ours replaces it
             kind = tqdm if sys.stderr.isatty() else _lines()
-            self.bar = kind(total=total, unit=unit, desc=desc, file=sys.stderr, leave=False,
+            self.bar = kind(total=total, initial=initial, unit=unit, desc=desc, file=sys.stderr,
+                            leave=False,
                             mininterval=0.1 if kind is tqdm else PROGRESS_EVERY,
                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} "
                                        "[{elapsed}{postfix}]")  # fmt: skip
@@ -91,23 +95,25 @@ class Progress:
         rate = (self.done - self.warm) / max(now - self.warm_at, 1e-9)
         return (self.total - self.done) / rate
 
-    def update(self, ok: bool = True) -> None:
-        """One more unit done (``ok``: not failed)."""
+    def update(self, ok: bool = True, units: int = 1, note: str | None = None) -> None:
+        """``units`` more done (``ok``: not failed); ``note``: what to show with the count."""
         import time
 
         self.notice.cancel()
-        self.done += 1
-        self.failed += not ok
+        before, self.done = self.done, self.done + units
+        self.failed += 0 if ok else units
+        self.note = self.note if note is None else note
         now = time.monotonic()
-        if self.done == self.warm:
+        if before < self.warm <= self.done:
             self.warm_at = now
         if self.bar is None:
             return
         left = self.left(now)
-        words = [f"{self.failed} failed"] if self.failed else []
+        words = [self.note] if self.note else []
+        words += [f"{self.failed} failed"] if self.failed else []
         words += [f"about {duration(left)} left"] if left is not None else []
         self.bar.set_postfix_str(", ".join(words), refresh=False)
-        self.bar.update(1)
+        self.bar.update(units)
 
     def close(self) -> None:
         """The work is over (or stopped)."""

@@ -10,10 +10,11 @@ A run that raises is recorded with its error (``SweepResult.failures``) and
 the sweep goes on; if the user interrupts, the runs already finished are
 returned (with ``interrupted=True``), so nothing computed is lost either way.
 
-Executors: :func:`run_jobs` (local worker processes) and :func:`run_jobs_dask`
-(a Dask distributed cluster, runs batched into tasks, lost tasks retried) run
-the same function on each job, so a run's result does not depend on which ran
-it. :func:`run_sweep` writes each outcome to a
+Executors: :class:`Workers` runs jobs in this process, on local worker
+processes, or on a Dask distributed cluster (runs batched into tasks, lost
+tasks retried), the same function on each job, so a run's result does not
+depend on where it ran; :func:`run_jobs` runs a list of jobs there.
+:func:`run_sweep` writes each outcome to a
 :class:`~swarm_abm.store.ResultsStore` as it arrives and skips the runs the
 store has finished already (``swarm-abm sweep``); :func:`sweep_store` picks the
 store of an experiment's grid (and refuses one that holds another grid).
@@ -278,94 +279,192 @@ def run_progress(total: int, enabled: bool, workers: int = 1) -> Progress:
 #: Called with each job's outcome as it arrives: the job, its record or None, the error.
 OnResult = Callable[[Job, "RunRecord | None", "str | None"], None]
 
+#: Tries of a Dask task whose worker died (the runs of a batch that raise are not retried:
+#: they are recorded).
+DASK_RETRIES = 3
+
+
+class Workers:
+    """Where runs execute: this process, spawned local worker processes, or a Dask cluster.
+
+    One object serves any number of rounds (``swarm-abm tune`` runs hundreds on one
+    pool); the pool starts at the first round of more than one run. Each round's
+    outcomes ``(position, record or None, error)`` come as they finish. A run that
+    raises is an outcome with its error; a local worker that dies (killed, out of
+    memory) fails the runs of the round not yet done, with its exit code and whether
+    the workers died starting (importing the main script) or running, and the next
+    round gets a new pool; a Dask task whose worker dies is retried
+    (:data:`DASK_RETRIES`), then its runs fail.
+
+    Args:
+        processes: local worker processes (default: all cores).
+        scheduler: a Dask scheduler address or ``distributed.Client``: run there instead.
+        batch: runs per Dask task (default: about four tasks per worker thread, at
+            most 16 runs).
+
+    Raises:
+        SwarmConfigError: ``processes`` < 1; the scheduler cannot be reached; several
+            processes asked for by a script's top level (see :func:`check_can_start_workers`,
+            at the first round).
+
+    """
+
+    def __init__(self, processes: int | None = None, scheduler=None,
+                 batch: int | None = None) -> None:  # fmt: skip
+        self.client, self.own_client, self.batch = None, False, batch
+        self.executor = self.started = None
+        self.futures: list = []
+        if scheduler is not None:
+            self.client, self.own_client = _dask_client(scheduler)
+            self.count = max(1, sum(self.client.nthreads().values()))
+            return
+        self.count = (os.cpu_count() or 1) if processes is None else processes
+        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
+            raise SwarmConfigError("need at least one process", key="--jobs", value=processes,
+                                   allowed="a whole number >= 1")  # fmt: skip
+
+    def outcomes(self, items: Sequence[tuple[int, Job]]):
+        """Run the ``(position, job)`` items; yield each outcome as it finishes."""
+        if self.client is not None:
+            yield from self._on_dask(items)
+        elif self.count == 1 or len(items) == 1:
+            yield from map(_run, items)
+        else:
+            yield from self._on_pool(items)
+
+    def _on_pool(self, items):
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self.executor is None:
+            check_can_start_workers()
+            self.executor, self.started = _executor(self.count)
+        with _NoInterrupts():  # the workers start at the first submit
+            futures = {self.executor.submit(_run, item): item[0] for item in items}
+        left = set(futures.values())
+        try:
+            for future in as_completed(futures):
+                outcome = future.result()
+                left.discard(outcome[0])
+                yield outcome
+        except BrokenProcessPool:
+            why = self._died()
+            yield from ((position, None, why) for position in sorted(left))
+
+    def _died(self) -> str:
+        """Why the pool broke (a worker process ended abruptly); the next round gets a new one.
+
+        A worker that died before its initialiser ran died importing the main script
+        again (spawn does that); one that died later died in a run.
+        """
+        processes = list((getattr(self.executor, "_processes", None) or {}).values())
+        for process in processes:  # the pool ends the others; their codes are then known
+            process.join(timeout=2.0)
+        codes = sorted({p.exitcode for p in processes
+                        if p.exitcode not in (None, 0, -signal.SIGTERM)})  # fmt: skip
+        code = f" (exit code {', '.join(map(str, codes))})" if codes else ""
+        started = self.started.value
+        _stop(self.executor)
+        self.executor = None
+        main = getattr(sys.modules.get("__main__"), "__file__", None)
+        if not started:
+            return (f"the worker processes stopped while starting{code}: each imports the "
+                    f"main script {main or ''} again, so its top level must not fail or "
+                    'start runs; put that code under  if __name__ == "__main__":  or run '
+                    "with jobs=1")  # fmt: skip
+        return (f"a worker process ended abruptly{code} (killed, or out of memory?); the "
+                "runs not finished are recorded as failed, and a sweep into a store reruns "
+                "them")  # fmt: skip
+
+    def _on_dask(self, items):
+        import math
+        import uuid
+
+        from distributed import as_completed
+
+        from swarm_abm.registry import REGISTRY
+
+        shipment, self.futures = REGISTRY.shipment(), []
+        size = self.batch or max(1, min(16, math.ceil(len(items) / (4 * self.count))))
+        chunks, token = {}, uuid.uuid4().hex[:8]
+        for start in range(0, len(items), size):
+            chunk = items[start : start + size]
+            future = self.client.submit(_run_batch, chunk, shipment, pure=False,
+                                        retries=DASK_RETRIES,
+                                        key=f"swarm-abm-{token}-{start}")  # fmt: skip
+            chunks[future.key] = chunk
+            self.futures.append(future)
+        for future in as_completed(self.futures):
+            try:
+                outcomes = future.result()
+            except Exception as err:  # noqa: BLE001 - a lost batch is recorded, the rest go on
+                text = f"task failed on the cluster: {type(err).__name__}: {err}"
+                outcomes = [(i, None, text.splitlines()[0]) for i, _ in chunks[future.key]]
+            yield from outcomes
+        self.futures = []
+
+    def close(self, abort: bool = False) -> None:
+        """End the pool (at once on ``abort``: what has not started is cancelled)."""
+        if self.executor is not None:
+            if abort:
+                _stop(self.executor)
+            else:
+                self.executor.shutdown(wait=True)
+            self.executor = None
+        if self.client is not None:
+            if abort and self.futures:
+                self.client.cancel(self.futures)
+            if self.own_client:
+                self.client.close()
+            self.client = None
+
 
 def run_jobs(
     jobs: Sequence[Job],
     processes: int | None = None,
     progress: bool = True,
     on_result: OnResult | None = None,
+    *,
+    scheduler=None,
+    batch: int | None = None,
 ) -> SweepResult:
-    """Run every job, in parallel on ``processes`` cores (default: all).
+    """Run every job, in parallel on ``processes`` cores (default: all) or a Dask cluster.
 
     The result lists records in the order of ``jobs`` whatever order they
     finished in. A run that raises anything is recorded in ``failures`` and the
-    others go on; a worker process that dies (killed, out of memory) fails the runs
-    not yet done, with what happened; KeyboardInterrupt stops the sweep and keeps the
-    finished runs. ``on_result`` sees each outcome as soon as it arrives (a store
-    writes it).
+    others go on, and so are the runs a dead worker process leaves (see
+    :class:`Workers`); KeyboardInterrupt stops the sweep and keeps the finished
+    runs. ``on_result`` sees each outcome as soon as it arrives (a store writes it).
+    A run's result depends on its configuration and seed alone, wherever it ran.
+
+    Args:
+        jobs: the runs.
+        processes: local worker processes (default: all cores, at most one per job).
+        progress: show progress.
+        on_result: sees each outcome as it arrives.
+        scheduler: a Dask scheduler address (``tcp://host:8786``) or a
+            ``distributed.Client``: run there instead.
+        batch: runs per Dask task (default: about four tasks per worker thread, at
+            most 16 runs).
 
     Raises:
-        SwarmConfigError: ``processes`` < 1, or several processes asked for by a
-            script's top level (see :func:`check_can_start_workers`).
+        SwarmConfigError: see :class:`Workers`.
 
     """
-    processes = processes or os.cpu_count() or 1
-    if processes < 1:
-        raise SwarmConfigError("need at least one process", key="--jobs", value=processes,
-                               allowed="a whole number >= 1")  # fmt: skip
-    workers = min(processes, len(jobs))
-    if workers > 1:
-        check_can_start_workers()
-    collected = _Collected(jobs, progress, on_result, workers)
-    items = list(enumerate(jobs))
+    workers = Workers(processes, scheduler, batch)
+    if scheduler is None:
+        workers.count = max(1, min(workers.count, len(jobs)))
+    collected = _Collected(jobs, progress, on_result, workers.count)
+    interrupted = False
     try:
-        if workers <= 1:
-            for outcome in map(_run, items):
-                collected.keep(*outcome)
-        else:
-            _run_pool(items, workers, collected)
+        for outcome in workers.outcomes(list(enumerate(jobs))):
+            collected.keep(*outcome)
     except KeyboardInterrupt:
-        collected.interrupted = True
+        collected.interrupted = interrupted = True
     finally:
+        workers.close(abort=interrupted)
         collected.bar.close()
     return collected.result()
-
-
-def _run_pool(items: list[tuple[int, Job]], workers: int, collected: _Collected) -> None:
-    """The items on ``workers`` spawned processes, each outcome kept as it arrives."""
-    from concurrent.futures import as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
-    executor, started = _executor(workers)
-    try:
-        with _NoInterrupts():  # the workers start at the first submit
-            futures = {executor.submit(_run, item): item[0] for item in items}
-        for future in as_completed(futures):
-            try:
-                collected.keep(*future.result())
-            except BrokenProcessPool:
-                _worker_died(futures, collected, executor, started.value)
-                break
-    except BaseException:
-        _stop(executor)
-        raise
-    executor.shutdown(wait=True)
-
-
-def _worker_died(futures: dict, collected: _Collected, executor, started: int) -> None:
-    """A worker process ended abruptly: every run not done fails, with why.
-
-    A worker that died before its initialiser ran died importing the main script
-    again (spawn does that); one that died later died in a run.
-    """
-    processes = list((getattr(executor, "_processes", None) or {}).values())
-    for process in processes:  # the pool ends the others; their codes are then known
-        process.join(timeout=2.0)
-    codes = sorted({p.exitcode for p in processes
-                    if p.exitcode not in (None, 0, -signal.SIGTERM)})  # fmt: skip
-    code = f" (exit code {', '.join(map(str, codes))})" if codes else ""
-    main = getattr(sys.modules.get("__main__"), "__file__", None)
-    if not started:
-        why = (f"the worker processes stopped while starting{code}: each imports the main "
-               f"script {main or ''} again, so its top level must not fail or start runs; "
-               'put that code under  if __name__ == "__main__":  or run with jobs=1')  # fmt: skip
-    else:
-        why = (f"a worker process ended abruptly{code} (killed, or out of memory?); the "
-               "runs not finished are recorded as failed, and a sweep into a store reruns "
-               "them")  # fmt: skip
-    for position in futures.values():
-        if position not in collected.done and position not in collected.failed:
-            collected.keep(position, None, why)
 
 
 class _Collected:
@@ -415,11 +514,6 @@ def _run_batch(items: list[tuple[int, Job]], shipment: bytes = b"") -> list[tupl
     return [_run(item) for item in items]
 
 
-#: Tries of a Dask task whose worker died (the runs of a batch that raise are not retried:
-#: they are recorded).
-DASK_RETRIES = 3
-
-
 def _dask_client(scheduler):
     try:
         from distributed import Client
@@ -438,69 +532,6 @@ def _dask_client(scheduler):
                                key="--scheduler", value=str(scheduler),
                                allowed="the address a scheduler prints, e.g. "
                                        "tcp://10.0.0.5:8786") from None  # fmt: skip
-
-
-def run_jobs_dask(
-    jobs: Sequence[Job],
-    scheduler,
-    batch: int | None = None,
-    progress: bool = True,
-    on_result: OnResult | None = None,
-) -> SweepResult:
-    """Run every job on a Dask distributed cluster, ``batch`` runs per task.
-
-    Args:
-        jobs: the runs.
-        scheduler: the scheduler's address (``tcp://host:8786``) or a
-            ``distributed.Client``.
-        batch: runs per task (default: enough for about four tasks per worker
-            thread, at most 16 runs).
-        progress: show progress.
-        on_result: sees each outcome as soon as its task is back.
-
-    A task whose worker dies is retried (:data:`DASK_RETRIES`); one that still fails
-    records its runs as failed. Each run's result is the same as on local
-    processes: it depends on its configuration and seed alone.
-    """
-    import math
-    import uuid
-
-    client, own = _dask_client(scheduler)
-    from distributed import as_completed
-
-    from swarm_abm.registry import REGISTRY
-
-    futures = []
-    threads = max(1, sum(client.nthreads().values()))
-    collected = _Collected(jobs, progress, on_result, threads)
-    shipment = REGISTRY.shipment()
-    try:
-        size = batch or max(1, min(16, math.ceil(len(jobs) / (4 * threads))))
-        items = list(enumerate(jobs))
-        chunks = {}
-        token = uuid.uuid4().hex[:8]
-        for start in range(0, len(items), size):
-            chunk = items[start : start + size]
-            future = client.submit(_run_batch, chunk, shipment, pure=False, retries=DASK_RETRIES,
-                                   key=f"swarm-abm-{token}-{start}")  # fmt: skip
-            chunks[future.key] = chunk
-            futures.append(future)
-        for future in as_completed(futures):
-            try:
-                outcomes = future.result()
-            except Exception as err:  # noqa: BLE001 - a lost batch is recorded, the rest go on
-                text = f"task failed on the cluster: {type(err).__name__}: {err}"
-                outcomes = [(i, None, text.splitlines()[0]) for i, _ in chunks[future.key]]
-            for outcome in outcomes:
-                collected.keep(*outcome)
-    except KeyboardInterrupt:
-        collected.interrupted = True
-        client.cancel(futures)
-    finally:
-        collected.bar.close()
-        if own:
-            client.close()
-    return collected.result()
 
 
 # ---------------------------------------------------------------- sweeps into a store
@@ -746,10 +777,7 @@ def run_sweep(
     try:
         if not todo:
             return outcome
-        if scheduler is not None:
-            result = run_jobs_dask(todo, scheduler, batch, progress, on_result=write)
-        else:
-            result = run_jobs(todo, processes, progress, on_result=write)
+        result = run_jobs(todo, processes, progress, write, scheduler=scheduler, batch=batch)
         outcome.interrupted = result.interrupted
     except KeyboardInterrupt:
         outcome.interrupted = True

@@ -56,6 +56,7 @@ import numpy as np
 import pandas as pd
 
 from swarm_abm import __version__
+from swarm_abm.console import Progress
 from swarm_abm.errors import (
     InvalidFileError,
     Problems,
@@ -63,6 +64,7 @@ from swarm_abm.errors import (
     SwarmWarning,
     did_you_mean,
 )
+from swarm_abm.schema import whole
 
 #: The study's tuning space (``--param`` syntax): P1's shift and patience (which shape
 #: f(t), hence P1, P2 and P4), P3, the P4 constants, the reconnaissance and biased
@@ -91,8 +93,6 @@ TUNE_KEYS = ("params", "budget", "objective", "direction", "seed", "test_arena",
 DIRECTIONS = ("maximize", "minimize")
 JOURNAL = "tune.journal"
 SETTINGS = "tune.json"
-#: Seconds between progress lines when stderr is not a terminal.
-PROGRESS_EVERY = 5.0
 
 
 # ---------------------------------------------------------------- the search space
@@ -351,13 +351,6 @@ def _tune_table(data: Mapping, source: str) -> dict:
     return dict(table)
 
 
-def _whole(value: Any, key: str, minimum: int, source: str | None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise SwarmConfigError("invalid value", source=source, key=key, value=value,
-                               allowed=f"a whole number >= {minimum}")  # fmt: skip
-    return value
-
-
 def make_spec(
     params: Sequence[str] | None = None,
     *,
@@ -417,9 +410,9 @@ def make_spec(
     given = {k: v for k, v in axes.items() if v is not None}
     grid = base.with_values(**given) if given else base
     if seeds is not None:
-        grid = dataclasses.replace(grid, seeds=_whole(seeds, "--seeds", 1, None))
+        grid = dataclasses.replace(grid, seeds=whole(seeds, "--seeds", 1))
     if root_seed is not None:
-        grid = dataclasses.replace(grid, root_seed=_whole(root_seed, "--root-seed", 0, None))
+        grid = dataclasses.replace(grid, root_seed=whole(root_seed, "--root-seed", 0))
     controllers = grid.values.get("controller", (None,))
     if len(controllers) > 1:
         raise SwarmConfigError("one controller is tuned at a time", key="controller",
@@ -467,7 +460,7 @@ def make_spec(
         return table.get(name, default), f"tune.{name}", source if name in table else None
 
     value, key, where = pick("budget", budget, BUDGET)
-    budget = _whole(value, key, 1, where)
+    budget = whole(value, key, 1, source=where)
     direction, key, where = pick("direction", direction, "maximize")
     if direction not in DIRECTIONS:
         raise SwarmConfigError("invalid value", source=where, key=key, value=direction,
@@ -476,9 +469,9 @@ def make_spec(
     if not isinstance(objective, str) or not objective:
         raise SwarmConfigError("expected a column name", source=where, key=key, value=objective)
     value, key, where = pick("seed", seed, 1)
-    seed = _whole(value, key, 0, where)
+    seed = whole(value, key, 0, source=where)
     value, key, where = pick("test_seeds", test_seeds, TEST_SEEDS)
-    test_seeds = _whole(value, key, 1, where)
+    test_seeds = whole(value, key, 1, source=where)
     extra, key, where = pick("test_arena", test_arena, [])
     if isinstance(extra, str) or not all(isinstance(a, str) for a in extra):
         raise SwarmConfigError("expected a list of arenas", source=where, key=key, value=extra)
@@ -634,25 +627,15 @@ class _Runner:
 
     def __init__(self, store, root_seed: int, objective: str, processes: int | None = None,
                  scheduler=None) -> None:  # fmt: skip
+        from swarm_abm.sweep import Workers
+
         self.store = store
         self.root_seed = root_seed
         self.objective = objective
-        self.scheduler = scheduler
-        self.client = None
-        self.own_client = False
-        self.executor = None
+        self.pool = Workers(processes, scheduler, batch=1)
+        self.workers = self.pool.count
         self.rounds = 0
         self.simulated = 0
-        if scheduler is not None:
-            from swarm_abm.sweep import _dask_client
-
-            self.client, self.own_client = _dask_client(scheduler)
-            self.workers = max(1, sum(self.client.nthreads().values()))
-        else:
-            self.workers = processes or os.cpu_count() or 1
-            if self.workers < 1:
-                raise SwarmConfigError("need at least one process", key="--jobs",
-                                       value=processes, allowed="a whole number >= 1")  # fmt: skip
         self.values: dict[str, float] = {}
         self._load()
 
@@ -691,91 +674,13 @@ class _Runner:
                 for i, k in enumerate(keys)]  # fmt: skip
 
     def _execute(self, items: list) -> list:
-        from swarm_abm.sweep import _executor, _run, _run_batch
-
-        if not items:
-            return []
-        if self.client is not None:
-            from distributed import wait
-
-            from swarm_abm.registry import REGISTRY
-            from swarm_abm.sweep import DASK_RETRIES
-
-            shipment = REGISTRY.shipment()
-            futures = [self.client.submit(_run_batch, [item], shipment, pure=False,
-                                          retries=DASK_RETRIES) for item in items]  # fmt: skip
-            wait(futures)
-            out = []
-            for future, item in zip(futures, items, strict=True):
-                try:
-                    out.extend(future.result())
-                except Exception as err:  # noqa: BLE001 - a lost task fails its run
-                    out.append((item[0], None, f"task failed on the cluster: {err}"))
-            return out
-        if self.workers == 1:
-            return [_run(item) for item in items]
-        if self.executor is None:
-            from swarm_abm.sweep import _NoInterrupts, check_can_start_workers
-
-            check_can_start_workers()
-            self.executor, _ = _executor(self.workers)
-            with _NoInterrupts():
-                first = self.executor.submit(_run, items[0])
-            return [first.result(), *self.executor.map(_run, items[1:])]
-        return list(self.executor.map(_run, items))
+        return list(self.pool.outcomes(items))
 
     def close(self, abort: bool = False) -> None:
         """End the pool (at once on ``abort``) and flush and compact the store."""
-        from swarm_abm.sweep import _stop
-
-        if self.executor is not None:
-            if abort:
-                _stop(self.executor)
-            else:
-                self.executor.shutdown(wait=True)
-            self.executor = None
-        if self.client is not None and self.own_client:
-            self.client.close()
+        self.pool.close(abort)
         self.store.flush()
         self.store.compact()
-
-
-# ---------------------------------------------------------------- progress
-
-
-class _Progress:
-    """Runs spent out of the budget, with the trials, the pruned ones and the best so far."""
-
-    def __init__(self, budget: int, spent: int, enabled: bool) -> None:
-        self.budget = budget
-        self.spent = spent
-        self.enabled = enabled
-        self.last = time.monotonic()
-        self.text = ""
-        self.bar = None
-        if enabled and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=budget, initial=spent, unit="run", desc="tuning",
-                            file=sys.stderr, dynamic_ncols=True)  # fmt: skip
-
-    def update(self, runs: int, trials: int, pruned: int, best: float | None) -> None:
-        self.spent += runs
-        best_text = "-" if best is None else f"{best:.4g}"
-        self.text = f"trial {trials}, {pruned} pruned, best {best_text}"
-        if self.bar is not None:
-            self.bar.set_postfix_str(self.text, refresh=False)
-            self.bar.update(runs)
-            return
-        now = time.monotonic()
-        if self.enabled and now - self.last >= PROGRESS_EVERY:
-            self.last = now
-            print(f"swarm-abm tune: {self.spent} of {self.budget} runs, {self.text}",
-                  file=sys.stderr, flush=True)  # fmt: skip
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 # ---------------------------------------------------------------- the result
@@ -1280,7 +1185,8 @@ def tune(
         print(f"swarm-abm tune: {spec.describe()}, {len(spec.space)} parameters, budget "
               f"{spec.budget} runs, on {where}; results in {folder}{again}",
               file=sys.stderr, flush=True)  # fmt: skip
-    bar = _Progress(spec.budget, spent, progress)
+    bar = Progress(spec.budget, "run", "tuning", progress, warm=runner.workers,
+                   measured=max(3, runner.workers), initial=spent)  # fmt: skip
     interrupted = False
     try:
         while spent < spec.budget:
@@ -1295,8 +1201,9 @@ def tune(
             used, spent = runs_spent(study) - spent, runs_spent(study)
             frame = trials_frame(study)
             best = _best(frame, spec)
-            bar.update(used, len(frame), int((frame["race"] == "pruned").sum()),
-                       None if best is None else float(best["value"]))  # fmt: skip
+            pruned = int((frame["race"] == "pruned").sum())
+            best_text = "-" if best is None else f"{float(best['value']):.4g}"
+            bar.update(units=used, note=f"trial {len(frame)}, {pruned} pruned, best {best_text}")
     except KeyboardInterrupt:
         interrupted = True
     finally:
