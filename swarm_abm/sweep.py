@@ -99,15 +99,15 @@ class SweepResult:
         return not self.failures and not self.interrupted
 
     def summary(self, total: int) -> str:
-        """``"N of M runs finished, K failed (first error: ...)"``."""
-        text = f"{len(self.records)} of {total} runs finished"
-        if self.failures:
-            job, error = self.failures[0]
-            text += (f", {len(self.failures)} failed (first: seed {job.seed}, "
-                     f"{job.variant}: {error})")  # fmt: skip
-        if self.interrupted:
-            text += ", interrupted"
-        return text
+        """What failed first, then what finished: :meth:`SweepOutcome.summary`'s words."""
+        outcome = SweepOutcome(total, 0, len(self.records), len(self.failures),
+                               self.interrupted, resumable=False)  # fmt: skip
+        for job, _ in [*self.records, *self.failures]:
+            outcome.runs_by[job.variant] = outcome.runs_by.get(job.variant, 0) + 1
+        for job, error in self.failures:
+            outcome.failed_by[job.variant] = outcome.failed_by.get(job.variant, 0) + 1
+            outcome.first_error = outcome.first_error or f"seed {job.seed}, {job.variant}: {error}"
+        return outcome.summary()
 
 
 #: Runs of the first wave (one per worker) that a time estimate leaves out: they include
@@ -550,6 +550,7 @@ class SweepOutcome:
         first_error: the first failure, as ``"seed S, VARIANT: error"``.
         runs_by: runs started now, per variant (e.g. per walk).
         failed_by: runs that failed now, per variant.
+        resumable: the runs are in a store, so the same command resumes.
 
     """
 
@@ -561,6 +562,7 @@ class SweepOutcome:
     first_error: str | None = None
     runs_by: dict[str, int] = field(default_factory=dict)
     failed_by: dict[str, int] = field(default_factory=dict)
+    resumable: bool = True
 
     def summary(self) -> str:
         """What failed first, with which variants' runs; then what succeeded and was there."""
@@ -577,7 +579,8 @@ class SweepOutcome:
         parts.append(text)
         if self.interrupted:
             left = self.total - self.skipped - self.succeeded - self.failed
-            parts.append(f"interrupted with {left} runs left: the same command resumes")
+            again = ": the same command resumes" if self.resumable else ""
+            parts.append(f"interrupted with {left} runs left{again}")
         return "; ".join(parts)
 
     def __str__(self) -> str:

@@ -40,7 +40,10 @@ def test_a_run_that_raises_anything_is_recorded_and_the_others_finish():
     assert len(result.failures) == 1 and not result.complete and not result.interrupted
     job, error = result.failures[0]
     assert job.variant == "bad" and error == "RuntimeError: plugin bug at tick 6"
-    assert "3 of 4 runs finished, 1 failed" in result.summary(len(jobs))
+    assert result.summary(len(jobs)) == (
+        f"1 run FAILED (bad: 1 of 1); first failure: seed {job.seed}, bad: RuntimeError: plugin "
+        "bug at tick 6; 3 succeeded, 1 failed"
+    )
 
 
 def test_a_failing_run_in_a_worker_process_does_not_stop_the_pool():
