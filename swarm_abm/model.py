@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import os
 import warnings
+from typing import Any
 
 import mesa
 import numpy as np
 
-from swarm_abm import defaults
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
 from swarm_abm.composition import Composition, load_composition, parse_walk
@@ -33,7 +33,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
-from swarm_abm.parameters import PARAMETERS, fresh_seed
+from swarm_abm.parameters import PARAMETERS, fresh_seed, keywords, with_keywords
 from swarm_abm.robot import RobotSpec
 from swarm_abm.schema import whole
 from swarm_abm.sensors import LANDMARK_SIGNAL, Sensors
@@ -42,9 +42,6 @@ from swarm_abm.statemachine import StateMachine
 from swarm_abm.tick import CompiledTick, send
 
 TICK_SECONDS = 0.1
-DEFAULT_ARENA = defaults.ARENA
-DEFAULT_ROBOTS = defaults.ROBOTS
-DEFAULT_HORIZON = defaults.TICKS
 
 
 def seed_of(rng: int | np.random.SeedSequence | np.random.Generator | None) -> int:
@@ -92,28 +89,22 @@ class SwarmModel(mesa.Model):
     its 10 boxes, 30 robots, cluster size 3, the study's controller (join rule
     "always"), 3000 ticks.
 
-    Every argument is a keyword, named as the command line's flags, the run
-    configuration's fields and the results' columns are (``swarm_abm.defaults``).
+    Every argument is a keyword. The run parameters are those of
+    :data:`swarm_abm.parameters.PARAMETERS`, under the names of the command line's
+    flags, the run configuration's fields and the results' columns, each with its
+    declared default (the signature lists them; :attr:`run_parameters` holds a
+    model's): arena, robots, cluster_size, boxes, ticks, join, controller, walk,
+    agent_every, argos_seed. A None is the arena file's or the controller file's
+    value. Beyond the command line's forms, ``arena`` may be an
+    :class:`~swarm_abm.arena.ArenaSpec` and ``controller`` a
+    :class:`~swarm_abm.composition.Composition`.
 
     Args:
-        arena: a built-in arena name, a path to an arena TOML file, or an
-            :class:`~swarm_abm.arena.ArenaSpec`.
-        robots: swarm size.
-        cluster_size: expected cluster size N (None: the controller's).
-        boxes: random boxes (None: the arena file's count).
-        ticks: T, the number of ticks of a run.
-        join: "always" or "formula" (None: the controller's).
-        walk: exploration walk replacing the controller's,
-            ``NAME[:param=value,...]`` (as ``--walk``).
-        controller: motor schemas per state and state-machine numbers: a
-            controller file or a :class:`~swarm_abm.composition.Composition`;
-            the study's (docs/model.md §6) when None.
         params: every state-machine number as a
             :class:`~swarm_abm.controller.ControllerParams`, instead of the
             controller file's ``[parameters]`` (``cluster_size`` and ``join``
             still override it).
         robot: robot constants; the study's defaults when None.
-        agent_every: collect agent-level data every k ticks (0: never).
         model_reporters: extra model reporters, in any form Mesa's
             ``DataCollector`` takes (a function of the model, an attribute name,
             ``[function, [args]]``), collected every tick.
@@ -128,12 +119,11 @@ class SwarmModel(mesa.Model):
             built-in ones) runs it, the others are called back in Python; True to
             insist that all do (an error otherwise); False to call every
             behaviour's Python ``forces``. All give the same run for a seed.
-        argos_seed: start from the boxes and robots that the study's simulator
-            (ARGoS) placed for this ``random_seed`` of its
-            (:mod:`swarm_abm.arena.argos`) instead of drawing them from ``rng``.
+        **run: the run parameters.
 
     Attributes:
         seed: the seed the run can be reproduced with.
+        run_parameters: every run parameter of this model, given or its default.
         layout: the concrete arena of this run.
         positions: ``(n, 2)`` robot positions, a view of the Mesa space's array.
         heading: ``(n,)`` robot headings.
@@ -145,43 +135,35 @@ class SwarmModel(mesa.Model):
 
     """
 
+    @with_keywords
     def __init__(
         self,
         *,
-        arena: str | os.PathLike | ArenaSpec = DEFAULT_ARENA,
-        robots: int = DEFAULT_ROBOTS,
-        cluster_size: int | None = None,
-        boxes: int | None = None,
-        ticks: int = DEFAULT_HORIZON,
-        join: str | None = None,
-        walk: str | None = None,
-        controller: Composition | str | os.PathLike | None = None,
         params: ControllerParams | None = None,
         robot: RobotSpec | None = None,
-        agent_every: int = 0,
         model_reporters: dict | None = None,
         agent_reporters: dict | None = None,
         rng: int | np.random.SeedSequence | np.random.Generator | None = None,
         compiled: bool | None = None,
-        argos_seed: int | None = None,
+        **run: Any,
     ) -> None:
+        run = self.run_parameters = keywords(run)
+        for name in ("ticks", "agent_every", "robots"):  # each in its declared range
+            run[name] = whole(run[name], name, PARAMETERS[name].minimum)
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
         self.dt = TICK_SECONDS
-        # each in its declared range (swarm_abm.parameters)
-        self.horizon = whole(ticks, "ticks", PARAMETERS["ticks"].minimum)
-        self.agent_every = whole(agent_every, "agent_every", PARAMETERS["agent_every"].minimum)
-        n_robots = whole(robots, "robots", PARAMETERS["robots"].minimum)
+        self.horizon, self.agent_every, n_robots = run["ticks"], run["agent_every"], run["robots"]
         if params is not None and not isinstance(params, ControllerParams):
             raise TypeError(f"params must be a ControllerParams, not {type(params).__name__}")
-        composition = controller
+        composition = run["controller"]
         if not isinstance(composition, Composition):
             composition = load_composition(composition)
-        if walk is not None:
-            composition = composition.with_walk(parse_walk(walk))
+        if run["walk"] is not None:
+            composition = composition.with_walk(parse_walk(run["walk"]))
         self.composition = composition
-        overrides = {k: v for k, v in (("cluster_size", cluster_size), ("join", join))
-                     if v is not None}  # fmt: skip
+        overrides = {k: v for k in ("cluster_size", "join")
+                     if (v := run[k]) is not None}  # fmt: skip
         base = params if params is not None else composition.controller_params()
         self.params = base.replace(**overrides)
         if self.params.cluster_size > n_robots:
@@ -192,11 +174,11 @@ class SwarmModel(mesa.Model):
                 stacklevel=2,
             )
         self.robot = robot or RobotSpec()
-        spec = arena if isinstance(arena, ArenaSpec) else load_arena(arena)
+        spec = run["arena"] if isinstance(run["arena"], ArenaSpec) else load_arena(run["arena"])
         _check_memory(spec, n_robots, self.horizon, self.agent_every)
-        self.layout = build_layout(spec, n_robots=n_robots, n_boxes=boxes, rng=self.rng,
+        self.layout = build_layout(spec, n_robots=n_robots, n_boxes=run["boxes"], rng=self.rng,
                                    robot_radius=self.robot.radius,
-                                   argos_seed=argos_seed)  # fmt: skip
+                                   argos_seed=run["argos_seed"])  # fmt: skip
         self.n_robots = n_robots
         self.n_landmarks = len(self.layout.landmarks)
 

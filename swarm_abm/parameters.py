@@ -167,6 +167,44 @@ PARAMETERS: dict[str, Parameter] = _declare(
 )  # fmt: skip
 
 
+def keywords(given: Mapping[str, Any], to: str = "SwarmModel") -> dict[str, Any]:
+    """Every run parameter, by name: the ``given`` keywords, the declared default for the others.
+
+    Raises:
+        TypeError: a keyword that is not a run parameter (as Python says it of a
+            function's unknown keyword, with the nearest name).
+
+    """
+    from swarm_abm.errors import did_you_mean
+
+    for name in given:
+        if name not in PARAMETERS:
+            raise TypeError(f"{to}() got an unexpected keyword argument {name!r}"
+                            f"{did_you_mean(name, PARAMETERS)}")  # fmt: skip
+    return {name: given.get(name, p.default) for name, p in PARAMETERS.items()}
+
+
+def with_keywords(function):
+    """Give ``function`` (taking the run parameters as ``**run``) a signature that lists them.
+
+    ``help()``, a notebook's signature pop-up and :func:`inspect.signature` then show
+    each run parameter as a keyword with its declared default, before the
+    function's own keywords.
+    """
+    import inspect
+
+    own = inspect.signature(function)
+    kept = [p for p in own.parameters.values() if p.kind is not p.VAR_KEYWORD]
+    first = [p for p in kept if p.kind is not p.KEYWORD_ONLY]
+    run = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=p.default,
+                             annotation=p.kind if p.default is not None else p.kind | None)
+           for name, p in PARAMETERS.items()]  # fmt: skip
+    function.__signature__ = own.replace(
+        parameters=[*first, *run, *(p for p in kept if p.kind is p.KEYWORD_ONLY)]
+    )
+    return function
+
+
 def axes() -> list[str]:
     """The parameters a grid may vary (``axis``): the flags of sweep, viz and animate."""
     return [n for n, p in PARAMETERS.items() if p.axis]

@@ -60,10 +60,22 @@ def test_a_parameter_declared_once_is_a_control_of_the_app(declared):
     assert control["label"] == "dummy gain"
 
 
+def test_a_parameter_declared_once_is_a_keyword_of_the_model(declared):
+    model = declared(dummy_gain=5, robots=2, cluster_size=1, boxes=0, ticks=1).build(1)
+    assert model.run_parameters["dummy_gain"] == 5
+    assert (
+        SwarmModel(robots=2, cluster_size=1, boxes=0, ticks=1, rng=1).run_parameters["dummy_gain"]
+        == 2
+    )
+    with pytest.raises(TypeError, match="unexpected keyword argument 'dummy_gian'.*dummy_gain"):
+        SwarmModel(dummy_gian=3)
+
+
 def test_the_models_keywords_and_defaults_are_the_declared_ones():
     keywords = inspect.signature(SwarmModel).parameters
+    assert [k for k in keywords if k in PARAMETERS] == list(PARAMETERS)
     for name, p in PARAMETERS.items():
-        assert name in keywords and keywords[name].default == p.default, name
+        assert keywords[name].default == p.default, name
     assert [f for f in runner.RunConfig.__dataclass_fields__ if f != "params"] == list(PARAMETERS)
 
 
