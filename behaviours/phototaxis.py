@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarm_abm import _ablation as _ab
 from swarm_abm.behaviour import Behaviour, RobotView
 from swarm_abm.compiling import njit
 
@@ -42,4 +43,4 @@ def phototaxis_forces(light, rows, angles, out):
                 best = r
         value = light[i, best]
         out[q, 0] = 1.0 - value
-        out[q, 1] = angles[best] if value > 0.0 else 0.0
+        out[q, 1] = angles[best] if (value > 0.0 or _ab.CIRCLE) else 0.0

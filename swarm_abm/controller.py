@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import AfterValidator, Field, ValidationError
 from pydantic_core import PydanticCustomError
 
+from swarm_abm import _ablation as _ab
 from swarm_abm import defaults
 from swarm_abm.behaviour import MotorSchema
 from swarm_abm.compiling import njit
@@ -167,6 +168,18 @@ def p_leave(t, n, shift, patience, lam, kappa):
     return f(t, shift, patience) / math.tanh(n / lam) / (lam * kappa)
 
 
+@njit(inline="always")
+def entry_ticks(codes, state):
+    """t of a robot at the end of the tick it entered ``state`` (docs/model.md §5).
+
+    t counts completed ticks, so 1; but resting starts at 0, as in the study's
+    code, whose first draw after a homecoming uses t = 0.
+    """
+    if _ab.REST_ZERO and state == codes[0]:
+        return 0
+    return 1
+
+
 def compiled_rules(params: ControllerParams, machine, sensors) -> tuple[np.ndarray, tuple]:
     """What :func:`transitions` takes of a model: the state codes and the rules' numbers."""
     p = params
@@ -206,7 +219,7 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast):
             nearest = heard(idx, LANDMARK_SIGNAL, r_landmark, body, world, broadcast)
             near = np.zeros(k, np.bool_)
             for q in range(k):
-                near[q] = nearest[idx[q], 1] <= join_distance[idx[q]]
+                near[q] = (nearest[idx[q], 1] < join_distance[idx[q]]) if _ab.STRICT else (nearest[idx[q], 1] <= join_distance[idx[q]])
                 prob[q] = 1.0 if near[q] and join_always else 0.0
             sub = select(idx, near, True)
             if not join_always and sub.shape[0]:

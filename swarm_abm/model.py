@@ -23,6 +23,7 @@ import warnings
 import mesa
 import numpy as np
 
+from swarm_abm import _ablation as _ab
 from swarm_abm import defaults
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
@@ -213,7 +214,7 @@ class SwarmModel(mesa.Model):
         self.positions = self.bodies[:n_robots]
         self.radius = np.concatenate([
             np.full(n_robots, self.robot.radius),
-            np.full(self.n_landmarks, self.layout.landmark_radius),
+            np.full(self.n_landmarks, self.layout.landmark_radius if _ab.SIZES else 0.085),
         ])  # fmt: skip
         self.body_heading = np.zeros(n_robots + self.n_landmarks)
         self.heading = self.body_heading[:n_robots]
@@ -251,6 +252,8 @@ class SwarmModel(mesa.Model):
         self._v = np.zeros(n_robots)
         self._omega = np.zeros(n_robots)
         self._moving = np.zeros(n_robots, dtype=bool)
+        #: the state whose motor schema each robot drove with last tick (swarm_abm.tick)
+        self._motor_state = self.state.copy()
         #: the states the robots' broadcasts were last set from
         self.sent_state = self.state.copy()
         self._broadcast(everyone=True)
@@ -293,7 +296,8 @@ class SwarmModel(mesa.Model):
     def _broadcast(self, everyone: bool = False) -> None:
         """What every body sends this tick, heard by the others next tick (:func:`send`)."""
         send(self.n_robots, self.state, self.sent_state, self.machine.broadcast,
-             self.sensors.broadcast, self.landmark_explored, everyone)  # fmt: skip
+             self.sensors.broadcast, self.landmark_explored, self.landmark_time, self.steps,
+             everyone)  # fmt: skip
 
     def place(
         self,
@@ -328,6 +332,7 @@ class SwarmModel(mesa.Model):
                 )  # fmt: skip
             self.state[:] = [self.machine.code[s] for s in states]
             self.t_in_state[:] = 0
+            self._motor_state[:] = self.state
             self.counts = self.state_counts().tolist()
         self._broadcast()
         self.sensors.begin_tick()

@@ -12,6 +12,7 @@ from functools import cached_property
 
 import numpy as np
 
+from swarm_abm import _ablation as _ab
 from swarm_abm import physics
 
 
@@ -45,8 +46,8 @@ class RobotSpec:
 
     """
 
-    radius: float = 0.085
-    height: float = 0.146
+    radius: float = 0.085037 if _ab.SIZES else 0.085
+    height: float = 0.1469 if _ab.SIZES else 0.146
     wheel_separation: float = 0.14
     max_wheel_speed: float = 0.15
     cruise_speed: float = 0.10
@@ -58,7 +59,7 @@ class RobotSpec:
     proximity_offset: float = 0.000163
     near_obstacle: float = 0.8
     light_sensors: int = 24
-    light_ring_height: float = 0.06
+    light_ring_height: float = 0.0 if _ab.LIGHT_ORIGIN else 0.06
     light_max_distance: float = 2.5
     light_decay: float = 2.0
     ground_points: tuple[tuple[float, float], ...] = (

@@ -37,7 +37,8 @@ from swarm_abm.behaviours.ballistic import ballistic_forces
 from swarm_abm.behaviours.phototaxis import phototaxis_forces
 from swarm_abm.behaviours.walks import walk_forces
 from swarm_abm.compiling import njit
-from swarm_abm.controller import transitions
+from swarm_abm import _ablation as _ab
+from swarm_abm.controller import entry_ticks, transitions
 from swarm_abm.coverage import mark_visited
 from swarm_abm.physics import add_force, resultant_of
 from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL
@@ -161,7 +162,7 @@ class CompiledTick:
                   np.zeros(n, np.bool_))  # fmt: skip
         swarm = (model.state, model.t_in_state, model.state_ticks, model.transitions,
                  model.join_distance, model._v, model._omega, model._moving, model.distance,
-                 model.collisions)  # fmt: skip
+                 model.collisions, model._motor_state)  # fmt: skip
         radio = (sensors.broadcast, model.sent_state, machine.broadcast, model.landmark_explored,
                  model.landmark_time, sensors.reach(model.params.explored_range))  # fmt: skip
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
@@ -260,33 +261,44 @@ def _call_reset(term, idx):
 
 
 @njit(inline="always")  # its one caller: no library of its own to optimise and link again
-def _move(rng, n, changed, body, world, prox, light, swarm, motors):
-    """Motor schemas → wheel speeds → kinematics with contacts."""
-    state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
+def _move(rng, n, before, changed, body, world, prox, light, swarm, motors):
+    """Motor schemas → wheel speeds → kinematics with contacts.
+
+    A robot that enters a moving state drives, on its transition tick, with the
+    motor schema of the state it left (none: it stands still one more tick), as
+    the study's state functions set no wheel speed on the tick they hand over.
+    """
+    state, v, omega, moving, last_motor = swarm[0], swarm[5], swarm[6], swarm[7], swarm[10]
     start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction = motors
     pos, heading, radius = body
     discs, segs, disc_grid = world
     prox_angles = prox[0]
     light_angles = light[2]
     prox_buf = prox[7]
+    motor = state.copy()
+    entering = np.zeros(n, np.bool_)
     for i in range(n):
         v[i] = 0.0
         omega[i] = 0.0
         moving[i] = False
-    order, bounds = groups(state, start.shape[0] - 1)
+        if _ab.WHEELS and changed[i] and start[state[i] + 1] > start[state[i]]:
+            motor[i] = before[i]
+        entering[i] = motor[i] != last_motor[i]
+        last_motor[i] = motor[i]
+    order, bounds = groups(motor, start.shape[0] - 1)
     for s in range(start.shape[0] - 1):
         lo, hi = start[s], start[s + 1]
         idx = order[bounds[s] : bounds[s + 1]].copy()  # one array type for every callee
         k = idx.shape[0]
         if hi == lo or k == 0:
             continue
-        entering = select(idx, changed[idx], True)
-        for t in range(lo, hi):  # the memory of robots entering the state is reset
+        fresh = select(idx, entering[idx], True)
+        for t in range(lo, hi):  # the memory of robots entering the schema is reset
             if code[t] == _WALK:
-                for i in entering:
+                for i in fresh:
                     mem[slot[t], 0, i] = 0.0
-            elif code[t] == _PYTHON and entering.shape[0]:
-                _call_reset(t, entering)
+            elif code[t] == _PYTHON and fresh.shape[0]:
+                _call_reset(t, fresh)
         near = np.zeros(k, np.bool_)
         for t in range(lo, hi):
             if code[t] == _BALLISTIC or code[t] == _WALK:
@@ -325,11 +337,15 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
 
 
 @njit
-def send(n, state, sent, table, broadcast, explored, everyone):
-    """What every body sends this tick (heard next tick).
+def send(n, state, sent, table, broadcast, explored, explored_time, t, everyone):
+    """What every body sends at the end of tick ``t`` (heard next tick).
 
-    Robots whose state changed since they last sent (all of them when ``everyone``)
-    send their state's channels; unexplored landmarks send the landmark signal.
+    Robots whose ``state`` differs from what they last sent (all of them when
+    ``everyone``) send its channels; the tick calls it with the states the robots
+    were in when the tick began, as the study's states set their data in their
+    own state function, which first runs the tick after the transition (others
+    hear a new state two ticks after the transition tick). A landmark sends the
+    landmark signal until the tick after it was explored.
     """
     for i in range(n):
         if everyone or sent[i] != state[i]:
@@ -337,7 +353,8 @@ def send(n, state, sent, table, broadcast, explored, everyone):
                 broadcast[i, ch] = table[state[i], ch]
             sent[i] = state[i]
     for j in range(explored.shape[0]):
-        broadcast[n + j, LANDMARK_SIGNAL] = 0 if explored[j] else 1
+        lag = explored_time[j] >= t if _ab.LANDMARK_LAG else False
+        broadcast[n + j, LANDMARK_SIGNAL] = 0 if explored[j] and not lag else 1
 
 
 @njit
@@ -367,15 +384,17 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
                     explored_time[j - n] = t
 
     new = transitions(rng, codes, rules, body, world, ground, swarm, broadcast)
+    before = state.copy()
     changed = np.zeros(n, np.bool_)
     for i in range(n):
         if new[i] != state[i]:
             changed[i] = True
             transitions_[state[i], new[i]] += 1
         state[i] = new[i]
-    _move(rng, n, changed, body, world, prox, light, swarm, motors)
+    _move(rng, n, before, changed, body, world, prox, light, swarm, motors)
     for i in range(n):
-        t_in_state[i] = 1 if changed[i] else t_in_state[i] + 1
+        t_in_state[i] = entry_ticks(codes, state[i]) if changed[i] else t_in_state[i] + 1
         state_ticks[i, state[i]] += 1
-    send(n, state, sent, table, broadcast, explored, False)
+    send(n, before if _ab.RADIO_DELAY else state, sent, table, broadcast, explored, explored_time,
+         t, False)  # fmt: skip
     return mark_visited(pos[:n], *coverage)

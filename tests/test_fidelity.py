@@ -92,7 +92,7 @@ def test_a_robot_that_senses_a_landmark_stops_where_it_sensed_it(scene):
     assert 0.40 - xs[-1] == pytest.approx(0.30, abs=0.011)
 
 
-def test_with_cluster_size_one_a_landmark_is_explored_three_ticks_after_a_robot_is_in_range(
+def test_with_cluster_size_one_a_landmark_is_explored_four_ticks_after_a_robot_is_in_range(
     scene,
 ):
     params = ControllerParams(cluster_size=1)
@@ -100,14 +100,17 @@ def test_with_cluster_size_one_a_landmark_is_explored_three_ticks_after_a_robot_
     in_range = None
     while not model.landmark_explored[0]:
         model.step()
-        if in_range is None and 0.40 - model.positions[0, 0] <= 0.30:
+        if in_range is None and 0.40 - model.positions[0, 0] < 0.30:  # the study's `<`
             in_range = model.steps
     # tick k: it moves into range; k+1: it hears the landmark and waits; k+2: the cluster
-    # of one is complete (reconnaissance, it sends the notification); k+3: the landmark hears it
-    assert model.landmark_time[0] == in_range + 3
+    # of one is complete (reconnaissance); k+3: it sends the notification (the study's
+    # reconnaissance function sets it, first run the tick after entry); k+4: the landmark
+    # hears it. ARGoS: explored 3 ticks after the physics step that brought it in range,
+    # which is the model's tick k + 1 (docs/model.md §8)
+    assert model.landmark_time[0] == in_range + 4
 
 
-def test_a_robot_that_starts_waiting_is_counted_by_its_neighbour_on_the_next_tick(scene):
+def test_a_robot_that_starts_waiting_is_counted_by_its_neighbour_two_ticks_later(scene):
     params = ControllerParams(cluster_size=2)
     # robot 0 waits; robot 1 explores towards a landmark and joins the cluster
     model = scene(
@@ -119,7 +122,9 @@ def test_a_robot_that_starts_waiting_is_counted_by_its_neighbour_on_the_next_tic
     while model.state[1] == code["exploring"]:
         model.step()
     assert model.state.tolist() == [code["waiting"], code["waiting"]]
-    model.step()  # its neighbour signal, sent when it joined, is heard now
+    model.step()  # it hears robot 0 and completes; it sets its own signal this tick ...
+    assert model.state.tolist() == [code["waiting"], code["reconnaissance"]]
+    model.step()  # ... and robot 0 hears it on the next
     assert model.state.tolist() == [code["reconnaissance"]] * 2
 
 

@@ -8,7 +8,7 @@ import pytest
 from swarm_abm.controller import ControllerParams
 from swarm_abm.sensors import NEIGHBOUR_SIGNAL
 
-R = 0.085
+R = 0.085037  # a foot-bot's radius in ARGoS
 K, OFF = 0.0100527, 0.000163
 RAY0 = math.radians(7.5)
 
@@ -54,7 +54,7 @@ def test_proximity_sees_landmarks_and_boxes(scene):
     assert read_proximity(m)[0] == pytest.approx(reading(0.15 - R), rel=1e-9)
 
 
-def light_value(horizontal, height=0.5, ring=0.06, intensity=1.0):
+def light_value(horizontal, height=0.5, ring=0.0, intensity=1.0):
     d = math.hypot(horizontal, height - ring) / intensity
     return math.exp(-2 * d) if d <= 2.5 else 0.0
 
@@ -74,9 +74,11 @@ def test_light_sensor_facing_the_light_reads_exp_minus_two_d(scene):
     assert r[12] == 0.0  # facing away
 
 
-def test_light_reading_never_exceeds_about_0_42_under_the_light(scene):
-    m = scene([(0.0, 0.0, 0.0, "resting")])
-    assert read_light(m).max() <= math.exp(-2 * 0.44) + 1e-12
+def test_light_reading_never_exceeds_exp_minus_one_under_the_light(scene):
+    # ARGoS's footbot_light casts its rays from the robot's origin on the floor: d >= 0.5 m
+    m = scene([(0.0, 0.0, -RAY0, "resting")])
+    assert read_light(m).max() == pytest.approx(math.exp(-1.0), rel=1e-12)
+    assert m.robot.light_ring_height == 0.0
 
 
 def test_light_out_of_range_reads_zero(scene):
@@ -94,11 +96,31 @@ def test_a_box_between_robot_and_light_hides_it(scene):
 
 
 def test_a_robot_hides_the_light_only_when_close_enough_to_cut_the_ray(scene):
-    # the 3-D ray climbs from 0.06 m to 0.5 m; a 0.146 m robot cuts it in the first 19.5 %
-    near = scene([(1.0, 0.0, math.pi - RAY0, "resting"), (0.82, 0.0, 0.0, "resting")])
-    assert np.all(read_light(near) == 0.0)
-    far = scene([(1.0, 0.0, math.pi - RAY0, "resting"), (0.5, 0.0, 0.0, "resting")])
-    assert read_light(far)[0] == pytest.approx(light_value(1.0), rel=1e-9)
+    # the 3-D ray climbs from the floor to 0.5 m; a 0.1469 m robot cuts it over the
+    # first 29.4 % of the way (ARGoS: the ray starts at the robot's origin)
+    # (a body hides it when its near side is within 0.294 m: x + R > 0.706)
+    for x, hidden in ((0.82, True), (0.65, True), (0.60, False), (0.5, False)):
+        m = scene([(1.0, 0.0, math.pi - RAY0, "resting"), (x, 0.0, 0.0, "resting")])
+        got = read_light(m)[0]
+        assert got == (0.0 if hidden else pytest.approx(light_value(1.0), rel=1e-9)), x
+
+
+def test_a_box_hides_the_light_over_the_first_40_percent_of_the_ray(scene):
+    # a 0.2 m box whose near side is within 0.4 m of the robot cuts the ray: hidden
+    # (0.19 m, 0.35 m); one whose near side is 0.42 m away does not
+    for centre, hidden in ((0.71, True), (0.55, True), (0.48, False)):
+        box = {"centre": [centre, 0.0], "size": [0.2, 0.2]}
+        m = scene([(1.0, 0.0, math.pi - RAY0, "resting")], obstacles=[box])
+        assert (read_light(m)[0] == 0.0) == hidden, centre
+
+
+def test_the_study_walls_are_0_2_m_high_and_robots_are_foot_bots():
+    from swarm_abm.arena import load_arena
+    from swarm_abm.robot import RobotSpec
+
+    spec = load_arena("side")
+    assert spec.wall_height == 0.2 and spec.landmark_radius == 0.085037
+    assert (RobotSpec().radius, RobotSpec().height) == (0.085037, 0.1469)
 
 
 def test_two_lights_add_up(scene):
@@ -127,20 +149,37 @@ def test_ground_in_base_needs_all_four_points_on_black(scene):
     assert g.tolist() == [0.0, 0.0, 0.0, 0.0]
 
 
-def test_rab_is_received_one_tick_after_it_is_sent(scene):
-    # A explores next to a landmark (joins at tick 1); B waits for one neighbour (N = 2)
+def test_a_new_state_is_heard_two_ticks_after_the_transition_tick(scene):
+    # A explores next to a landmark (joins at tick 1); B waits for one neighbour (N = 2).
+    # As in the study's code, A sets its data in its waiting function, which first runs
+    # at tick 2; B hears them at tick 3.
     ctl = ControllerParams(cluster_size=2, join="always", p_return=0.0, kappa=1e9)
     m = scene(
         [(0.0, 1.25, 0.0, "exploring"), (0.3, 1.1, 0.0, "waiting")],
         landmarks=[(0.0, 1.5)],
         controller=ctl,
     )
-    m.step()
-    names = [m.machine.names[s] for s in m.state]
-    assert names == ["waiting", "waiting"]  # B did not hear A's signal sent this tick
-    m.step()
-    names = [m.machine.names[s] for s in m.state]
-    assert names == ["reconnaissance", "reconnaissance"]
+    seen = []
+    for _ in range(3):
+        m.step()
+        seen.append([m.machine.names[s] for s in m.state])
+    # A hears B (placed waiting, sending since) at tick 2; B hears A at tick 3
+    assert seen == [["waiting", "waiting"], ["reconnaissance", "waiting"],
+                    ["reconnaissance", "reconnaissance"]]  # fmt: skip
+
+
+def test_range_tests_are_strict(scene):
+    # the study's `range < limit`: a neighbour exactly 0.65 m away is not counted, a
+    # landmark exactly 0.30 m away is not joined
+    ctl = ControllerParams(cluster_size=2, p_return=0.0, kappa=1e9)
+    for x, complete in ((0.65, False), (0.6499, True)):
+        m = scene([(0.0, 0.0, 0.0, "waiting"), (x, 0.0, 0.0, "waiting")], controller=ctl)
+        m.step()
+        assert (m.state[0] == m.machine.code["reconnaissance"]) == complete, x
+    for x, joined in ((0.30, False), (0.2999, True)):
+        m = scene([(0.0, 0.0, math.pi, "exploring")], landmarks=[(x, 0.0)], controller=ctl)
+        m.step()
+        assert (m.state[0] == m.machine.code["waiting"]) == joined, x
 
 
 def neighbour_count(m, i=0):

@@ -16,7 +16,7 @@ errors. Numbers may be written as integers or floats; pairs are ``[x, y]``::
     wall_centre = [1.9, 1.9] # half-extents of the wall centre-lines;
                              # default: size / 2 - wall_thickness
                              # free interior = wall_centre - wall_thickness / 2
-    wall_height = 0.5        # for light occlusion
+    wall_height = 0.2        # for light occlusion
 
     [base]                   # black floor region
     centre = [0.0, 0.0]      # a disc ...
@@ -32,7 +32,7 @@ errors. Numbers may be written as integers or floats; pairs are ``[x, y]``::
 
     [landmarks]
     layout = "side"          # side | cardinal | corners | random | explicit
-    radius = 0.085
+    radius = 0.085037
     # side:     `count` (4) landmarks on the line y = `distance`, x spread evenly
     #           across the arena width: x_i = -w/2 + (i + 1/2) w / count
     # cardinal: N, E, S, W at `distance` from the centre
@@ -143,7 +143,7 @@ class ArenaTable(Table):
     wall_centre: PositivePair | None = Field(
         None, description="half-extents of the wall centre-lines (m); default size/2 - thickness"
     )
-    wall_height: Positive = Field(0.5, description="height of the walls, for light occlusion (m)")
+    wall_height: Positive = Field(0.2, description="height of the walls, for light occlusion (m)")
 
 
 class BaseTable(Table):
@@ -181,7 +181,7 @@ class LandmarksTable(Table):
         None, description="distance of a named layout from the centre (m); default 0.35 m "
         "inside the walls"
     )  # fmt: skip
-    radius: Positive = Field(0.085, description="landmark radius (m)")
+    radius: Positive = Field(0.085037, description="landmark radius (m)")
     min_separation: NonNegative = Field(
         0.65, description="random layout: least distance between centres (m)"
     )

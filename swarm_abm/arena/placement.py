@@ -47,7 +47,7 @@ def build_layout(
     n_robots: int,
     rng: np.random.Generator,
     n_boxes: int | None = None,
-    robot_radius: float = 0.085,
+    robot_radius: float = 0.085037,
     max_tries: int = 2000,
     argos_seed: int | None = None,
 ) -> Layout:

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from swarm_abm import _ablation as _ab
 from swarm_abm.compiling import njit
 from swarm_abm.spatial import (
     _discs_near,
@@ -147,7 +148,7 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
         bx = pos[j, 0]
         by = pos[j, 1]
         d2 = (bx - ax) ** 2 + (by - ay) ** 2
-        if j == i or d2 > r2:  # cheap tests first; line of sight only when in range
+        if j == i or (d2 >= r2 if _ab.STRICT else d2 > r2):  # cheap tests first; line of sight only when in range
             continue
         if _segment_blocked_by_discs(
             ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
