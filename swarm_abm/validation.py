@@ -28,7 +28,10 @@ the same numbers of runs, so that a table can be read against sampling noise.
 An optional *states file* (same configurations, one row per run, columns
 ``frac_<state>`` and transition counts such as ``departures``) compares where
 the robots' time goes: the share of robot-time per state and the mean number
-of each transition per run.
+of each transition per run, and the give-up rate per exploring tick with its
+binomial interval (:func:`give_up_rates`). :func:`homing` compares homing:
+mean returning bouts, and the time to reach the base from a distance in the
+reference's tracked runs.
 """
 
 from __future__ import annotations
@@ -73,6 +76,8 @@ TRANSITIONS = {
 }
 #: Relative and absolute tolerance on mean exploration times used for the ``times ok`` column.
 TIME_TOLERANCE = (0.20, 200.0)
+#: Largest difference of a state's share of robot-time counted as agreeing.
+SHARE_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -411,6 +416,29 @@ def read_states(path: str | Path) -> pd.DataFrame:
     return frame
 
 
+def share_line(states: pd.DataFrame) -> str:
+    """How many configurations' shares of robot-time per state agree within SHARE_TOLERANCE."""
+    shares = states[states["quantity"].str.startswith("share ")]
+    gap = (shares["model"] - shares["reference"]).abs()
+    keys = list(CONFIG_COLUMNS.values())[:3]
+    worst = shares.assign(gap=gap).sort_values("gap").groupby(keys, sort=False).tail(1)
+    ok = int((worst["gap"] <= SHARE_TOLERANCE + 1e-12).sum())
+    w = worst.loc[worst["gap"].idxmax()]
+    return (f"share of robot-time in every state within {SHARE_TOLERANCE:g} of the reference's "
+            f"in {ok} of {len(worst)} configurations (largest gap: {w['quantity'][6:]} at "
+            f"{w['robots']}/{w['cluster_size']}/{w['boxes']}, {w['model']:.3f} against "
+            f"{w['reference']:.3f})")  # fmt: skip
+
+
+def give_up_line(rates: dict) -> str:
+    """The give-up rates of :func:`give_up_rates`, in one line."""
+    (r, rlo, rhi), (m, mlo, mhi) = rates["reference"], rates["model"]
+    verdict = "within" if rates["within"] else "outside"
+    return (f"give-ups per exploring tick: reference {r:.6f} (95% {rlo:.6f}-{rhi:.6f}), model "
+            f"{m:.6f} (95% {mlo:.6f}-{mhi:.6f}): {verdict} the reference's interval; "
+            f"two-sample p = {rates['p_value']:.2g}")  # fmt: skip
+
+
 def summary_line(table: pd.DataFrame) -> str:
     """Mean |difference|, flagged configurations and time agreement, in one line."""
     flagged = int(table["flagged"].sum())
@@ -515,10 +543,12 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
 #: ``study``, 20 runs per configuration, each run's controller stream seeded on its own
 #: (independent samples); ``study-unseeded``, 10 runs per configuration made as the study
 #: made its own, every run drawing the same controller stream (only the placement
-#: differs: not independent samples). See ``swarm_abm/data/README.md``.
+#: differs: not independent samples); ``tracks``, trajectories of 9 of the unseeded runs
+#: (:func:`homing`). See ``swarm_abm/data/README.md``.
 SHIPPED = {
     "study": {"reference": "argos_side_30robots_seeded.csv",
-              "states": "argos_side_30robots_seeded_states.csv"},
+              "states": "argos_side_30robots_seeded_states.csv",
+              "tracks": "argos_side_30robots_tracks.csv.gz"},
     "study-unseeded": {"reference": "argos_side_30robots.csv",
                        "states": "argos_side_30robots_states.csv"},
 }  # fmt: skip
@@ -547,6 +577,7 @@ class Validation:
         result: what the runs did (``complete``, ``failures``, ``interrupted``).
         warnings: reference seeds whose layout could not be placed (their runs drew their own).
         settings: root seed, ticks, alpha and the number of model runs.
+        give_ups: with a states file, :func:`give_up_rates`.
 
     """
 
@@ -558,6 +589,7 @@ class Validation:
     result: SweepResult
     warnings: list[str]
     settings: dict
+    give_ups: dict | None = None
 
     def text(self) -> str:
         """The tables, the summary and the noise floor (what ``swarm-abm validate`` prints)."""
@@ -565,6 +597,10 @@ class Validation:
         if self.states is not None:
             out += ["\nwhere the time goes (share of robot-time; transitions per run):",
                     format_states(self.states)]  # fmt: skip
+            if not self.states.empty:
+                out.append(share_line(self.states))
+            if self.give_ups is not None:
+                out.append(give_up_line(self.give_ups))
         out += ["\n" + summary_line(self.table), noise_line(self.table, self.floor)]
         return "\n".join(out)
 
@@ -636,7 +672,161 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
     floor = noise_floor(ref, model, base.ticks, rng)
     table["null_difference_median"] = floor.difference_median
     table["null_times_ok_share"] = floor.times_ok_share
-    compared = None
+    compared = rates = None
     if state_runs is not None:
         compared = compare_states(state_runs, model, ref.configurations())
-    return Validation(ref, model, table, floor, compared, result, unplaced, settings)
+        if {"give_ups", "frac_exploring", "robots"} <= set(state_runs.columns):
+            rates = give_up_rates(state_runs, model, base.ticks)
+    return Validation(ref, model, table, floor, compared, result, unplaced, settings, rates)
+
+
+# -- homing and give-ups ------------------------------------------------------------
+
+#: Distance bins (m, from the base's centre) of :func:`homing_times`.
+HOMING_BINS = (0.5, 1.0, 1.5, 2.0, 2.5)
+
+
+def mean_return_bout(model) -> float:
+    """Mean length (ticks) of a finished model's returning bouts that ended in the base.
+
+    As the reference's ``mean_return_bout``: from entering returning to the tick of
+    the homecoming, over the bouts that ended before the horizon (nan when none did).
+    """
+    returning = model.machine.code["returning"]
+    homecomings = int(model.transitions[returning, model.machine.code["resting"]])
+    unfinished = int(model.t_in_state[model.state == returning].sum())
+    done = int(model.state_ticks[:, returning].sum()) - unfinished
+    return done / homecomings if homecomings else math.nan
+
+
+def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
+                 bins: Sequence[float] = HOMING_BINS) -> pd.DataFrame:  # fmt: skip
+    """Mean time to reach the base from a distance, per configuration and distance bin.
+
+    ``tracks`` has a row per robot and sample (columns of the reference's tracks file:
+    configuration, ``seed``, ``robot``, ``tick``, ``x``, ``y``, ``state``, the reference's
+    state names or the model's). A homing bout runs from the first sample in returning
+    to the first sample at rest after it; its distance is the robot's from the base's
+    centre at that first sample. Bouts still open at the last sample are left out.
+    """
+    names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
+    keys = ["robots", "cluster_size", "obstacles"]
+    rows = []
+    frame = tracks.sort_values([*keys, "seed", "robot", "tick"])
+    for (*config, _, _), g in frame.groupby([*keys, "seed", "robot"], sort=False):
+        state = g["state"].map(names).to_numpy()
+        tick, x, y = g["tick"].to_numpy(), g["x"].to_numpy(), g["y"].to_numpy()
+        start = None
+        for k in range(len(state)):
+            if state[k] == "returning" and start is None:
+                start = k
+            elif state[k] != "returning" and start is not None:
+                if state[k] == "resting":
+                    d = math.hypot(x[start] - base_centre[0], y[start] - base_centre[1])
+                    rows.append((*config, d, tick[k] - tick[start]))
+                start = None
+    bouts = pd.DataFrame(rows, columns=[*keys, "distance", "ticks"])
+    bouts["bin"] = pd.cut(bouts["distance"], list(bins), right=False)
+    out = bouts.dropna(subset=["bin"]).groupby([*keys, "bin"], observed=True)["ticks"]
+    return out.agg(["mean", "sem", "count"]).reset_index()
+
+
+def model_tracks(robots: int, cluster_size: int, boxes: int, argos_seed: int, seed: int,
+                 every: int | None = 10, **run: Any) -> tuple[pd.DataFrame, float]:  # fmt: skip
+    """One model run on ARGoS's layout of ``argos_seed``: its tracks and mean return bout.
+
+    The tracks are sampled every ``every`` ticks as the reference's are (none when
+    ``every`` is None).
+    """
+    cfg = RunConfig(robots=robots, cluster_size=cluster_size, boxes=boxes,
+                    argos_seed=argos_seed, **run)  # fmt: skip
+    model = cfg.build(seed)
+    names = model.machine.names
+    parts = []
+    if not every:
+        return pd.DataFrame(), mean_return_bout(model.run())
+    while model.running:
+        model.step()
+        if model.steps % every == 0:
+            parts.append(pd.DataFrame({
+                "robot": np.arange(robots), "tick": model.steps, "x": model.positions[:, 0],
+                "y": model.positions[:, 1], "state": [names[s] for s in model.state]}))  # fmt: skip
+    frame = pd.concat(parts, ignore_index=True)
+    frame = frame.assign(robots=robots, cluster_size=cluster_size, obstacles=boxes,
+                         seed=seed)  # fmt: skip
+    return frame, mean_return_bout(model)
+
+
+def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int = 10,
+           root_seed: int = 1, **run: Any) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
+    """Homing, model against reference: mean return bout, and time to the base by distance.
+
+    Per configuration of the states file, ``runs`` model runs on its reference's layouts
+    (their seeds in turn) give the mean ``mean_return_bout``; per configuration of the
+    tracks file, ``runs`` model runs on each tracked run's layout, sampled every 10 ticks,
+    give :func:`homing_times`, as the tracks do. ``"study"`` names the shipped files.
+    Returns the two tables, with standard errors and the model's relative difference.
+    The tracked runs are unseeded ones (the same controller stream): homing draws no
+    random numbers, so they serve.
+    """
+    from swarm_abm.arena import load_arena
+
+    ref_states = read_states(shipped(str(states), "states"))
+    ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
+    rng = np.random.default_rng(root_seed)
+    keys = ["robots", "cluster_size", "obstacles"]
+    bouts = []
+    for config, g in ref_states.groupby(keys, sort=False):
+        seeds = g["seed"].tolist()
+        model = [model_tracks(*config, argos_seed=int(seeds[r % len(seeds)]),
+                              seed=int(rng.integers(2**62)), every=None, **run)[1]
+                 for r in range(runs)]  # fmt: skip
+        model = np.array(model)[np.isfinite(model)]
+        bouts.append((*config, float(g["mean_return_bout"].mean()), float(model.mean()),
+                      float(g["mean_return_bout"].sem()), float(model.std(ddof=1) /
+                                                               math.sqrt(len(model)))))  # fmt: skip
+    bout_table = pd.DataFrame(bouts, columns=[*keys, "reference", "model", "sem_reference",
+                                              "sem_model"])  # fmt: skip
+    centre = load_arena("side").base_centre
+    sampled = []
+    for (*config, seed), _ in ref_tracks.groupby([*keys, "seed"], sort=False):
+        for _ in range(runs):
+            frame, _ = model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
+                                    **run)  # fmt: skip
+            sampled.append(frame.assign(seed=f"{seed}/{len(sampled)}"))
+    ref_times = homing_times(ref_tracks, centre)
+    mod_times = homing_times(pd.concat(sampled, ignore_index=True), centre)
+    times = ref_times.merge(mod_times, on=[*keys, "bin"], suffixes=("_reference", "_model"))
+    for table, (a, b) in ((bout_table, ("reference", "model")),
+                          (times, ("mean_reference", "mean_model"))):  # fmt: skip
+        table["relative"] = table[b] / table[a] - 1.0
+    return bout_table, times
+
+
+def give_up_rates(states: pd.DataFrame, model: pd.DataFrame, ticks: int) -> dict:
+    """Give-ups per exploring tick, pooled over every run, with binomial 95 % intervals.
+
+    The reference's exploring ticks are ``frac_exploring`` x robots x ``ticks`` per run,
+    the model's ``share_exploring`` likewise; intervals are Wilson's.
+    """
+
+    def rate(events: float, trials: float) -> tuple[float, float, float]:
+        p, z = events / trials, 1.959963984540054
+        centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+        half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials**2)) / (1 + z * z / trials)
+        return p, centre - half, centre + half
+
+    ref = rate(float(states["give_ups"].sum()),
+               float((states["frac_exploring"] * states["robots"]).sum() * ticks))  # fmt: skip
+    mod = rate(float(model["n_exploring_to_returning"].sum()),
+               float((model["share_exploring"] * model["robots"]).sum() * ticks))  # fmt: skip
+    return {"reference": ref, "model": mod, "within": ref[1] <= mod[0] <= ref[2],
+            "p_value": _two_rates_p(*ref, *mod)}  # fmt: skip
+
+
+def _two_rates_p(r, rlo, rhi, m, mlo, mhi) -> float:
+    """Two-sided p of a z test that two rates are equal, from their 95 % intervals."""
+    from scipy.stats import norm
+
+    se = math.hypot((rhi - rlo) / 3.919927969080108, (mhi - mlo) / 3.919927969080108)
+    return float(2 * norm.sf(abs(m - r) / se)) if se > 0 else math.nan

@@ -120,10 +120,10 @@ def test_basic_arena_is_the_studys():
     assert spec.base.area == pytest.approx(math.pi * 0.663 * 0.686, rel=1e-3)
     assert spec.lights == (Light(position=(0.0, 0.0), height=0.5, intensity=1.0),)
     assert spec.landmark_count == 4
-    assert spec.landmark_radius == 0.085
+    assert spec.landmark_radius == 0.085037
     assert spec.landmark_min_separation == 0.65
     assert spec.box_size == (0.2, 0.2)
-    assert spec.obstacle_height == 0.2 and spec.wall_height == 0.5
+    assert spec.obstacle_height == 0.2 and spec.wall_height == 0.2
     assert spec.obstacles == ()
     assert spec.start_centre == (0.0, 0.0)
     assert spec.start_half_size == (0.7, 0.7)
@@ -615,7 +615,7 @@ def test_layout_carries_the_arena_geometry():
     assert lay.bounds == (-2.0, 2.0, -2.0, 2.0)
     assert lay.base is spec.base and lay.base_centre == (-0.13, 0.08)
     assert lay.lights == spec.lights
-    assert lay.landmark_radius == 0.085
+    assert lay.landmark_radius == 0.085037
     np.testing.assert_array_equal(lay.landmarks, np.array(spec.landmark_positions))
 
 

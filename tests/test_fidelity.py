@@ -153,3 +153,100 @@ def test_the_model_the_run_configuration_and_the_controller_default_to_the_study
         assert m.params.join == "always" and m.layout.spec.name == "side"
     np.testing.assert_array_equal(model.positions, built.positions)
     assert ControllerParams().join == "always"
+
+
+# -- the one-tick timings of the study's code (issue 18), each in a staged run ---------
+
+
+def test_an_explored_landmark_still_signals_on_the_tick_it_was_explored(scene):
+    from swarm_abm.sensors import LANDMARK_SIGNAL
+
+    params = ControllerParams(cluster_size=1)
+    model = scene([(0.0, 0.0, 0.0, "reconnaissance")], landmarks=[(0.25, 0.0)],
+                  controller=params)  # fmt: skip
+    while not model.landmark_explored[0]:
+        model.step()
+    assert model.landmark_time[0] == model.steps
+    assert model.sensors.broadcast[1, LANDMARK_SIGNAL] == 1  # heard once more next tick
+    model.step()
+    assert model.sensors.broadcast[1, LANDMARK_SIGNAL] == 0
+
+
+def test_an_explorer_still_joins_at_a_landmark_explored_on_the_tick_before(scene):
+    params = ControllerParams(cluster_size=1, p_return=0.0)
+    # robot 0 explores the landmark; robot 1 stands by in reconnaissance's shadow, then
+    # explores: placed exploring next to the landmark on the tick after it was explored
+    model = scene([(0.0, 0.0, 0.0, "reconnaissance"), (1.0, -1.0, 0.0, "resting")],
+                  landmarks=[(0.25, 0.0)], controller=params)  # fmt: skip
+    while not model.landmark_explored[0]:
+        model.step()
+    xy = model.positions.copy()
+    xy[1] = (0.25, 0.27)
+    model.positions[:] = xy
+    model.state[1] = model.machine.code["exploring"]
+    model.sensors.begin_tick()
+    model.step()
+    assert model.state[1] == model.machine.code["waiting"]
+
+
+def test_resting_starts_with_t_zero_after_a_homecoming(scene):
+    params = ControllerParams(shift=1e9)  # P1 = 0: the robot stays at rest
+    model = scene([(-0.13, 0.08, 0.0, "returning")], controller=params)
+    model.step()
+    assert model.state[0] == model.machine.code["resting"]
+    assert model.t_in_state[0] == 0  # its first draw uses t = 0, as the study's code did
+    model.step()
+    assert model.t_in_state[0] == 1
+
+
+def test_other_states_start_with_t_one(scene):
+    params = ControllerParams(reconnaissance_ticks=0)
+    model = scene([(0.0, 0.0, 0.0, "reconnaissance")], controller=params)
+    model.step()
+    assert model.state[0] == model.machine.code["returning"] and model.t_in_state[0] == 1
+
+
+@pytest.mark.parametrize(
+    ("state", "params", "entered"),
+    [
+        ("resting", dict(shift=-1e9), "exploring"),  # departure: P1 = 2
+        ("waiting", dict(kappa=1e-9, cluster_size=3), "biased_exploration"),  # leave
+        ("reconnaissance", dict(reconnaissance_ticks=0), "returning"),
+    ],
+)
+def test_a_robot_leaving_a_still_state_stands_still_one_more_tick(scene, state, params, entered):
+    model = scene([(1.0, -1.0, 0.5, state)], controller=ControllerParams(**params))
+    start = model.positions[0].copy(), float(model.heading[0])
+    model.step()
+    assert model.machine.names[model.state[0]] == entered
+    assert model.positions[0].tolist() == start[0].tolist() and model.heading[0] == start[1]
+    model.step()
+    assert model.positions[0].tolist() != start[0].tolist() or model.heading[0] != start[1]
+
+
+def test_a_robot_that_gives_up_drives_its_exploring_command_one_more_tick(scene):
+    # in open space, heading away from the light: exploring goes straight at 0.1 m/s,
+    # homing would turn towards the light
+    model = scene([(1.0, -1.0, 0.0, "exploring")], controller=ControllerParams(p_return=1.0))
+    model.step()
+    assert model.state[0] == model.machine.code["returning"]
+    assert model.heading[0] == 0.0
+    assert model.positions[0].tolist() == pytest.approx([1.01, -1.0], abs=1e-12)
+    model.step()
+    assert model.heading[0] > 0.01  # now it homes
+
+
+def test_a_homing_robot_that_sees_no_light_circles_left(scene):
+    # the light out of range everywhere: phototaxis steers by sensor 1 (length 1 at
+    # 7.5 degrees), as the study's motor schema did, so the robot circles counter-clockwise
+    dim = [{"position": [0.0, 0.0], "height": 0.5, "intensity": 0.1}]
+    model = scene([(1.0, -1.0, 0.0, "returning")], lights=dim, horizon=200)
+    centre = np.array([1.0, -1.0])
+    turned, far = 0.0, 0.0
+    for _ in range(200):
+        before = float(model.heading[0])
+        model.step()
+        turned += (model.heading[0] - before + math.pi) % (2 * math.pi) - math.pi
+        far = max(far, float(np.hypot(*(model.positions[0] - centre))))
+    assert turned > 2.0  # about 0.013 rad a tick, always left
+    assert 0.5 < far < 1.0  # a circle of radius about 0.4 m

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from swarm_abm.model import SwarmModel
 
-R = 0.085
+R = 0.085037  # a foot-bot (RobotSpec.radius)
 TOL = 1e-3
 
 

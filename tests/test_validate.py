@@ -191,3 +191,59 @@ def test_swarm_abm_validate_is_the_function_also_after_its_module_is_imported(tm
             "assert 'mean |difference|' in found.text()\n")  # fmt: skip
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+def test_give_up_rates_are_per_exploring_tick_with_wilson_intervals():
+    states = pd.DataFrame({"robots": [10, 10], "frac_exploring": [0.5, 0.5],
+                           "give_ups": [10, 20]})  # fmt: skip
+    model = pd.DataFrame({"robots": [10], "share_exploring": [0.5],
+                          "n_exploring_to_returning": [15]})  # fmt: skip
+    rates = val.give_up_rates(states, model, ticks=2000)
+    r, lo, hi = rates["reference"]
+    assert r == pytest.approx(30 / 20_000)
+    # Wilson's interval of 30 in 20000
+    assert (lo, hi) == pytest.approx((0.0010503, 0.0021415), rel=1e-3)
+    assert rates["model"][0] == pytest.approx(15 / 10_000) and rates["within"]
+    assert rates["p_value"] == pytest.approx(1.0)
+    assert "within the reference's interval" in val.give_up_line(rates)
+
+
+def test_the_share_line_counts_configurations_whose_every_state_agrees():
+    rows = [dict(robots=30, cluster_size=n, boxes=0, quantity=q, reference=r, model=m)
+            for n, q, r, m in ((1, "share resting", 0.5, 0.505), (1, "share returning", 0.2, 0.21),
+                               (3, "share resting", 0.5, 0.52), (3, "share returning", 0.2, 0.2),
+                               (3, "resting -> exploring", 10.0, 20.0))]  # fmt: skip
+    line = val.share_line(pd.DataFrame(rows))
+    assert "in 1 of 2 configurations" in line
+    assert "resting at 30/3/0, 0.520 against 0.500" in line
+
+
+def test_homing_time_runs_from_the_first_returning_sample_to_the_first_resting_one():
+    def sample(robot, tick, x, state):
+        return dict(robots=30, cluster_size=1, obstacles=0, seed=1, robot=robot, tick=tick, x=x,
+                    y=0.0, state=state)  # fmt: skip
+
+    rows = [sample("fb0", 10, 1.2, "exploring"), sample("fb0", 20, 1.2, "returning_base"),
+            sample("fb0", 30, 0.9, "returning_base"), sample("fb0", 60, 0.5, "resting"),
+            sample("fb1", 10, 2.2, "returning"), sample("fb1", 20, 2.1, "resting"),
+            sample("fb2", 10, 1.1, "returning")]  # fb2: still homing at the end, left out
+    times = val.homing_times(pd.DataFrame(rows), (0.0, 0.0))
+    assert times["mean"].tolist() == [40.0, 10.0] and times["count"].tolist() == [1, 1]
+    assert [b.left for b in times["bin"]] == [1.0, 2.0]
+
+
+def test_mean_return_bout_counts_the_ticks_from_entering_returning_to_the_homecoming(scene):
+    model = scene([(1.0, -1.0, 0.0, "returning")], controller=None, horizon=3000)
+    model.place(model.positions.copy(), states=["returning"])
+    ticks = 0
+    while model.state[0] == model.machine.code["returning"]:
+        model.step()
+        ticks += 1
+    assert val.mean_return_bout(model) == ticks - 1  # placed with t = 0: entered at tick 0
+    assert np.isnan(val.mean_return_bout(scene([(1.0, -1.0, 0.0, "returning")])))
+
+
+def test_homing_compares_bouts_and_times_with_the_shipped_tracks():
+    bouts, times = val.homing(runs=1, ticks=400)
+    assert len(bouts) == 9 and {"reference", "model", "relative"} <= set(bouts.columns)
+    assert set(times["cluster_size"]) <= {1, 3} and "mean_model" in times.columns
