@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarm_abm import _ablation as _ab
 from swarm_abm.behaviour import Behaviour, RobotView
 from swarm_abm.compiling import njit
 
@@ -13,8 +12,8 @@ class Phototaxis(Behaviour):
     """Towards the brightest light sensor, length 1 − its reading (docs/model.md §6).
 
     A robot that sees no light at all (out of range or hidden) gets a unit
-    vector straight ahead, so it keeps moving until the light comes into view
-    instead of stopping for good.
+    vector at the first sensor's angle (7.5° left), as the study's motor schema's
+    fallback did: it circles left until the light comes into view.
     """
 
     kind = "taxis"
@@ -22,7 +21,7 @@ class Phototaxis(Behaviour):
     params = {}
 
     def forces(self, view: RobotView) -> np.ndarray:
-        """Towards the brightest sensor; straight ahead when no light is seen."""
+        """Towards the brightest sensor; the first sensor's angle when no light is seen."""
         out = np.empty((view.size, 2))
         phototaxis_forces(view.light, np.arange(view.size), view.spec.light_angles, out)
         return out
@@ -34,7 +33,10 @@ class Phototaxis(Behaviour):
 
 @njit
 def phototaxis_forces(light, rows, angles, out):
-    """Per row ``rows[q]`` of readings: towards the brightest sensor, length 1 − its reading."""
+    """Per row ``rows[q]`` of readings: towards the brightest sensor, length 1 − its reading.
+
+    With every reading 0 the brightest is the first sensor (the study's fallback).
+    """
     for q in range(rows.shape[0]):
         i = rows[q]
         best = 0
@@ -43,4 +45,4 @@ def phototaxis_forces(light, rows, angles, out):
                 best = r
         value = light[i, best]
         out[q, 0] = 1.0 - value
-        out[q, 1] = angles[best] if (value > 0.0 or _ab.CIRCLE) else 0.0
+        out[q, 1] = angles[best]  # no light seen: the first sensor's angle, length 1

@@ -17,7 +17,6 @@ import numpy as np
 from pydantic import AfterValidator, Field, ValidationError
 from pydantic_core import PydanticCustomError
 
-from swarm_abm import _ablation as _ab
 from swarm_abm import defaults
 from swarm_abm.behaviour import MotorSchema
 from swarm_abm.compiling import njit
@@ -170,12 +169,12 @@ def p_leave(t, n, shift, patience, lam, kappa):
 
 @njit(inline="always")
 def entry_ticks(codes, state):
-    """t of a robot at the end of the tick it entered ``state`` (docs/model.md §5).
+    """The time in state at the end of the tick a robot entered ``state`` (docs/model.md §5).
 
     t counts completed ticks, so 1; but resting starts at 0, as in the study's
     code, whose first draw after a homecoming uses t = 0.
     """
-    if _ab.REST_ZERO and state == codes[0]:
+    if state == codes[0]:
         return 0
     return 1
 
@@ -219,7 +218,7 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast):
             nearest = heard(idx, LANDMARK_SIGNAL, r_landmark, body, world, broadcast)
             near = np.zeros(k, np.bool_)
             for q in range(k):
-                near[q] = (nearest[idx[q], 1] < join_distance[idx[q]]) if _ab.STRICT else (nearest[idx[q], 1] <= join_distance[idx[q]])
+                near[q] = nearest[idx[q], 1] < join_distance[idx[q]]  # strict, as the study's
                 prob[q] = 1.0 if near[q] and join_always else 0.0
             sub = select(idx, near, True)
             if not join_always and sub.shape[0]:

@@ -128,9 +128,7 @@ def compile_world(
     """
     polygons = list(layout.walls) + list(layout.obstacles)
     heights = np.full(len(polygons), float(layout.spec.obstacle_height))
-    from swarm_abm import _ablation as _ab
-
-    heights[: len(layout.walls)] = layout.spec.wall_height if _ab.SIZES else 0.5
+    heights[: len(layout.walls)] = layout.spec.wall_height
     segments, owner = polygon_segments(polygons)
     segment_height = heights[owner] if len(owner) else np.zeros(0)
     seg_grid = Grid.covering(layout.bounds, seg_cell)

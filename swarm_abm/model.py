@@ -23,7 +23,6 @@ import warnings
 import mesa
 import numpy as np
 
-from swarm_abm import _ablation as _ab
 from swarm_abm import defaults
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.arena import ArenaSpec, build_layout, load_arena
@@ -214,7 +213,7 @@ class SwarmModel(mesa.Model):
         self.positions = self.bodies[:n_robots]
         self.radius = np.concatenate([
             np.full(n_robots, self.robot.radius),
-            np.full(self.n_landmarks, self.layout.landmark_radius if _ab.SIZES else 0.085),
+            np.full(self.n_landmarks, self.layout.landmark_radius),
         ])  # fmt: skip
         self.body_heading = np.zeros(n_robots + self.n_landmarks)
         self.heading = self.body_heading[:n_robots]

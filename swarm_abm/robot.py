@@ -12,7 +12,6 @@ from functools import cached_property
 
 import numpy as np
 
-from swarm_abm import _ablation as _ab
 from swarm_abm import physics
 
 
@@ -21,8 +20,8 @@ class RobotSpec:
     """Physical and sensor constants of a robot (SI units).
 
     Attributes:
-        radius: body radius (m).
-        height: body height, used for light occlusion (m).
+        radius: body radius (m); a foot-bot's in ARGoS.
+        height: body height, used for light occlusion (m); a foot-bot's in ARGoS.
         wheel_separation: distance L between the wheels (m).
         max_wheel_speed: wheel speed limit, both directions (m/s).
         cruise_speed: straight-line exploration speed (m/s).
@@ -34,7 +33,8 @@ class RobotSpec:
         proximity_offset: see ``proximity_numerator`` (m).
         near_obstacle: a robot is near an obstacle when a reading exceeds this.
         light_sensors: number of light sensors on the ring.
-        light_ring_height: height of the light-sensor ring above the floor (m).
+        light_ring_height: height above the floor the light rays start from (m); 0, the
+            robot's origin on the floor, as ARGoS's foot-bot light sensor casts them.
         light_max_distance: beyond this (3-D distance / intensity) a light reads 0 (m).
         light_decay: on-axis reading is exp(-decay * distance).
         ground_points: the ground sensors' positions in the robot frame (m).
@@ -46,8 +46,8 @@ class RobotSpec:
 
     """
 
-    radius: float = 0.085037 if _ab.SIZES else 0.085
-    height: float = 0.1469 if _ab.SIZES else 0.146
+    radius: float = 0.085037
+    height: float = 0.1469
     wheel_separation: float = 0.14
     max_wheel_speed: float = 0.15
     cruise_speed: float = 0.10
@@ -59,7 +59,7 @@ class RobotSpec:
     proximity_offset: float = 0.000163
     near_obstacle: float = 0.8
     light_sensors: int = 24
-    light_ring_height: float = 0.0 if _ab.LIGHT_ORIGIN else 0.06
+    light_ring_height: float = 0.0
     light_max_distance: float = 2.5
     light_decay: float = 2.0
     ground_points: tuple[tuple[float, float], ...] = (

@@ -37,7 +37,6 @@ from swarm_abm.behaviours.ballistic import ballistic_forces
 from swarm_abm.behaviours.phototaxis import phototaxis_forces
 from swarm_abm.behaviours.walks import walk_forces
 from swarm_abm.compiling import njit
-from swarm_abm import _ablation as _ab
 from swarm_abm.controller import entry_ticks, transitions
 from swarm_abm.coverage import mark_visited
 from swarm_abm.physics import add_force, resultant_of
@@ -281,7 +280,7 @@ def _move(rng, n, before, changed, body, world, prox, light, swarm, motors):
         v[i] = 0.0
         omega[i] = 0.0
         moving[i] = False
-        if _ab.WHEELS and changed[i] and start[state[i] + 1] > start[state[i]]:
+        if changed[i] and start[state[i] + 1] > start[state[i]]:  # entering a moving state
             motor[i] = before[i]
         entering[i] = motor[i] != last_motor[i]
         last_motor[i] = motor[i]
@@ -353,8 +352,7 @@ def send(n, state, sent, table, broadcast, explored, explored_time, t, everyone)
                 broadcast[i, ch] = table[state[i], ch]
             sent[i] = state[i]
     for j in range(explored.shape[0]):
-        lag = explored_time[j] >= t if _ab.LANDMARK_LAG else False
-        broadcast[n + j, LANDMARK_SIGNAL] = 0 if explored[j] and not lag else 1
+        broadcast[n + j, LANDMARK_SIGNAL] = 0 if explored[j] and explored_time[j] < t else 1
 
 
 @njit
@@ -395,6 +393,5 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     for i in range(n):
         t_in_state[i] = entry_ticks(codes, state[i]) if changed[i] else t_in_state[i] + 1
         state_ticks[i, state[i]] += 1
-    send(n, before if _ab.RADIO_DELAY else state, sent, table, broadcast, explored, explored_time,
-         t, False)  # fmt: skip
+    send(n, before, sent, table, broadcast, explored, explored_time, t, False)
     return mark_visited(pos[:n], *coverage)

@@ -223,10 +223,15 @@ def test_homing_time_runs_from_the_first_returning_sample_to_the_first_resting_o
         return dict(robots=30, cluster_size=1, obstacles=0, seed=1, robot=robot, tick=tick, x=x,
                     y=0.0, state=state)  # fmt: skip
 
-    rows = [sample("fb0", 10, 1.2, "exploring"), sample("fb0", 20, 1.2, "returning_base"),
-            sample("fb0", 30, 0.9, "returning_base"), sample("fb0", 60, 0.5, "resting"),
-            sample("fb1", 10, 2.2, "returning"), sample("fb1", 20, 2.1, "resting"),
-            sample("fb2", 10, 1.1, "returning")]  # fb2: still homing at the end, left out
+    rows = [
+        sample("fb0", 10, 1.2, "exploring"),
+        sample("fb0", 20, 1.2, "returning_base"),
+        sample("fb0", 30, 0.9, "returning_base"),
+        sample("fb0", 60, 0.5, "resting"),
+        sample("fb1", 10, 2.2, "returning"),
+        sample("fb1", 20, 2.1, "resting"),
+        sample("fb2", 10, 1.1, "returning"),
+    ]  # fb2: still homing at the end, left out
     times = val.homing_times(pd.DataFrame(rows), (0.0, 0.0))
     assert times["mean"].tolist() == [40.0, 10.0] and times["count"].tolist() == [1, 1]
     assert [b.left for b in times["bin"]] == [1.0, 2.0]

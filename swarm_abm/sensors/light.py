@@ -30,12 +30,14 @@ def light(idx, body, world, sensor):
     """Light readings of robots ``idx`` (docs/model.md §4), with occlusion, into the readings.
 
     ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
-    the sensor ring to a light, divided by its intensity, the on-axis value is
+    the ray origin (the robot's centre at the ring height, 0 by default: the
+    floor, as ARGoS's foot-bot light sensor) to a light, divided by its
+    intensity, the on-axis value is
     ``exp(-decay * d)`` for d <= max_distance; a sensor at angular distance α
     from the light's bearing reads that value times ``1 - 2α/π`` for α < π/2.
     Contributions of several lights add up (clipped to 1). A light is hidden
     when a body (box, wall, robot, landmark) of height h cuts the 3-D ray from
-    the ring to the light below h: the horizontal crossing must happen before
+    the origin to the light below h: the horizontal crossing must happen before
     the fraction ``(h - ring) / (light height - ring)`` of the way.
     Each robot's readings are computed once per tick.
     """

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from swarm_abm import _ablation as _ab
 from swarm_abm.compiling import njit
 from swarm_abm.spatial import (
     _discs_near,
@@ -130,12 +129,13 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
 
     An emitter j is heard at receiver i when it is another body, its centre is
-    within ``max_range`` and no other disc nor a static segment crosses the
-    segment between the centres. Only the emitters of the emitter grid
-    ``e_*`` (:func:`_emitter_grid`) close to the receiver are looked at. The
-    grids come as bare arrays (see the module docstring: a tuple of arrays
-    passed per receiver would cost reference counts), and the helper is inlined:
-    called per receiver, a call with this many arguments cost 0.1 µs, a third of
+    closer than ``max_range`` (a strict test, as the study's code's) and no other
+    disc nor a static segment crosses the segment between the centres. Only the
+    emitters of the emitter grid ``e_*`` (:func:`_emitter_grid`) close to the
+    receiver are looked at. The grids come as bare arrays (see the module docstring:
+    a tuple of arrays passed per receiver would cost reference counts), and the
+    helper is inlined: called per receiver, a call with this many arguments cost 0.1
+    µs, a third of
     a query with no emitter in range.
     """
     r2 = max_range * max_range
@@ -148,7 +148,7 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
         bx = pos[j, 0]
         by = pos[j, 1]
         d2 = (bx - ax) ** 2 + (by - ay) ** 2
-        if j == i or (d2 >= r2 if _ab.STRICT else d2 > r2):  # cheap tests first; line of sight only when in range
+        if j == i or d2 >= r2:  # strict (the study's `range < limit`); line of sight last
             continue
         if _segment_blocked_by_discs(
             ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
