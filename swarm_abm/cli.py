@@ -727,7 +727,10 @@ def _build_parser() -> argparse.ArgumentParser:
             "so the two samples are paired on layouts (--layouts). A last line gives the\n"
             "noise floor: the mean |difference| and the time agreement that a model\n"
             "matching the reference exactly would show with these sample sizes\n"
-            "(resampled from the pooled runs).\n"
+            "(resampled from the pooled runs). With --states it also prints where the\n"
+            "time goes (share of robot-time per state, transitions per run), how many\n"
+            "configurations' shares agree within 0.01, and the give-up rate per exploring\n"
+            "tick of both with binomial 95% intervals.\n"
             "Writes validation.csv, model_runs.csv and validation.png (and states.csv with\n"
             "--states) to --out-dir."
         ),

@@ -782,9 +782,10 @@ def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int
                               seed=int(rng.integers(2**62)), every=None, **run)[1]
                  for r in range(runs)]  # fmt: skip
         model = np.array(model)[np.isfinite(model)]
-        bouts.append((*config, float(g["mean_return_bout"].mean()), float(model.mean()),
-                      float(g["mean_return_bout"].sem()), float(model.std(ddof=1) /
-                                                               math.sqrt(len(model)))))  # fmt: skip
+        mean = float(model.mean()) if len(model) else math.nan
+        sem = float(model.std(ddof=1) / math.sqrt(len(model))) if len(model) > 1 else math.nan
+        bouts.append((*config, float(g["mean_return_bout"].mean()), mean,
+                      float(g["mean_return_bout"].sem()), sem))  # fmt: skip
     bout_table = pd.DataFrame(bouts, columns=[*keys, "reference", "model", "sem_reference",
                                               "sem_model"])  # fmt: skip
     centre = load_arena("side").base_centre
