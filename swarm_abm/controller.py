@@ -167,6 +167,18 @@ def p_leave(t, n, shift, patience, lam, kappa):
     return f(t, shift, patience) / math.tanh(n / lam) / (lam * kappa)
 
 
+@njit(inline="always")
+def entry_ticks(codes, state):
+    """The time in state at the end of the tick a robot entered ``state`` (docs/model.md §5).
+
+    t counts completed ticks, so 1; but resting starts at 0, as in the study's
+    code, whose first draw after a homecoming uses t = 0.
+    """
+    if state == codes[0]:
+        return 0
+    return 1
+
+
 def compiled_rules(params: ControllerParams, machine, sensors) -> tuple[np.ndarray, tuple]:
     """What :func:`transitions` takes of a model: the state codes and the rules' numbers."""
     p = params
@@ -206,7 +218,7 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast):
             nearest = heard(idx, LANDMARK_SIGNAL, r_landmark, body, world, broadcast)
             near = np.zeros(k, np.bool_)
             for q in range(k):
-                near[q] = nearest[idx[q], 1] <= join_distance[idx[q]]
+                near[q] = nearest[idx[q], 1] < join_distance[idx[q]]  # strict, as the study's
                 prob[q] = 1.0 if near[q] and join_always else 0.0
             sub = select(idx, near, True)
             if not join_always and sub.shape[0]:
