@@ -100,6 +100,8 @@ class SwarmApp(mesa.Model):
         self.swarm = None
         if run.get("walk") in ("", CONTROLLER_WALK):
             run["walk"] = None
+        if run.get("noise") == "":
+            run["noise"] = None
         try:
             self.swarm = make_model(seed=parse_seed(seed), **run)
         except SwarmConfigError as err:
@@ -149,6 +151,8 @@ def model_params(controls: dict | None = None) -> dict:
             values = list(p.choices or options[name])
             out[name] = {"type": "Select", "value": value, "label": label,
                          "values": values if value in values else [value, *values]}  # fmt: skip
+        elif p.control == "InputText":
+            out[name] = {"type": "InputText", "value": value or "", "label": label}
         else:
             out[name] = value
     out["seed"] = {"type": "InputText", "value": str(c["seed"]), "label": "seed (whole number)"}

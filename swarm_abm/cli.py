@@ -881,6 +881,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"layout     ARGoS's placement for its seed {config.argos_seed}")
     if config.walk:
         print(f"walk       {config.walk}")
+    if config.noise:
+        print(f"noise      {config.noise}")
     print("landmark   position          explored at")
     for i, (t, done) in enumerate(zip(rec.exploration_times, rec.explored, strict=True)):
         x, y = names[i]

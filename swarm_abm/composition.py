@@ -9,6 +9,11 @@ A controller file is TOML::
     [parameters]                       # optional: numbers of the state machine
     cluster_size = 3                   # (swarm_abm.controller.ControllerParams)
 
+    [sensors.proximity]                # optional: noise as ARGoS puts it on a
+    noise_level = 0.05                 # controller's devices (swarm_abm.noise)
+    [actuators.differential_steering]
+    factor_stddev = 0.1
+
 Each moving state (exploring, biased_exploration, returning) needs at least one
 behaviour, and the states that stand still take none. The built-in file ``study.toml`` (in
 ``swarm_abm.behaviours``) is the study's composition and the default.
@@ -45,7 +50,8 @@ from swarm_abm.controller import (
     study_controller,
 )
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
-from swarm_abm.schema import Finite, Table, Text, json_schema, validate
+from swarm_abm.noise import DEVICES, Noise
+from swarm_abm.schema import Finite, Table, Text, json_schema, number, validate
 
 BUILTIN = "study"
 WALK_STATES = (EXPLORING, BIASED)
@@ -80,6 +86,7 @@ class Composition:
     source: str
     schemas: Mapping[str, StateSchema]
     parameters: Mapping[str, Any] = field(default_factory=dict)
+    noise: Noise = Noise()
 
     def with_walk(self, walk: BehaviourUse) -> Composition:
         """The same composition with ``walk`` as the exploration walk."""
@@ -168,13 +175,42 @@ StatesTable = create_model(
 )
 
 
+def _device_tables(kind: str) -> type[Table]:
+    """``[sensors]`` or ``[actuators]``: a table per noisy device, with ARGoS's attributes."""
+    devices = {}
+    for device, (k, _, settings) in DEVICES.items():
+        if k != kind:
+            continue
+        fields = {s.name: (number(**{b: v for b, v in (("ge", s.minimum), ("le", s.maximum))
+                                     if v is not None}) | None,
+                           Field(None, description=f"{s.help} (no noise: {s.default:g}"
+                                 f"{' ' + s.unit if s.unit else ''})"))
+                  for s in settings}  # fmt: skip
+        model = create_model(
+            f"{device}_noise",
+            __base__=Table,
+            __doc__=f"ARGoS's noise of the {device} device.",
+            **fields,
+        )
+        devices[device] = (model | None, None)
+    return create_model(f"{kind.capitalize()}Table", __base__=Table,
+                        __doc__=f"Noise of the {kind}, as ARGoS puts it on a controller's "
+                        "devices (docs/model.md section 4)", **devices)  # fmt: skip
+
+
+SensorsTable = _device_tables("sensors")
+ActuatorsTable = _device_tables("actuators")
+
+
 class ControllerFile(Table):
-    """A controller file: motor schema per state and the state machine's numbers."""
+    """A controller file: motor schema per state, the state machine's numbers, noise."""
 
     states: StatesTable = Field(StatesTable(), description="motor schema per state")
     parameters: StateMachineNumbers = Field(
         StateMachineNumbers(), description="the state machine's numbers (defaults: the study's)"
     )
+    sensors: SensorsTable = Field(SensorsTable(), description="noise of the sensors (off)")
+    actuators: ActuatorsTable = Field(ActuatorsTable(), description="noise of the wheels (off)")
 
 
 def controller_json_schema() -> dict:
@@ -231,7 +267,11 @@ def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") ->
               "would stand still for good", allowed="at least one behaviour in each of "
               + ", ".join(MOVING_STATES))  # fmt: skip
     parameters = f.parameters.model_dump(include=f.parameters.model_fields_set)
-    return Composition(source, schemas, parameters)
+    noise = {(device, name): value
+             for tables in (f.sensors, f.actuators)
+             for device, table in tables.model_dump(exclude_none=True).items()
+             for name, value in table.items()}  # fmt: skip
+    return Composition(source, schemas, parameters, Noise.of(noise))
 
 
 def load_composition(path: str | Path | None = None) -> Composition:

@@ -239,6 +239,10 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
             from swarm_abm.composition import parse_walk
 
             return parse_walk(value).label()
+        if name == "noise":
+            from swarm_abm.noise import parse_noise
+
+            return parse_noise(value, source=key).label()
         if name == "arena":
             from swarm_abm.arena import load_arena
 
@@ -248,7 +252,8 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
 
             load_composition(value)
     except SwarmConfigError as err:
-        where = ": ".join(p for p in (err.source, err.key) if p and p not in ("--walk", name))
+        where = ": ".join(p for p in (err.source, err.key)
+                          if p and p not in ("--walk", name, key))  # fmt: skip
         problem = f"{where}: {err.problem}" if where else err.problem
         kind = InvalidFileError if type(err) is SwarmConfigError else type(err)
         raise kind(

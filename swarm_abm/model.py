@@ -33,7 +33,9 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
+from swarm_abm.noise import Noise, parse_noise
 from swarm_abm.parameters import PARAMETERS, fresh_seed
+from swarm_abm.physics import wheel_noise
 from swarm_abm.robot import RobotSpec
 from swarm_abm.schema import whole
 from swarm_abm.sensors import LANDMARK_SIGNAL, Sensors
@@ -131,9 +133,14 @@ class SwarmModel(mesa.Model):
         argos_seed: start from the boxes and robots that the study's simulator
             (ARGoS) placed for this ``random_seed`` of its
             (:mod:`swarm_abm.arena.argos`) instead of drawing them from ``rng``.
+        noise: sensor and actuator noise as ARGoS has it (docs/model.md §4, *Noise*):
+            ``"proximity.noise_level=0.05,..."`` (as ``--noise``) or a
+            :class:`~swarm_abm.noise.Noise`; replaces the controller file's
+            ``[sensors]``/``[actuators]`` noise; None: the file's (none in the study's).
 
     Attributes:
         seed: the seed the run can be reproduced with.
+        noise: the noise the devices make (a :class:`~swarm_abm.noise.Noise`).
         layout: the concrete arena of this run.
         positions: ``(n, 2)`` robot positions, a view of the Mesa space's array.
         heading: ``(n,)`` robot headings.
@@ -164,6 +171,7 @@ class SwarmModel(mesa.Model):
         rng: int | np.random.SeedSequence | np.random.Generator | None = None,
         compiled: bool | None = None,
         argos_seed: int | None = None,
+        noise: str | Noise | None = None,
     ) -> None:
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
@@ -180,6 +188,11 @@ class SwarmModel(mesa.Model):
         if walk is not None:
             composition = composition.with_walk(parse_walk(walk))
         self.composition = composition
+        if noise is None:
+            noise = composition.noise
+        elif not isinstance(noise, Noise):
+            noise = parse_noise(noise)
+        self.noise = noise.active()
         overrides = {k: v for k, v in (("cluster_size", cluster_size), ("join", join))
                      if v is not None}  # fmt: skip
         base = params if params is not None else composition.controller_params()
@@ -226,7 +239,8 @@ class SwarmModel(mesa.Model):
                           dtype=np.float64).reshape(-1, 4)  # fmt: skip
         self.sensors = Sensors(self.world, self.robot, self.bodies, self.body_heading, self.radius,
                                self.robot.height, lights, self.layout.base, base_ellipse,
-                               n_robots)  # fmt: skip
+                               n_robots, self.noise, self.seed)  # fmt: skip
+        self.wheel_noise = wheel_noise(self.noise, self.seed, n_robots, self.sensors.clock)
 
         graph = composition.state_machine(self.params)
         self.machine = StateMachine(graph, initial="resting")

@@ -158,6 +158,12 @@ PARAMETERS: dict[str, Parameter] = _declare(
     Parameter("walk", str, "exploration walk of the exploring and biased-exploration states, "
               "NAME[:param=value,...], e.g. levy:alpha=1.2", metavar="NAME[:k=v,...]",
               control="Select", default_text="the controller's, ballistic"),
+    Parameter("noise", str, "sensor and actuator noise as ARGoS has it, DEVICE.ATTRIBUTE=VALUE,"
+              "... with ARGoS's names, e.g. proximity.noise_level=0.05,range_and_bearing."
+              "packet_drop_prob=0.1 ('none': no noise; replaces the controller file's "
+              "[sensors] and [actuators] noise; docs/model.md section 4)", given_by="controller",
+              metavar="DEVICE.ATTR=V,...", control="InputText",
+              default_text="the controller file's, else none"),
     Parameter("agent_every", int, "also collect state, x, y, heading of every agent every K "
               "ticks", default=0, unit="ticks", minimum=0, metavar="K", axis=False,
               default_text="0, off"),
@@ -203,10 +209,32 @@ def resolve(config: Any) -> Any:
     """
     values = {}
     for p in PARAMETERS.values():
-        if p.given_by is not None and getattr(config, p.name) is None:
+        if p.given_by is not None and getattr(config, p.name) is None and p.name != "noise":
             source = config.arena if p.given_by == "arena" else config.controller
             values[p.name] = getattr(_file_values(p.given_by, source), p.name)
+    values["noise"] = _noise(config.noise, config.controller)
     return dataclasses.replace(config, **values)
+
+
+def _noise(given: str | None, controller: str | None) -> str | None:
+    """The noise a run makes, spelled out: its label; None when neither it nor its file has any.
+
+    A run's noise replaces its controller file's; None takes the file's. None stays
+    None when there is no noise at all, whether left out or set to zero, so that such a
+    run keeps its key (and "none" then marks a file's noise turned off).
+    """
+    from swarm_abm.noise import NONE, parse_noise
+
+    file_noise = _controller_noise(controller)
+    label = (file_noise if given is None else parse_noise(given)).label()
+    return None if label == NONE and not file_noise.given else label
+
+
+@cache
+def _controller_noise(name: str | None) -> Any:
+    from swarm_abm.composition import load_composition
+
+    return load_composition(name).noise.active()
 
 
 def run_config(**values: Any) -> Any:

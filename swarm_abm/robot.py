@@ -151,4 +151,5 @@ def drive(
         omega,
         spec.wheel_separation,
         spec.max_wheel_speed,
+        physics.NO_WHEEL_NOISE,
     )

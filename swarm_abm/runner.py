@@ -42,6 +42,10 @@ class _RunMethods:
         row.update(row.pop("params"))
         if row["argos_seed"] is None:  # a column only where a run has one
             del row["argos_seed"]
+        if row["noise"] is None:  # a run without noise says so (a value to group by)
+            from swarm_abm.noise import NONE
+
+            row["noise"] = NONE
         return row
 
 
@@ -59,7 +63,7 @@ RunConfig = config_class(PARAMETERS)
 RunConfig.__doc__ = """One simulated configuration (the seed is separate).
 
 Its fields are the run parameters (:data:`swarm_abm.parameters.PARAMETERS`: arena,
-robots, cluster_size, boxes, ticks, join, controller, walk, agent_every, argos_seed,
+robots, cluster_size, boxes, ticks, join, controller, walk, noise, agent_every, argos_seed,
 each with its declared default; None: the arena's or controller's value, see
 :func:`swarm_abm.parameters.resolve`) and ``params``: state-machine parameters set
 for this run, as ``(name, value)`` pairs of

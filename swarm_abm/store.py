@@ -72,7 +72,7 @@ from swarm_abm.errors import InvalidFileError, SwarmConfigError, SwarmWarning
 from swarm_abm.runner import RunConfig
 
 #: Columns with a declared type (the others are typed from their name, see ``_dtype``).
-_TEXT = ("arena", "join", "walk", "controller", "version", "error", "run_key", "variant")
+_TEXT = ("arena", "join", "walk", "controller", "noise", "version", "error", "run_key", "variant")
 _WHOLE = (
     "argos_seed",
     "robots",

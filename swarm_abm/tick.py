@@ -158,14 +158,16 @@ class CompiledTick:
         cx, cy, a, b = sensors.base_ellipse or (0.0, 0.0, 1.0, 1.0)
         ground = (sensors.ground_offsets, float(cx), float(cy), float(a), float(b),
                   float(spec.ground_threshold), sensors.base_ellipse is not None,
-                  np.zeros(n, np.bool_))  # fmt: skip
+                  np.zeros(n, np.bool_), sensors.ground_noise)  # fmt: skip
         swarm = (model.state, model.t_in_state, model.state_ticks, model.transitions,
                  model.join_distance, model._v, model._omega, model._moving, model.distance,
                  model.collisions)  # fmt: skip
         radio = (sensors.broadcast, model.sent_state, machine.broadcast, model.landmark_explored,
-                 model.landmark_time, sensors.reach(model.params.explored_range))  # fmt: skip
+                 model.landmark_time, sensors.reach(model.params.explored_range),
+                 sensors.rab_noise)  # fmt: skip
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
-                  float(spec.max_wheel_speed), float(model.dt), spec.friction)  # fmt: skip
+                  float(spec.max_wheel_speed), float(model.dt), spec.friction,
+                  model.wheel_noise)  # fmt: skip
         args = (n, codes, rules, sensors.body, sensors.kernel_world, sensors.prox,
                 sensors.light_sensors, ground, swarm, radio, motors,
                 model.coverage.kernel_args)  # fmt: skip
@@ -180,6 +182,7 @@ class CompiledTick:
             returning = np.flatnonzero(model.state == model.machine.code["returning"])
             ground[7][returning] = model.sensors.in_base(returning)
         model.sensors.expire()
+        model.sensors.clock[0] = tick  # the noise draws of this tick
         CompiledTick.running = self
         try:
             if not self.compiled:
@@ -263,12 +266,13 @@ def _call_reset(term, idx):
 def _move(rng, n, changed, body, world, prox, light, swarm, motors):
     """Motor schemas → wheel speeds → kinematics with contacts."""
     state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
-    start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction = motors
+    start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction, wheel_noise = (
+        motors)  # fmt: skip
     pos, heading, radius = body
     discs, segs, disc_grid = world
     prox_angles = prox[0]
     light_angles = light[2]
-    prox_buf = prox[7]
+    prox_buf = prox[-2]
     for i in range(n):
         v[i] = 0.0
         omega[i] = 0.0
@@ -306,7 +310,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
                 ring_field(prox_buf, idx, basis[t, 0], basis[t, 1], par[t, 0], f)
             elif c == _PHOTOTAXIS:
                 light_readings(idx, body, world, light)
-                phototaxis_forces(light[6], idx, light_angles, f)
+                phototaxis_forces(light[-2], idx, light_angles, f)
             elif c == _WALK:
                 proximity(select(idx, near, True), body, world, prox)
                 w = slot[t]
@@ -316,7 +320,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
                 _call_forces(t, idx, f)
             add_force(f, scale[t], single, x, y, force)
         resultant_of(single, x, y, force)
-        physics.drive(force, idx, v, omega, separation, max_wheel)
+        physics.drive(force, idx, v, omega, separation, max_wheel, wheel_noise)
         for i in idx:
             moving[i] = True
     physics.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius,
@@ -346,7 +350,7 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     """One tick of the model (the steps of :meth:`SwarmModel.step`); returns new coverage cells."""
     pos = body[0]
     state, t_in_state, state_ticks, transitions_ = swarm[0], swarm[1], swarm[2], swarm[3]
-    broadcast, sent, table, explored, explored_time, explored_range = radio
+    broadcast, sent, table, explored, explored_time, explored_range, rab_noise = radio
     fill_grid(pos, world[0])
     prox[-1][:] = False  # this tick's readings are yet to be read
     light[-1][:] = False
@@ -360,13 +364,14 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     if any_sent:
         pending = select(np.arange(n, n + explored.shape[0]), explored, False)
         if pending.shape[0]:
-            count = heard(pending, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast)
+            count = heard(pending, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast,
+                          rab_noise)  # fmt: skip
             for j in pending:
                 if count[j, 0] > 0:
                     explored[j - n] = True
                     explored_time[j - n] = t
 
-    new = transitions(rng, codes, rules, body, world, ground, swarm, broadcast)
+    new = transitions(rng, codes, rules, body, world, ground, swarm, broadcast, rab_noise)
     changed = np.zeros(n, np.bool_)
     for i in range(n):
         if new[i] != state[i]:

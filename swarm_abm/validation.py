@@ -12,7 +12,12 @@ A *reference file* is a CSV with one row per run of the reference simulator
 ``obstacles`` is the number of boxes, ``layout`` a built-in arena (or an arena
 file), ``seed`` the reference's own seed and ``t1..tM`` the landmarks'
 exploration times in ticks, sorted or not (the horizon T means never
-explored). Every configuration found in the file is run by the model with as
+explored). Columns named as noise settings, ``device.attribute`` with ARGoS's
+names (``proximity.noise_level``, ``range_and_bearing.packet_drop_prob``; see
+:mod:`swarm_abm.noise`), give each run's noise: the model runs a configuration
+with the same noise, so a study run in ARGoS with noise can be compared (an
+empty cell: that setting's no-noise value).
+Every configuration found in the file is run by the model with as
 many seeds as the file has runs of it (or ``seeds``). By default (``layouts=
 "reference"``) model run r of a configuration starts from the boxes and robots
 that ARGoS placed for the seed of reference run r mod n
@@ -90,15 +95,24 @@ class Reference:
     frame: pd.DataFrame
     times: tuple[str, ...]
 
+    @property
+    def columns(self) -> dict[str, str]:
+        """The columns that define a configuration, and the model's name for each.
+
+        :data:`CONFIG_COLUMNS`, and ``noise`` (the runs' noise label) when the file has
+        noise settings.
+        """
+        return {**CONFIG_COLUMNS, **({"noise": "noise"} if "noise" in self.frame else {})}
+
     def configurations(self) -> list[tuple]:
         """The distinct configurations, in the order they first appear."""
-        keys = list(CONFIG_COLUMNS)
+        keys = list(self.columns)
         return list(dict.fromkeys(map(tuple, self.frame[keys].itertuples(index=False))))
 
     def runs(self, configuration: tuple) -> pd.DataFrame:
         """The reference's runs of one configuration."""
         mask = np.ones(len(self.frame), dtype=bool)
-        for key, value in zip(CONFIG_COLUMNS, configuration, strict=True):
+        for key, value in zip(self.columns, configuration, strict=True):
             mask &= (self.frame[key] == value).to_numpy()
         return self.frame[mask]
 
@@ -155,7 +169,23 @@ def read_reference(path: str | Path) -> Reference:
         frame[column] = values.astype(np.int64)
     frame["layout"] = frame["layout"].astype(str)
     frame[list(times)] = np.sort(frame[list(times)].to_numpy(), axis=1)
+    noise = [c for c in frame.columns if "." in str(c)]
+    if noise:
+        rows = enumerate(frame[noise].itertuples(index=False))
+        frame["noise"] = [_noise_of(row, noise, f"{source}, row {r + 2}") for r, row in rows]
     return Reference(source, frame, times)
+
+
+def _noise_of(row: Sequence, columns: Sequence[str], source: str) -> str:
+    """The noise label of a reference row's noise settings (empty cells: not set)."""
+    from swarm_abm.noise import Noise, check
+
+    values = {}
+    for column, value in zip(columns, row, strict=True):
+        if not pd.isna(value):
+            device, _, name = column.partition(".")
+            values[(device, name)] = check(device, name, value, source=source, key=column)
+    return Noise.of(values).label()
 
 
 #: How ``validate`` lays out the model's runs: ``reference`` starts run r of a
@@ -179,7 +209,7 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
     configurations = reference.configurations()
     cells = []
     for configuration in configurations:
-        values = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
+        values = dict(zip(reference.columns.values(), configuration, strict=True))
         cells.append({"model": replace(base, **values, **({"arena": arena} if arena else {}))})
     counts = [seeds or len(reference.runs(c)) for c in configurations]
     jobs = sweep.make_jobs(cells, counts, root)
@@ -292,7 +322,7 @@ def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: floa
         g_ref, g_mod = goodness_rows(ref_t, horizon), goodness_rows(mod_t, horizon)
         lo, hi = _mean_difference_ci(g_mod, g_ref, rng)
         p = _mann_whitney(g_mod, g_ref)
-        row = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
+        row = dict(zip(reference.columns.values(), configuration, strict=True))
         row.update(runs_reference=len(g_ref), runs_model=len(g_mod),
                    goodness_reference=float(g_ref.mean()), goodness_model=float(g_mod.mean()),
                    difference=float(g_mod.mean() - g_ref.mean()), difference_lo=lo,
@@ -369,20 +399,23 @@ def noise_floor(reference: Reference, model: pd.DataFrame, horizon: int,
                       times_ok=a.sum(axis=0))  # fmt: skip
 
 
-def compare_states(states: pd.DataFrame, model: pd.DataFrame,
-                   configurations: Sequence[tuple]) -> pd.DataFrame:  # fmt: skip
-    """Per configuration and quantity: the reference's mean and the model's."""
+def compare_states(states: pd.DataFrame, model: pd.DataFrame, configurations: Sequence[tuple],
+                   columns: dict[str, str] = CONFIG_COLUMNS) -> pd.DataFrame:  # fmt: skip
+    """Per configuration and quantity: the reference's mean and the model's.
+
+    ``columns``: those of the configurations (:attr:`Reference.columns`).
+    """
     rows = []
-    keys = [k for k in CONFIG_COLUMNS if k in states.columns]
+    keys = [k for k in columns if k in states.columns]
     for c, configuration in enumerate(configurations):
         mask = np.ones(len(states), dtype=bool)
-        for key, value in zip(CONFIG_COLUMNS, configuration, strict=True):
+        for key, value in zip(columns, configuration, strict=True):
             if key in keys:
                 mask &= (states[key] == value).to_numpy()
         ref, mod = states[mask], model[model["cell"] == c]
         if ref.empty or mod.empty:
             continue
-        base = dict(zip(CONFIG_COLUMNS.values(), configuration, strict=True))
+        base = dict(zip(columns.values(), configuration, strict=True))
         for theirs, ours in STATE_NAMES.items():
             if f"frac_{theirs}" in ref and f"share_{ours}" in mod:
                 rows.append({**base, "quantity": f"share {ours}",
@@ -436,7 +469,8 @@ def noise_line(table: pd.DataFrame, floor: NoiseFloor) -> str:
 def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str:
     """The comparison as a text table."""
     head = ["robots", "N", "boxes", "runs", "goodness ref", "model", "diff [95% CI]",
-            "p (MW)", *(f"{t} ref/model" for t in times), ""]  # fmt: skip
+            "p (MW)", *(f"{t} ref/model" for t in times), "",
+            *(["noise"] if "noise" in table else [])]  # fmt: skip
     rows = []
     for _, r in table.iterrows():
         rows.append([
@@ -447,6 +481,7 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
             f"{r['p_value']:.3g}",
             *(f"{r[f'{t}_reference']:.0f}/{r[f'{t}_model']:.0f}" for t in times),
             ("DIFFERS" if r["flagged"] else "") + ("" if r["times_ok"] else " times"),
+            *([r["noise"]] if "noise" in table else []),
         ])  # fmt: skip
     from swarm_abm.comparison import format_rows
 
@@ -638,5 +673,5 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
     table["null_times_ok_share"] = floor.times_ok_share
     compared = None
     if state_runs is not None:
-        compared = compare_states(state_runs, model, ref.configurations())
+        compared = compare_states(state_runs, model, ref.configurations(), ref.columns)
     return Validation(ref, model, table, floor, compared, result, unplaced, settings)

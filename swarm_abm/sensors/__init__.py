@@ -19,6 +19,7 @@ import numpy as np
 import shapely
 
 from swarm_abm.geometry import StaticWorld
+from swarm_abm.noise import Noise, kernel_noise, perturb
 from swarm_abm.robot import RobotSpec
 from swarm_abm.sensors import light as _light
 from swarm_abm.sensors import proximity as _proximity
@@ -106,6 +107,11 @@ class Sensors:
         base_ellipse: ``(cx, cy, a, b)`` when the base is a disc or an axis-aligned
             ellipse (fast path), else None.
         n_robots: the first ``n_robots`` bodies are robots.
+        noise: the devices' noise (docs/model.md §4, *Noise*); none when None.
+        seed: the run's seed, which the noise streams derive from.
+
+    Attributes:
+        clock: the tick being run, which the noise draws are keyed by.
 
     """
 
@@ -121,6 +127,8 @@ class Sensors:
         base,
         base_ellipse: tuple[float, float, float, float] | None,
         n_robots: int,
+        noise: Noise | None = None,
+        seed: int = 0,
     ) -> None:
         self.world = world
         self.spec = spec
@@ -133,10 +141,21 @@ class Sensors:
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
         self.ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
+        noise = noise or Noise()
+        self.clock = np.zeros(1, np.int64)
         #: the proximity ring's parameters and this tick's readings, as the kernels take them
-        self.prox = _proximity.parameters(spec, self.n)
+        self.prox = _proximity.parameters(
+            spec, self.n, kernel_noise(noise, "proximity", seed, self.n, self.clock)
+        )
         #: the light sensors' parameters and this tick's readings
-        self.light_sensors = _light.parameters(spec, body_height, lights, self.n)
+        self.light_sensors = _light.parameters(spec, body_height, lights, self.n, kernel_noise(
+            noise, "light", seed, self.n, self.clock))  # fmt: skip
+        #: the ground sensors' noise, as the kernels take it
+        self.ground_noise = kernel_noise(noise, "ground", seed, self.n, self.clock)
+        params, keys, _ = kernel_noise(noise, "range_and_bearing", seed, positions.shape[0],
+                                       self.clock)  # fmt: skip
+        #: the range-and-bearing noise of every receiver (robots and landmarks), and the range
+        self.rab_noise = (np.append(params, spec.rab_range), keys, self.clock)
         self._ground = _Cache(self.n, len(spec.ground_points))
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._expired = True
@@ -219,9 +238,8 @@ class Sensors:
         if receivers.size == 0 or emitters.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
-        ids, geo = line_of_sight_pairs(
-            receivers, emitters, rng, self.positions, self.radius, self.discs, self.world.segs
-        )
+        ids, geo = line_of_sight_pairs(receivers, emitters, rng, self.positions, self.radius,
+                                       self.discs, self.world.segs, self.rab_noise)  # fmt: skip
         return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
 
     def rab_count(
@@ -248,7 +266,7 @@ class Sensors:
         def summarise(missing: np.ndarray, values: np.ndarray) -> None:
             line_of_sight_summary(
                 missing, self._sent(channel), self.reach(max_range), self.positions,
-                self.radius, self.discs, self.world.segs, values,
+                self.radius, self.discs, self.world.segs, self.rab_noise, values,
             )  # fmt: skip
 
         return cache.get(receivers, summarise)
@@ -270,10 +288,11 @@ class Sensors:
         if self.base_ellipse is not None:
             ground_ellipse(idx, self.positions, self.heading, self.ground_offsets,
                                    *self.base_ellipse, out)  # fmt: skip
-            return
-        h = self.heading[idx]
-        c, s = np.cos(h)[:, None], np.sin(h)[:, None]
-        ox, oy = self.ground_offsets[:, 0], self.ground_offsets[:, 1]
-        px = self.positions[idx, 0][:, None] + c * ox - s * oy
-        py = self.positions[idx, 1][:, None] + s * ox + c * oy
-        out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
+        else:
+            h = self.heading[idx]
+            c, s = np.cos(h)[:, None], np.sin(h)[:, None]
+            ox, oy = self.ground_offsets[:, 0], self.ground_offsets[:, 1]
+            px = self.positions[idx, 0][:, None] + c * ox - s * oy
+            py = self.positions[idx, 1][:, None] + s * ox + c * oy
+            out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
+        perturb(out, idx, self.ground_noise)  # ARGoS's noise_level, when set

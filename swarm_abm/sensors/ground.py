@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.noise import perturb
 
 
 @njit
@@ -30,12 +31,13 @@ def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
 def in_base(idx, body, ground):
     """Whether each robot of ``idx`` is in the base: all its ground readings <= the threshold.
 
-    ``ground`` is ``(offsets, cx, cy, a, b, threshold, ellipse, home)``: the readings
-    over an elliptic base are computed here; over another base ``home`` holds the
-    answer per robot, computed by :meth:`swarm_abm.sensors.Sensors.in_base`.
+    ``ground`` is ``(offsets, cx, cy, a, b, threshold, ellipse, home, noise)``: the
+    readings over an elliptic base are computed here (with their noise); over another
+    base ``home`` holds the answer per robot, computed by
+    :meth:`swarm_abm.sensors.Sensors.in_base`.
     """
     pos, heading, _ = body
-    offsets, cx, cy, a, b, threshold, ellipse, home = ground
+    offsets, cx, cy, a, b, threshold, ellipse, home, noise = ground
     out = np.zeros(idx.shape[0], np.bool_)
     if not ellipse:
         for q in range(idx.shape[0]):
@@ -43,6 +45,7 @@ def in_base(idx, body, ground):
         return out
     readings = np.empty((pos.shape[0], offsets.shape[0]))
     ground_ellipse(idx, pos, heading, offsets, cx, cy, a, b, readings)
+    perturb(readings, idx, noise)  # ARGoS's noise_level, when set (docs/model.md §4)
     for q in range(idx.shape[0]):
         out[q] = True
         for p in range(offsets.shape[0]):

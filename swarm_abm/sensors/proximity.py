@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.noise import perturb
 from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import (
     _closest_on_segment,
@@ -128,12 +129,13 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
     return True
 
 
-def parameters(spec, n: int) -> tuple:
+def parameters(spec, n: int, noise: tuple) -> tuple:
     """The ring as the kernels take it, with this tick's readings.
 
     ``(angles, range, saturation, numerator, offset, near threshold, near by kernel,
-    readings, valid)``: the readings of the ``n`` robots, ``valid`` where computed
-    since the tick began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
+    noise, readings, valid)``: ``noise`` as :func:`swarm_abm.noise.kernel_noise` gives
+    it, the readings of the ``n`` robots, ``valid`` where computed since the tick
+    began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
 
     The near-obstacle test looks only at bodies closer than the distance where the
     reading falls to the threshold when the reading never grows with the distance
@@ -143,7 +145,7 @@ def parameters(spec, n: int) -> tuple:
     by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
     return (np.ascontiguousarray(spec.proximity_angles, np.float64), float(spec.proximity_range),
             float(sat), float(num), float(off), float(spec.near_obstacle), bool(by_kernel),
-            np.zeros((n, spec.proximity_rays)), np.zeros(n, np.bool_))  # fmt: skip
+            noise, np.zeros((n, spec.proximity_rays)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit
@@ -153,15 +155,18 @@ def proximity(idx, body, world, prox):
     Each robot's rays are cast once per tick. Each ray starts on the body
     surface; with d the distance from the surface to the nearest hit within the
     range the reading is 1 if d < saturation else ``numerator / (d + offset)``;
-    0 when nothing is in range.
+    0 when nothing is in range. With ``noise_level`` (docs/model.md §4, *Noise*),
+    uniform noise in ±level is added to every reading, in range or not, and the
+    reading clamped to [0, 1], as ARGoS does.
     """
     pos, heading, radius = body
     discs, segs, _ = world
-    angles, ray_len, sat, num, off, _, _, readings, valid = prox
+    angles, ray_len, sat, num, off, _, _, noise, readings, valid = prox
     missing = unread(idx, valid)
     if missing.shape[0]:
         _proximity_rays(missing, pos, heading, radius, angles, ray_len, ray_len, discs, segs,
                         sat, num, off, 0.0, readings, np.zeros(0, np.bool_))  # fmt: skip
+        perturb(readings, missing, noise)
 
 
 @njit
@@ -175,10 +180,10 @@ def near_obstacle(idx, body, world, prox):
     """
     pos, heading, radius = body
     discs, segs, _ = world
-    angles, ray_len, sat, num, off, threshold, by_kernel, readings, _ = prox
+    angles, ray_len, sat, num, off, threshold, by_kernel, noise, readings, _ = prox
     k = idx.shape[0]
     out = np.zeros(k, np.bool_)
-    if not by_kernel:
+    if not by_kernel or noise[1].shape[0]:  # noisy readings: compared one by one
         proximity(idx, body, world, prox)
         for q in range(k):
             for r in range(readings.shape[1]):

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.noise import normal, uniform
 from swarm_abm.spatial import (
     _discs_near,
     _segment_blocked_by_discs,
@@ -16,7 +17,7 @@ from swarm_abm.spatial import (
 
 
 @njit
-def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, out):
+def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, noise, out):
     """Per receiver: links and nearest link range, into ``out[receivers] = (count, range)``.
 
     The same links as :func:`line_of_sight_pairs`, summarised instead of listed
@@ -24,19 +25,54 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    search = _link_search(emitters, max_range, pos, radius, d_grid, xy)
+    params, keys, clock = noise
+    search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
     for q in range(receivers.shape[0]):
         i = receivers[q]
         count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
                                 d_grid, xy, s_start, s_items, s_grid, e_start, e_items, e_grid,
-                                ones, found, heard)  # fmt: skip
+                                ones, found, heard, params, keys, clock[0])  # fmt: skip
         out[i, 0] = count
         out[i, 1] = nearest
 
 
+@njit(inline="always")
+def _reach(max_range, noise):
+    """How far messages are looked for: the reader's range; the RAB range under noise.
+
+    Under noise a message from farther than the reader's range may read closer (ARGoS
+    perturbs every message the medium delivers, then the controller filters).
+    """
+    return max_range if noise[1].shape[0] == 0 else max(max_range, noise[0][2])
+
+
+@njit(inline="always")
+def _message(key, tick, j, dx, dy, std, drop):
+    """A message from body ``j`` at ``(dx, dy)`` under ARGoS's noise: ``(kept, dx, dy, range)``.
+
+    Dropped with probability ``packet_drop_prob``; else, with ``noise_std_dev``, a
+    random vector is added to the vector to the emitter: its length Gaussian of that
+    standard deviation, its inclination uniform in [0, π] and its azimuth uniform in
+    [0, 2π), as ARGoS draws them; the range is the perturbed vector's 3-D length.
+    The draws are the receiver's stream's at index ``j`` (one packet per emitter per
+    tick, whatever the channel).
+    """
+    if drop > 0.0 and uniform(key, tick, 8 * j) < drop:
+        return False, dx, dy, 0.0
+    if std > 0.0:
+        rho = std * normal(key, tick, 4 * j + 1)  # the uniforms of indices 8j+2, 8j+3
+        incl = math.pi * uniform(key, tick, 8 * j + 4)
+        azimuth = 2.0 * math.pi * uniform(key, tick, 8 * j + 5)
+        dx += rho * math.sin(incl) * math.cos(azimuth)
+        dy += rho * math.sin(incl) * math.sin(azimuth)
+        dz = rho * math.cos(incl)
+        return True, dx, dy, math.sqrt(dx * dx + dy * dy + dz * dz)
+    return True, dx, dy, math.sqrt(dx * dx + dy * dy)
+
+
 @njit
-def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs):
+def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs, noise):
     """Range-and-bearing links from emitters to receivers (docs/model.md §4, RAB).
 
     A link exists when the centres are within ``max_range`` and no other body
@@ -49,12 +85,14 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
         ``(ids, geo)``: per link, ``ids[m] = (position of the receiver in
         receivers, emitter body index)`` and ``geo[m] = (centre distance,
         world-frame angle from receiver to emitter)``; a receiver's links in
-        the order of ``emitters``.
+        the order of ``emitters``. Under noise (:func:`_message`) a link is a
+        message kept, its range and angle those of the perturbed vector.
 
     """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    search = _link_search(emitters, max_range, pos, radius, d_grid, xy)
+    params, keys, clock = noise
+    search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
     cap = max(16, receivers.shape[0])
     ids = np.empty((cap, 2), np.int64)
@@ -64,7 +102,7 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
         i = receivers[q]
         count, _ = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid,
                           xy, s_start, s_items, s_grid, e_start, e_items, e_grid, ones, found,
-                          heard)  # fmt: skip
+                          heard, params, keys, clock[0])  # fmt: skip
         if m + count > cap:  # grow the buffers: only the links found are ever held
             cap = max(2 * cap, m + count)
             ids = _grown(ids, m, cap)
@@ -82,7 +120,11 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
             dy = pos[j, 1] - pos[i, 1]
             ids[m, 0] = q
             ids[m, 1] = j
-            geo[m, 0] = math.sqrt(dx**2 + dy**2)
+            if keys.shape[0]:
+                _, dx, dy, geo[m, 0] = _message(keys[i], clock[0], j, dx, dy, params[0],
+                                                params[1])  # fmt: skip
+            else:
+                geo[m, 0] = math.sqrt(dx**2 + dy**2)
             geo[m, 1] = math.atan2(dy, dx)
             m += 1
     return _grown(ids, m, m), _grown(geo, m, m)
@@ -125,7 +167,8 @@ def _link_search(emitters, max_range, pos, radius, d_grid, xy):
 
 @njit(inline="always")
 def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, xy, s_start,
-           s_items, s_grid, e_start, e_items, e_grid, ones, found, heard):  # fmt: skip
+           s_items, s_grid, e_start, e_items, e_grid, ones, found, heard, params, keys,
+           tick):  # fmt: skip
     """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
 
     An emitter j is heard at receiver i when it is another body, its centre is
@@ -136,13 +179,20 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     passed per receiver would cost reference counts), and the helper is inlined:
     called per receiver, a call with this many arguments cost 0.1 µs, a third of
     a query with no emitter in range.
+
+    Under noise (``keys`` not empty: a stream per body; ``params``: noise_std_dev,
+    packet_drop_prob, the RAB range) every message within the RAB range goes
+    through :func:`_message`, and those kept whose perturbed range is within
+    ``max_range`` are heard.
     """
-    r2 = max_range * max_range
+    noisy = keys.shape[0] > 0
+    reach = max(max_range, params[2]) if noisy else max_range
+    r2 = reach * reach
     ax = pos[i, 0]
     ay = pos[i, 1]
     count = 0
     nearest = np.inf
-    for t in range(_discs_near(ax, ay, max_range, e_start, e_items, e_grid, found)):
+    for t in range(_discs_near(ax, ay, reach, e_start, e_items, e_grid, found)):
         j = emitters[found[t]]
         bx = pos[j, 0]
         by = pos[j, 1]
@@ -153,9 +203,15 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
             ax, ay, bx, by, i, j, pos, radius, rmax, d_start, d_items, d_grid
         ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
             continue
+        if noisy:
+            kept, _, _, d = _message(keys[i], tick, j, bx - ax, by - ay, params[0], params[1])
+            if not kept or d > max_range:
+                continue
+        else:
+            d = math.sqrt(d2)
         heard[count] = found[t]
         count += 1
-        nearest = min(nearest, math.sqrt(d2))
+        nearest = min(nearest, d)
     return count, nearest
 
 
@@ -170,8 +226,12 @@ def _grown(rows, m, cap):
 
 
 @njit
-def heard(receivers, channel, max_range, body, world, broadcast):
-    """Rows ``receivers``: ``(count, nearest range)`` of last tick's messages on ``channel``."""
+def heard(receivers, channel, max_range, body, world, broadcast, noise):
+    """Rows ``receivers``: ``(count, nearest range)`` of last tick's messages on ``channel``.
+
+    ``noise``: the range-and-bearing noise (:func:`_message`), as
+    :meth:`swarm_abm.sensors.Sensors.rab_noise` holds it.
+    """
     pos, _, radius = body
     discs, segs, _ = world
     m = 0
@@ -185,5 +245,6 @@ def heard(receivers, channel, max_range, body, world, broadcast):
             emitters[m] = j
             m += 1
     summary = np.empty((pos.shape[0], 2))
-    line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, summary)
+    line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, segs, noise,
+                          summary)  # fmt: skip
     return summary

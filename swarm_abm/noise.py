@@ -1,0 +1,291 @@
+"""Noise as ARGoS has it: the settings per device, and the streams the devices draw from.
+
+Each noisy device keeps ARGoS's XML element name without the robot's prefix and
+ARGoS's attribute names (:data:`DEVICES`); every setting is off by default
+(docs/model.md §4, *Noise*). The settings come from a controller file's
+``[sensors.<device>]`` and ``[actuators.<device>]`` tables, then from the run's
+``noise`` parameter (``--noise proximity.noise_level=0.05,...``), which wins.
+
+Randomness: a device's draws never touch the model's generator. Each device of
+each body has its own 64-bit key, the words of a ``numpy.random.SeedSequence``
+of the run's seed keyed by the device (:func:`keys`); a draw is a hash of
+``(key, tick, index)`` (:func:`uniform`, splitmix64's mixer), so it is a pure
+function of the robot, the tick and the reading: turning one device's noise on
+shifts no other draw, readings computed lazily or twice agree, and the compiled
+and the Python paths read the same numbers. A device whose noise is off has no
+keys, and its kernels skip the noise entirely: a run without noise is today's,
+bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from swarm_abm.compiling import njit
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, did_you_mean
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One noise attribute of a device: ARGoS's name, its no-noise value and its range."""
+
+    name: str
+    help: str
+    default: float = 0.0
+    minimum: float | None = 0.0
+    maximum: float | None = None
+    unit: str = ""
+
+    def allowed(self) -> str:
+        """What a value may be, in words."""
+        if self.minimum is not None and self.maximum is not None:
+            return f"a number from {self.minimum:g} to {self.maximum:g}"
+        if self.minimum is not None:
+            return f"a number >= {self.minimum:g}"
+        return "a finite number"
+
+
+def _wheel_settings() -> tuple[Setting, ...]:
+    base = (
+        Setting("bias_avg", "mean of each wheel's bias, drawn once per robot", 0.0, None,
+                unit="m/s"),
+        Setting("bias_stddev", "standard deviation of each wheel's bias", 0.0, unit="m/s"),
+        Setting("factor_avg", "mean of the factor each wheel command is multiplied by", 1.0,
+                None),
+        Setting("factor_stddev", "standard deviation of that factor, drawn at every command"),
+    )  # fmt: skip
+    out = list(base)
+    for side in ("left", "right"):
+        out += [Setting(f"{s.name}_{side}", f"{s.help}, {side} wheel only", s.default, s.minimum,
+                        unit=s.unit) for s in base]  # fmt: skip
+    return tuple(out)
+
+
+#: Every noisy device, by ARGoS's element name: its kind (a controller file's table) and
+#: settings; the code that keys its stream.
+DEVICES: dict[str, tuple[str, int, tuple[Setting, ...]]] = {
+    "proximity": ("sensors", 1, (
+        Setting("noise_level", "uniform noise in [-level, level] added to each reading", 0.0),)),
+    "light": ("sensors", 2, (
+        Setting("noise_level", "uniform noise in [-level, level] added to each reading", 0.0),)),
+    "ground": ("sensors", 3, (
+        Setting("noise_level", "uniform noise in [-level, level] added to each reading", 0.0),)),
+    "range_and_bearing": ("sensors", 4, (
+        Setting("noise_std_dev", "standard deviation of the length of the random vector added "
+                "to each message's vector", 0.0, unit="m"),
+        Setting("packet_drop_prob", "probability that a message is lost", 0.0, 0.0, 1.0))),
+    "differential_steering": ("actuators", 5, _wheel_settings()),
+}  # fmt: skip
+
+
+def setting(device: str, name: str) -> Setting:
+    """The declaration of ``device.name``."""
+    return next(s for s in DEVICES[device][2] if s.name == name)
+
+
+def _names() -> list[str]:
+    return [f"{d}.{s.name}" for d, (_, _, ss) in DEVICES.items() for s in ss]
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Noise settings: ``(("proximity", "noise_level"), 0.05)`` pairs, in declaration order.
+
+    Only the settings given are held (an explicit zero included, so that it can
+    override a controller file's value); :meth:`value` gives a device's value,
+    its no-noise default when not given.
+    """
+
+    given: tuple[tuple[tuple[str, str], float], ...] = ()
+
+    @classmethod
+    def of(cls, values: Mapping[tuple[str, str], float]) -> Noise:
+        """The settings ``{(device, attribute): value}`` (checked already), in their order."""
+        return _ordered(values)
+
+    def value(self, device: str, name: str) -> float:
+        """The value of ``device.name`` (its default when not given)."""
+        return dict(self.given).get((device, name), setting(device, name).default)
+
+    def over(self, base: Noise) -> Noise:
+        """These settings over ``base``'s (a controller file's)."""
+        return _ordered({**dict(base.given), **dict(self.given)})
+
+    def active(self) -> Noise:
+        """Only the settings that differ from no noise."""
+        return _ordered({k: v for k, v in self.given if v != setting(*k).default})
+
+    def label(self) -> str:
+        """``proximity.noise_level=0.05,...`` of the settings that make noise; ``none``."""
+        items = self.active().given
+        return ",".join(f"{d}.{n}={v:g}" for (d, n), v in items) or NONE
+
+    def tables(self) -> dict[str, dict[str, dict[str, float]]]:
+        """The settings as a controller file's ``[sensors]``/``[actuators]`` tables."""
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for (device, name), v in self.given:
+            out.setdefault(DEVICES[device][0], {}).setdefault(device, {})[name] = v
+        return out
+
+    def on(self, device: str) -> bool:
+        """Whether ``device`` makes any noise."""
+        if device != "differential_steering":
+            return any(self.value(device, s.name) != s.default for s in DEVICES[device][2])
+        values = wheel_values(self)  # the factors' no-noise value is 1, the others' 0
+        return any(v != 1.0 for v in values[:2]) or any(v != 0.0 for v in values[2:])
+
+
+#: The label of no noise at all (the ``noise`` parameter's default).
+NONE = "none"
+
+
+def _ordered(values: Mapping[tuple[str, str], float]) -> Noise:
+    order = {(d, s.name): i for i, (d, s) in
+             enumerate((d, s) for d, (_, _, ss) in DEVICES.items() for s in ss)}  # fmt: skip
+    return Noise(tuple(sorted(((k, float(v)) for k, v in values.items()), key=lambda kv:
+                              order[kv[0]])))  # fmt: skip
+
+
+def check(device: str, name: str, value: Any, *, source: str | None, key: str) -> float:
+    """``value`` of ``device.name``, checked; else one :class:`InvalidFileError`."""
+    if device not in DEVICES:
+        raise InvalidFileError(f"unknown device{did_you_mean(device, list(DEVICES))}",
+                               source=source, key=key, allowed=", ".join(DEVICES))  # fmt: skip
+    names = [s.name for s in DEVICES[device][2]]
+    if name not in names:
+        raise InvalidFileError(f"unknown attribute of {device}{did_you_mean(name, names)}",
+                               source=source, key=key, allowed=", ".join(names))  # fmt: skip
+    s = setting(device, name)
+    number = value
+    if isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+    if (isinstance(number, bool) or not isinstance(number, int | float | np.integer | np.floating)
+            or not math.isfinite(number)):  # fmt: skip
+        raise InvalidFileError("expected a finite number", source=source, key=key, value=value,
+                               allowed=s.allowed())  # fmt: skip
+    number = float(number)
+    if (s.minimum is not None and number < s.minimum) or (
+        s.maximum is not None and number > s.maximum
+    ):
+        raise InvalidFileError("out of range", source=source, key=key, value=value,
+                               allowed=s.allowed())  # fmt: skip
+    return number
+
+
+def parse_noise(text: str | None, source: str = "--noise") -> Noise:
+    """``proximity.noise_level=0.05,range_and_bearing.packet_drop_prob=0.1`` (or ``none``)."""
+    if text is None or text.strip() in ("", NONE):
+        return Noise()
+    values: dict[tuple[str, str], float] = {}
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        key, eq, value = item.partition("=")
+        device, dot, name = key.strip().partition(".")
+        if not eq or not dot:
+            raise SwarmConfigError("expected device.attribute=value", source=source,
+                                   value=item, allowed="e.g. proximity.noise_level=0.05; "
+                                   "settings: " + ", ".join(_names()))  # fmt: skip
+        values[(device, name)] = check(device, name, value.strip(), source=source, key=key)
+    return _ordered(values)
+
+
+def wheel_values(noise: Noise) -> tuple[float, ...]:
+    """``(factor_avg l, r, factor_stddev l, r, bias_avg l, r, bias_stddev l, r)``.
+
+    A wheel's own attribute (``factor_avg_left``) overrides the one of both wheels,
+    as in ARGoS; an attribute given for neither is its no-noise default.
+    """
+    out = []
+    for name in ("factor_avg", "factor_stddev", "bias_avg", "bias_stddev"):
+        both = noise.value("differential_steering", name)
+        for side in ("left", "right"):
+            given = dict(noise.given).get(("differential_steering", f"{name}_{side}"))
+            out.append(both if given is None else given)
+    return tuple(out)
+
+
+# ------------------------------------------------------------- the streams
+
+
+def keys(seed: int, device: str, count: int) -> np.ndarray:
+    """``count`` 64-bit keys of ``device`` (one per robot, or per body): a SeedSequence's words."""
+    code = DEVICES[device][1]
+    seq = np.random.SeedSequence(int(seed), spawn_key=(code,))
+    return seq.generate_state(count, np.uint64) if count else np.zeros(0, np.uint64)
+
+
+def kernel_noise(noise: Noise, device: str, seed: int, count: int, clock: np.ndarray) -> tuple:
+    """The noise of ``device`` as the kernels take it: ``(params, keys, clock)``.
+
+    ``params`` are the device's values (:func:`kernel_params`), ``keys`` one per body
+    (none when the device makes no noise: the kernels then skip it), ``clock`` the
+    tick being run (one array shared by a model's devices, set by
+    :meth:`swarm_abm.tick.CompiledTick.step`).
+    """
+    on = noise.on(device)
+    return kernel_params(noise, device), keys(seed, device, count if on else 0), clock
+
+
+def kernel_params(noise: Noise, device: str) -> np.ndarray:
+    """A device's values as an array: its settings in declaration order; the wheels' resolved."""
+    if device == "differential_steering":
+        return np.array(wheel_values(noise), np.float64)
+    return np.array([noise.value(device, s.name) for s in DEVICES[device][2]], np.float64)
+
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_STEP = np.uint64(0xD1B54A32D192ED03)
+
+
+@njit(inline="always")
+def _mix(z):
+    """splitmix64's finaliser: a bijection of 64-bit words that scatters every bit."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit
+def uniform(key, tick, index):
+    """A uniform number in [0, 1), a pure function of a stream's ``key``, the tick and an index."""
+    z = _mix(key + _GOLDEN * np.uint64(tick + 1))
+    z = _mix(z + _STEP * np.uint64(index + 1))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit
+def normal(key, tick, index):
+    """A standard normal number (Box–Muller on the uniforms of indices 2·index and 2·index + 1)."""
+    u = 1.0 - uniform(key, tick, 2 * index)  # in (0, 1]
+    v = uniform(key, tick, 2 * index + 1)
+    return math.sqrt(-2.0 * math.log(u)) * math.cos(2.0 * math.pi * v)
+
+
+@njit
+def perturb(readings, robots, noise):
+    """Uniform noise in ±level on every reading of rows ``robots``, then clamped to [0, 1].
+
+    ARGoS's ``noise_level`` of the proximity, light and ground sensors. Nothing
+    happens when the device makes no noise (``noise`` has no keys).
+    """
+    params, key, clock = noise
+    if key.shape[0] == 0:
+        return
+    level = params[0]
+    tick = clock[0]
+    for q in range(robots.shape[0]):
+        i = robots[q]
+        for a in range(readings.shape[1]):
+            value = readings[i, a] + level * (2.0 * uniform(key[i], tick, a) - 1.0)
+            readings[i, a] = min(max(value, 0.0), 1.0)
+
+
+__all__ = ["DEVICES", "NONE", "Noise", "Setting", "kernel_noise", "keys", "normal",
+           "parse_noise", "perturb", "uniform", "wheel_values"]  # fmt: skip
