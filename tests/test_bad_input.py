@@ -70,6 +70,19 @@ CONTROLLERS = [
     (STUDY_STATES + '[states.waiting]\nbehaviours = [{ name = "ballistic" }]\n',
      ["waiting", "stand still"]),
     (STUDY_STATES + "[extras]\nx = 1\n", ["extras", "states, parameters"]),
+    (STUDY_STATES + "[sensors.proximity]\nnoise_level = -0.1\n",
+     ["sensors.proximity.noise_level", "must not be negative"]),
+    (STUDY_STATES + "[sensors.range_and_bearing]\npacket_drop_prob = 1.5\n",
+     ["sensors.range_and_bearing.packet_drop_prob", "at most 1"]),
+    (STUDY_STATES + "[sensors.proxmity]\nnoise_level = 0.1\n",
+     ["sensors.proxmity", "did you mean 'proximity'?"]),
+    (STUDY_STATES + "[sensors.light]\nnoise = 0.1\n", ["sensors.light.noise", "noise_level"]),
+    (STUDY_STATES + "[sensors.differential_steering]\nfactor_stddev = 0.1\n",
+     ["sensors.differential_steering", "proximity"]),
+    (STUDY_STATES + "[actuators.differential_steering]\nfactor_stddev_left = -1\n",
+     ["actuators.differential_steering.factor_stddev_left", "must not be negative"]),
+    (STUDY_STATES + "[actuators.differential_steering]\nbias_avg = nan\n",
+     ["actuators.differential_steering.bias_avg"]),
 ]  # fmt: skip
 
 
@@ -119,6 +132,19 @@ def test_a_malformed_controller_file_is_one_line_naming_the_key(tmp_path, capsys
         (["compare", "--walk", "levy", "levvy"], ["levvy"]),
         (["schema", "arenas"], ["arena", "controller"]),
         (["nope"], ["nope"]),
+        (["run", "--noise", "proximity.noise_level=-0.1"], ["--noise", "proximity.noise_level"]),
+        (
+            ["run", "--noise", "range_and_bearing.packet_drop_prob=1.5"],
+            ["packet_drop_prob", "from 0 to 1"],
+        ),
+        (["run", "--noise", "proxmity.noise_level=0.1"], ["proxmity", "did you mean 'proximity'?"]),
+        (["run", "--noise", "proximity.level=0.1"], ["level", "did you mean 'noise_level'?"]),
+        (["run", "--noise", "proximity.noise_level"], ["--noise", "device.attribute=value"]),
+        (["run", "--noise", "ground.noise_level=x"], ["ground.noise_level", "'x'"]),
+        (
+            ["sweep", "--noise", "light.noise_level=-1", "--store", "/tmp/never"],
+            ["light.noise_level", ">= 0"],
+        ),
     ],
 )
 def test_bad_flags_are_one_line_naming_the_flag(capsys, argv, words):

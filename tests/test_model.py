@@ -13,6 +13,7 @@ import pytest
 from swarm_abm.agents import Landmark, Robot
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.model import SwarmModel
+from swarm_abm.noise import DEVICES
 
 SNIPPET = """
 import json, sys
@@ -97,6 +98,21 @@ def test_a_seed_gives_exactly_the_run_recorded_for_it(name):
     expected = json.loads(GOLDEN.read_text())[name]
     for key, value in expected.items():
         assert got[key] == value, f"{name}: {key} differs from the recorded run"
+
+
+#: No noise, spelled out: every device's every attribute at its no-noise value.
+ZERO_NOISE = ",".join(f"{d}.{s.name}={s.default:g}" for d, (_, _, settings) in DEVICES.items()
+                      for s in settings)  # fmt: skip
+
+
+@pytest.mark.parametrize("noise", [None, "none", ZERO_NOISE], ids=["omitted", "none", "zeros"])
+@pytest.mark.parametrize("name", GOLDEN_RUNS)
+def test_zero_noise_gives_exactly_the_run_recorded_for_the_seed(name, noise):
+    m = SwarmModel(**GOLDEN_RUNS[name], noise=noise)
+    m.run()
+    got = outcome(m)
+    for key, value in json.loads(GOLDEN.read_text())[name].items():
+        assert got[key] == value, f"{name}, noise {noise}: {key} differs from the recorded run"
 
 
 def test_unseeded_model_records_the_seed_it_drew():

@@ -70,6 +70,23 @@ def test_the_study_controller_runs_the_same_compiled_over_a_whole_run(seed):
     assert fast.transitions[fast.machine.code["waiting"]].sum() > 0  # robots joined
 
 
+@pytest.mark.parametrize("seed", range(2))
+def test_a_noisy_run_is_the_same_compiled_and_with_every_behaviour_in_python(seed, tmp_path):
+    noise = (
+        "proximity.noise_level=0.1,light.noise_level=0.1,ground.noise_level=0.1,"
+        "range_and_bearing.noise_std_dev=0.05,range_and_bearing.packet_drop_prob=0.2,"
+        "differential_steering.factor_stddev=0.1,differential_steering.bias_stddev=0.005"
+    )
+    for name in ("ballistic", "levy", "tangential_avoidance"):
+        fast, slow = both(robots=25, cluster_size=2, boxes=20, ticks=500, rng=seed, noise=noise,
+                          **setting(name, tmp_path))  # fmt: skip
+        assert ends(fast) == ends(slow)
+        plain = SwarmModel(robots=25, cluster_size=2, boxes=20, ticks=500, rng=seed,
+                           **setting(name, tmp_path))  # fmt: skip
+        plain.run()
+        assert ends(plain) != ends(fast)  # the noise changed the run
+
+
 def test_contact_friction_runs_the_same_compiled():
     from swarm_abm.robot import RobotSpec
 
@@ -130,6 +147,15 @@ def test_a_plugin_without_a_compiled_form_is_called_back_in_python():
     assert np.all(m.heading != start)  # it turned them
     with pytest.raises(SwarmConfigError, match="compiled"):
         SwarmModel(robots=5, ticks=50, walk="test_tick_spin", rng=0, compiled=True)
+
+
+def test_a_plugin_called_back_in_python_reads_the_same_noisy_sensors_on_both_paths():
+    noise = "proximity.noise_level=0.1,range_and_bearing.packet_drop_prob=0.3"
+    runs = [SwarmModel(robots=10, boxes=10, ticks=300, walk="test_tick_spin", rng=1, noise=noise,
+                       compiled=compiled) for compiled in (None, False)]  # fmt: skip
+    for m in runs:
+        m.run()
+    assert ends(runs[0]) == ends(runs[1])
 
 
 def test_a_subclass_that_overrides_a_built_in_behaviour_runs_its_own_code():

@@ -150,6 +150,14 @@ def test_the_default_study_reference_is_the_seeded_one_and_shares_the_layouts():
         (HEADER + "30,1,0,side,1,10,20,x,40\n", ["row 2", "t3", "'x'", "whole number"]),
         (HEADER + "30,-1,0,side,1,10,20,30,40\n", ["row 2", "cluster_size", ">= 1"]),
         (HEADER, ["no runs"]),
+        (
+            HEADER.replace("\n", ",proximity.noise_level\n") + "30,1,0,side,1,10,20,30,40,-0.1\n",
+            ["row 2", "proximity.noise_level", ">= 0"],
+        ),
+        (
+            HEADER.replace("\n", ",proxmity.noise_level\n") + "30,1,0,side,1,10,20,30,40,0.1\n",
+            ["row 2", "proxmity", "did you mean 'proximity'"],
+        ),
     ],
 )
 def test_a_malformed_reference_file_is_one_line_naming_file_row_and_column(
@@ -191,3 +199,36 @@ def test_swarm_abm_validate_is_the_function_also_after_its_module_is_imported(tm
             "assert 'mean |difference|' in found.text()\n")  # fmt: skip
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+def test_a_reference_whose_rows_carry_noise_settings_is_run_with_the_same_noise(tmp_path):
+    header = HEADER.replace("\n", ",proximity.noise_level,range_and_bearing.packet_drop_prob\n")
+    path = tmp_path / "noisy.csv"
+    path.write_text(header + "4,1,0,side,1,100,200,300,300,0.05,\n"
+                    "4,1,0,side,2,150,300,300,300,0.05,\n"
+                    "4,1,0,side,3,150,300,300,300,,0.1\n"
+                    "4,1,0,side,4,150,300,300,300,,\n")  # fmt: skip
+    ref = val.read_reference(path)
+    assert [c[-1] for c in ref.configurations()] == [
+        "proximity.noise_level=0.05",
+        "range_and_bearing.packet_drop_prob=0.1",
+        "none",
+    ]
+    jobs = val.make_jobs(ref, None, 1, val.RunConfig(ticks=300), layouts="model")
+    noise = ["proximity.noise_level=0.05"] * 2 + ["range_and_bearing.packet_drop_prob=0.1", None]
+    assert [j.config.noise for j in jobs] == noise  # None: no noise, the study's run
+    model = jobs[0].config.build(jobs[0].seed)
+    assert model.noise.label() == "proximity.noise_level=0.05"
+    out = tmp_path / "out"
+    assert main(["validate", "--reference", str(path), "--ticks", "300", "--jobs", "1",
+                 "--out-dir", str(out)]) == 0  # fmt: skip
+    table = pd.read_csv(out / "validation.csv")
+    assert table["noise"].tolist() == [
+        "proximity.noise_level=0.05",
+        "range_and_bearing.packet_drop_prob=0.1",
+        "none",
+    ]
+    runs = pd.read_csv(out / "model_runs.csv")
+    assert sorted(runs["noise"]) == sorted(
+        ["proximity.noise_level=0.05"] * 2 + ["range_and_bearing.packet_drop_prob=0.1", "none"]
+    )
