@@ -192,7 +192,7 @@ EPILOG_SWEEP = """\
 examples:
   swarm-abm sweep                                the study's grid: 27 configurations x 10 seeds
   swarm-abm sweep --robots 20 40 --boxes 0 --seeds 5
-  swarm-abm sweep --experiment random_layouts    a shipped experiment (also: arena_6x6)
+  swarm-abm sweep --experiment random_layouts    a shipped experiment (also: arena_6x6, noise)
   swarm-abm sweep --experiment my_grid.toml --store runs/my_grid
   swarm-abm sweep --walk ballistic levy:alpha=1.2 --cluster-size 3
   swarm-abm sweep --scheduler tcp://10.0.0.5:8786   on a Dask cluster
@@ -227,7 +227,7 @@ def _add_sweep_parsers(sub) -> None:
     )
     sweep.add_argument("--experiment", default=None, metavar="NAME|FILE",
                        help="experiment file (TOML: grid, fixed parameters, seeds, root seed) "
-                       "or a shipped one: study (the default), random_layouts, arena_6x6",
+                       "or a shipped one: study (the default), random_layouts, arena_6x6, noise",
                        )  # fmt: skip
     _run_flags(sweep, axes(), many=True, default="the experiment's")
     _flag(sweep, "--seeds", type=_positive, default=None,
@@ -780,7 +780,10 @@ def _build_parser() -> argparse.ArgumentParser:
         "<distribute> placement, reproduced), so both samples share their layouts; "
         "'model': every layout is drawn from the model run's own seed",
     )
-    _run_flags(validate, ("ticks", "join", "controller", "walk"))
+    _run_flags(validate, ("ticks", "join", "controller", "walk", "noise"),
+               helps={"noise": PARAMETERS["noise"].help + "; a reference file's columns "
+                      "named as noise settings (proximity.noise_level) give each "
+                      "configuration's"})  # fmt: skip
     _run_flags(validate, ("arena",), default="the reference's layout column",
                helps={"arena": "arena for every configuration instead of the reference's "
                                "layout (e.g. a variant of the basic arena)"})  # fmt: skip
@@ -1095,7 +1098,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     found = validate(args.reference, states=args.states, seeds=args.seeds,
                      root_seed=args.root_seed, alpha=args.alpha, layouts=args.layouts,
                      processes=args.jobs, on_start=say,
-                     **values_of(args, ("ticks", "join", "controller", "walk", "arena")),
+                     **values_of(args, ("ticks", "join", "controller", "walk", "noise", "arena")),
                      )  # fmt: skip
     written = found.write(args.out_dir)
     if not found.result.complete:

@@ -31,8 +31,8 @@ the file's order) and cell ``c``, replicate ``r`` gets seed
 the experiment alone, never on where or in which order it runs.
 
 The package ships the study's experiments (:func:`builtin_experiments`):
-``study`` (the default of ``swarm-abm sweep``), ``random_layouts`` and
-``arena_6x6``.
+``study`` (the default of ``swarm-abm sweep``), ``random_layouts``,
+``arena_6x6`` and ``noise`` (one kind of ARGoS noise at a time, docs/model.md §4).
 """
 
 from __future__ import annotations
@@ -414,7 +414,7 @@ def builtin_experiments() -> dict[str, str]:
 
 
 def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
-    """A shipped experiment by name (``study``, ``random_layouts``, ``arena_6x6``) or a file.
+    """A shipped experiment by name (``study``, ``random_layouts``, ``noise``...) or a file.
 
     Raises:
         SwarmConfigError: if the name is unknown, the file is missing or not TOML, or

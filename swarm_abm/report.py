@@ -9,7 +9,9 @@ study's: E(t) step plots comparing swarm sizes in each configuration (mean over
 runs, solid, and worst case, dashed), goodness bars per configuration for each
 cluster size, and a heatmap of mean goodness over robots x boxes per cluster
 size. ``by`` names the axis the figures compare (swarm size by default; any
-column, e.g. ``walk``).
+column, e.g. ``walk``). Results whose runs vary one kind of noise at a time
+(the ``noise`` column, e.g. the shipped ``noise`` experiment) also get
+``goodness_noise``: mean goodness against the level of each kind of noise.
 
 Only runs that finished count; a run stored with an error is left out (and
 counted in :attr:`Report.failed`).
@@ -333,6 +335,42 @@ class Report:
     files: list[Path] = field(default_factory=list)
 
 
+def noise_figure(table: pd.DataFrame):
+    """Mean goodness [95 % CI] against each kind of noise's level, from no noise; or None.
+
+    One line per setting (``proximity.noise_level``, ...) of the table's runs that set
+    one noise setting each, starting from the runs without noise (level 0).
+    """
+    if "noise" not in table or table["noise"].nunique() < 2:
+        return None
+    from swarm_abm.noise import NONE, parse_noise
+
+    lines: dict[str, list[tuple[float, pd.Series]]] = {}
+    base = [row for _, row in table.iterrows() if row["noise"] == NONE]
+    for _, row in table.iterrows():
+        given = parse_noise(str(row["noise"])).given
+        if len(given) == 1:
+            (device, name), value = given[0]
+            lines.setdefault(f"{device}.{name}", []).append((value, row))
+    if not lines:
+        return None
+    fig, axes = _figure(len(lines), width=3.6, height=3.0, cols=min(len(lines), 4))
+    for ax, (kind, points) in zip(axes, lines.items(), strict=False):
+        points = sorted([(0.0, r) for r in base[:1]] + points, key=lambda p: p[0])
+        x = [p[0] for p in points]
+        y = np.array([p[1]["mean_goodness"] for p in points])
+        lo = np.array([p[1]["mean_goodness_lo"] for p in points])
+        hi = np.array([p[1]["mean_goodness_hi"] for p in points])
+        ax.errorbar(x, y, yerr=[y - lo, hi - y], marker="o", capsize=3)
+        ax.set_title(kind, fontsize=9)
+        ax.set_xlabel("level")
+        ax.set_ylim(0, 1)
+        ax.set_ylabel("mean goodness (95 % CI)")
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
 def make_report(
     frame: pd.DataFrame, out_dir: str | Path | None = None, by: str | None = None, seed: int = 0
 ) -> Report:
@@ -368,6 +406,9 @@ def make_report(
         report.files += save_figure(curves_figure(runs, by), out / "et")
         report.files += save_figure(bars_figure(table), out / "goodness_bars")
         report.files += save_figure(heatmap_figure(table), out / "goodness_heatmap")
+        noise = noise_figure(table)
+        if noise is not None:
+            report.files += save_figure(noise, out / "goodness_noise")
     return report
 
 
@@ -379,6 +420,7 @@ __all__ = [
     "bars_figure",
     "curves_figure",
     "heatmap_figure",
+    "noise_figure",
     "results_table",
     "save_figure",
     "to_markdown",

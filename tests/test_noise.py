@@ -264,3 +264,19 @@ def test_bad_noise_in_an_experiment_file_is_one_line_exit_2(tmp_path, capsys, gr
 def test_bad_noise_given_to_the_model_is_one_clear_error():
     with pytest.raises(SwarmConfigError, match="packet_drop_prob"):
         SwarmModel(robots=2, noise="range_and_bearing.packet_drop_prob=-0.1")
+
+
+def test_the_report_draws_goodness_against_each_kind_of_noise(tmp_path):
+    import pandas as pd
+
+    from swarm_abm.report import make_report
+
+    rows = [dict(arena="side", robots=4, cluster_size=1, boxes=0, ticks=100, noise=noise,
+                 seed=s, t1=10 * s + k, t2=100, error=None)
+            for k, noise in enumerate(["none", "proximity.noise_level=0.1",
+                                       "range_and_bearing.packet_drop_prob=0.3"])
+            for s in range(1, 4)]  # fmt: skip
+    report = make_report(pd.DataFrame(rows), tmp_path, by="noise")
+    assert (tmp_path / "goodness_noise.png").stat().st_size > 1000
+    assert set(report.table["noise"]) == {"none", "proximity.noise_level=0.1",
+                                          "range_and_bearing.packet_drop_prob=0.3"}  # fmt: skip
