@@ -69,10 +69,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from swarm_abm.errors import InvalidFileError, SwarmConfigError, SwarmWarning
+from swarm_abm.parameters import PARAMETERS
 from swarm_abm.runner import RunConfig
 
 #: Columns with a declared type (the others are typed from their name, see ``_dtype``).
-_TEXT = ("arena", "join", "walk", "controller", "noise", "version", "error", "run_key", "variant")
+_TEXT = (*(n for n, p in PARAMETERS.items() if p.kind is str), "version", "error", "run_key",
+         "variant")  # fmt: skip
 _WHOLE = (
     "argos_seed",
     "robots",

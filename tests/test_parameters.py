@@ -71,3 +71,20 @@ def test_resolve_spells_out_the_arena_files_and_the_controller_files_values(tmp_
     config = parameters.run_config(arena="open_10x10")
     assert (config.boxes, config.cluster_size, config.join) == (40, 3, "always")
     assert parameters.run_config(arena="open_10x10", boxes=0).boxes == 0
+
+
+def test_noise_is_declared_once_a_flag_an_axis_a_text_control_a_record_field_and_a_column():
+    parser = cli._build_parser()
+    text = "light.noise_level=0.1"
+    assert parser.parse_args(["run", "--noise", text]).noise == text
+    assert parser.parse_args(["sweep", "--noise", "none", text]).noise == ["none", text]
+    assert "noise" in experiment_json_schema()["$defs"]["Grid"]["properties"]
+    jobs = experiment_from_dict({"seeds": 1, "grid": {"noise": ["none", text]}}).jobs()
+    config = jobs[1].config
+    assert config.noise == text and config.row()["noise"] == text
+    assert jobs[0].config.row()["noise"] == "none"
+    row = stored_row(Job(config, 1, 0, 0, "x"), None, "failed")
+    assert _typed(pd.DataFrame([row]))["noise"].dtype == "string"
+    app = pytest.importorskip("swarm_abm.app")
+    control = app.model_params({"noise": text})["noise"]
+    assert (control["type"], control["value"]) == ("InputText", text)
