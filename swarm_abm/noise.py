@@ -4,7 +4,7 @@ Each noisy device keeps ARGoS's XML element name without the robot's prefix and
 ARGoS's attribute names (:data:`DEVICES`); every setting is off by default
 (docs/model.md §4, *Noise*). The settings come from a controller file's
 ``[sensors.<device>]`` and ``[actuators.<device>]`` tables, then from the run's
-``noise`` parameter (``--noise proximity.noise_level=0.05,...``), which wins.
+``noise`` parameter (``--noise proximity.noise_level=0.05,...``), which replaces the file's.
 
 Randomness: a device's draws never touch the model's generator. Each device of
 each body has its own 64-bit key, the words of a ``numpy.random.SeedSequence``
@@ -112,10 +112,6 @@ class Noise:
         """The value of ``device.name`` (its default when not given)."""
         return dict(self.given).get((device, name), setting(device, name).default)
 
-    def over(self, base: Noise) -> Noise:
-        """These settings over ``base``'s (a controller file's)."""
-        return _ordered({**dict(base.given), **dict(self.given)})
-
     def active(self) -> Noise:
         """Only the settings that differ from no noise."""
         return _ordered({k: v for k, v in self.given if v != setting(*k).default})
@@ -124,13 +120,6 @@ class Noise:
         """``proximity.noise_level=0.05,...`` of the settings that make noise; ``none``."""
         items = self.active().given
         return ",".join(f"{d}.{n}={v:g}" for (d, n), v in items) or NONE
-
-    def tables(self) -> dict[str, dict[str, dict[str, float]]]:
-        """The settings as a controller file's ``[sensors]``/``[actuators]`` tables."""
-        out: dict[str, dict[str, dict[str, float]]] = {}
-        for (device, name), v in self.given:
-            out.setdefault(DEVICES[device][0], {}).setdefault(device, {})[name] = v
-        return out
 
     def on(self, device: str) -> bool:
         """Whether ``device`` makes any noise."""
