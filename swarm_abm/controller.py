@@ -179,10 +179,10 @@ def compiled_rules(params: ControllerParams, machine, sensors) -> tuple[np.ndarr
 
 
 @njit
-def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, rab_noise):
+def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, noise):
     """The states after this tick's transitions: the rules of :func:`study_controller`.
 
-    ``rab_noise``: the range-and-bearing noise (:func:`swarm_abm.sensors.rab.heard`).
+    ``noise``: the devices' noise (:func:`swarm_abm.noise.kernel_noise`).
 
     Per state in state order, the state's rules in edge order; a stochastic rule draws
     one uniform per robot still in the state (:func:`swarm_abm.statemachine.fire`).
@@ -205,14 +205,14 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, rab_no
                 prob[q] = f(t_in_state[idx[q]], shift, patience)
             fire(rng, idx, prob, new, exploring)
         elif s == exploring:  # near a landmark: join (always, or P2); else P3
-            nearest = heard(idx, LANDMARK_SIGNAL, r_landmark, body, world, broadcast, rab_noise)
+            nearest = heard(idx, LANDMARK_SIGNAL, r_landmark, body, world, broadcast, noise)
             near = np.zeros(k, np.bool_)
             for q in range(k):
                 near[q] = nearest[idx[q], 1] <= join_distance[idx[q]]
                 prob[q] = 1.0 if near[q] and join_always else 0.0
             sub = select(idx, near, True)
             if not join_always and sub.shape[0]:
-                count = heard(sub, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast, rab_noise)
+                count = heard(sub, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast, noise)
                 for q in range(k):
                     if near[q]:
                         i = idx[q]
@@ -230,7 +230,7 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, rab_no
                 if t_in_state[idx[q]] >= biased_ticks:
                     new[idx[q]] = exploring
         elif s == waiting:  # the cluster is complete; else P4
-            count = heard(idx, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast, rab_noise)
+            count = heard(idx, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast, noise)
             complete = np.zeros(k, np.bool_)
             for q in range(k):
                 complete[q] = count[idx[q], 0] >= cluster_size - 1
@@ -248,7 +248,7 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, rab_no
                 if t_in_state[idx[q]] >= recon_ticks:
                     new[idx[q]] = returning
         elif s == returning:  # in the base
-            home = in_base(idx, body, ground)
+            home = in_base(idx, body, ground, noise)
             for q in range(k):
                 if home[q]:
                     new[idx[q]] = resting

@@ -35,7 +35,6 @@ from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
 from swarm_abm.noise import Noise, parse_noise
 from swarm_abm.parameters import PARAMETERS, fresh_seed
-from swarm_abm.physics import wheel_noise
 from swarm_abm.robot import RobotSpec
 from swarm_abm.schema import whole
 from swarm_abm.sensors import LANDMARK_SIGNAL, Sensors
@@ -240,7 +239,6 @@ class SwarmModel(mesa.Model):
         self.sensors = Sensors(self.world, self.robot, self.bodies, self.body_heading, self.radius,
                                self.robot.height, lights, self.layout.base, base_ellipse,
                                n_robots, self.noise, self.seed)  # fmt: skip
-        self.wheel_noise = wheel_noise(self.noise, self.seed, n_robots, self.sensors.clock)
 
         graph = composition.state_machine(self.params)
         self.machine = StateMachine(graph, initial="resting")

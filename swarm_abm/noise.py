@@ -210,16 +210,55 @@ def keys(seed: int, device: str, count: int) -> np.ndarray:
     return seq.generate_state(count, np.uint64) if count else np.zeros(0, np.uint64)
 
 
-def kernel_noise(noise: Noise, device: str, seed: int, count: int, clock: np.ndarray) -> tuple:
-    """The noise of ``device`` as the kernels take it: ``(params, keys, clock)``.
+#: The devices' rows in :func:`kernel_noise`'s arrays (DEVICES' codes, from 0).
+PROXIMITY, LIGHT, GROUND, RANGE_AND_BEARING, DIFFERENTIAL_STEERING = 0, 1, 2, 3, 4
+_WIDTH = 10  # per device: an on flag, then its values
+_BIAS = 1 + len(DEVICES) * _WIDTH  # where the robots' wheel biases start
 
-    ``params`` are the device's values (:func:`kernel_params`), ``keys`` one per body
-    (none when the device makes no noise: the kernels then skip it), ``clock`` the
-    tick being run (one array shared by a model's devices, set by
-    :meth:`swarm_abm.tick.CompiledTick.step`).
+
+def kernel_noise(noise: Noise, seed: int, n_robots: int, n_bodies: int, rab_range: float) -> tuple:
+    """Every device's noise as the kernels take it: ``(keys, values)``, two arrays.
+
+    ``keys[d, i]``: the stream of device ``d`` (:data:`PROXIMITY`, ...) of body ``i``
+    (robots first; landmarks receive range and bearing too), ``(5, 0)`` when no device
+    makes noise. ``values``: ``[0]`` the tick being run (the kernels' clock, set by
+    :func:`swarm_abm.tick.run_tick`); per device, from ``1 + 10 d``, an on flag and its
+    values (:func:`kernel_params`; the range and bearing's then the RAB range); from
+    :data:`_BIAS`, each robot's ``(left, right)`` wheel bias, drawn once here from the
+    robot's stream as ARGoS draws it when the actuator starts. A device without noise
+    is off, and its kernels skip the noise. Two arrays, whatever the devices: each array
+    the tick takes costs it a conversion per call.
     """
-    on = noise.on(device)
-    return kernel_params(noise, device), keys(seed, device, count if on else 0), clock
+    wheels_on = noise.on("differential_steering")
+    values = np.zeros(_BIAS + (2 * n_robots if wheels_on else 0))
+    any_on = any(noise.on(d) for d in DEVICES)
+    table = np.zeros((len(DEVICES), n_bodies if any_on else 0), np.uint64)
+    for d, device in enumerate(DEVICES):
+        if not noise.on(device):
+            continue
+        params = kernel_params(noise, device)
+        if device == "range_and_bearing":
+            params = np.append(params, rab_range)
+        start = 1 + _WIDTH * d
+        values[start] = 1.0
+        values[start + 1 : start + 1 + params.size] = params
+        count = n_bodies if device == "range_and_bearing" else n_robots
+        table[d, :count] = keys(seed, device, count)
+    if wheels_on:
+        bias = values[_BIAS:].reshape(n_robots, 2)
+        params = kernel_params(noise, "differential_steering")
+        for w in range(2):
+            bias[:, w] = params[4 + w]
+            if params[6 + w] > 0.0:
+                bias[:, w] += params[6 + w] * np.array(
+                    [normal(k, 0, 2 + w) for k in table[DIFFERENTIAL_STEERING, :n_robots]]
+                )
+    return table, values
+
+
+def no_noise() -> tuple:
+    """The kernels' noise of a run without any (kernels called without a model)."""
+    return kernel_noise(Noise(), 0, 0, 0, 0.0)
 
 
 def kernel_params(noise: Noise, device: str) -> np.ndarray:
@@ -227,6 +266,30 @@ def kernel_params(noise: Noise, device: str) -> np.ndarray:
     if device == "differential_steering":
         return np.array(wheel_values(noise), np.float64)
     return np.array([noise.value(device, s.name) for s in DEVICES[device][2]], np.float64)
+
+
+@njit(inline="always")
+def is_on(noise, device):
+    """Whether ``device`` makes noise (:func:`kernel_noise`)."""
+    return noise[1][1 + _WIDTH * device] != 0.0
+
+
+@njit(inline="always")
+def value(noise, device, k):
+    """The ``k``-th value of ``device``'s noise."""
+    return noise[1][2 + _WIDTH * device + k]
+
+
+@njit(inline="always")
+def tick_of(noise):
+    """The tick the draws are keyed by."""
+    return np.int64(noise[1][0])
+
+
+@njit(inline="always")
+def bias(noise, robot, wheel):
+    """A robot's wheel bias (m/s): ``wheel`` 0 left, 1 right."""
+    return noise[1][_BIAS + 2 * robot + wheel]
 
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -258,23 +321,23 @@ def normal(key, tick, index):
 
 
 @njit
-def perturb(readings, robots, noise):
+def perturb(readings, robots, noise, device):
     """Uniform noise in ±level on every reading of rows ``robots``, then clamped to [0, 1].
 
-    ARGoS's ``noise_level`` of the proximity, light and ground sensors. Nothing
-    happens when the device makes no noise (``noise`` has no keys).
+    ARGoS's ``noise_level`` of the proximity, light and ground sensors (``device``).
+    Nothing happens when the device makes no noise.
     """
-    params, key, clock = noise
-    if key.shape[0] == 0:
+    if not is_on(noise, device):
         return
-    level = params[0]
-    tick = clock[0]
+    keys = noise[0]
+    level = value(noise, device, 0)
+    tick = tick_of(noise)
     for q in range(robots.shape[0]):
         i = robots[q]
         for a in range(readings.shape[1]):
-            value = readings[i, a] + level * (2.0 * uniform(key[i], tick, a) - 1.0)
-            readings[i, a] = min(max(value, 0.0), 1.0)
+            reading = readings[i, a] + level * (2.0 * uniform(keys[device, i], tick, a) - 1.0)
+            readings[i, a] = min(max(reading, 0.0), 1.0)
 
 
-__all__ = ["DEVICES", "NONE", "Noise", "Setting", "kernel_noise", "keys", "normal",
+__all__ = ["DEVICES", "NONE", "Noise", "Setting", "kernel_noise", "keys", "no_noise", "normal",
            "parse_noise", "perturb", "uniform", "wheel_values"]  # fmt: skip

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
-from swarm_abm.noise import Noise, kernel_noise, normal
+from swarm_abm.noise import DIFFERENTIAL_STEERING, bias, is_on, normal, tick_of, value
 from swarm_abm.spatial import (
     _EPS,
     _cell,
@@ -272,28 +272,6 @@ def wheel_speeds(length, angle, half_separation, max_wheel_speed):
     return v_left, v_right
 
 
-def wheel_noise(noise: Noise | None, seed: int, n: int, clock: np.ndarray) -> tuple:
-    """The differential steering's noise as :func:`drive` takes it: ``(params, keys, clock, bias)``.
-
-    ``params``: factor_avg, factor_stddev, bias_avg, bias_stddev, each ``(left, right)``
-    (:func:`swarm_abm.noise.wheel_values`); ``bias``: each robot's ``(left, right)``
-    bias (m/s), drawn once at the start from the robot's stream, as ARGoS draws it
-    when the actuator starts. No keys when the wheels make no noise.
-    """
-    params, keys, _ = kernel_noise(noise or Noise(), "differential_steering", seed, n, clock)
-    bias = np.zeros((keys.shape[0], 2))
-    for w in range(2):
-        avg, std = params[4 + w], params[6 + w]
-        bias[:, w] = avg
-        if std > 0.0:
-            bias[:, w] += std * np.array([normal(k, 0, 2 + w) for k in keys])
-    return params, keys, clock, bias
-
-
-#: The wheels without noise (callers that drive without a model: robot.drive).
-NO_WHEEL_NOISE = wheel_noise(None, 0, 0, np.zeros(1, np.int64))
-
-
 @njit(inline="always")
 def _factor(key, tick, wheel, avg, std):
     """A wheel's factor for one command: Gaussian of mean ``avg``, ``avg`` when ``std`` is 0."""
@@ -304,19 +282,26 @@ def _factor(key, tick, wheel, avg, std):
 def drive(force, idx, v, omega, separation, max_wheel_speed, noise):
     """Forces ``(length, angle)`` of robots ``idx`` to unicycle speeds, into ``v``, ``omega``.
 
-    With the differential steering's noise (``noise``, :func:`wheel_noise`; docs/model.md
-    §4, *Noise*) each wheel's speed ``w`` becomes ``f·(w + b)`` as in ARGoS: ``b`` the
-    robot's bias of that wheel, ``f`` a factor drawn for each command, applied only
-    when a wheel is to turn (a robot told to stand still stands still).
+    With the differential steering's noise (``noise``: :func:`swarm_abm.noise.kernel_noise`;
+    docs/model.md §4, *Noise*) each wheel's speed ``w`` becomes ``f·(w + b)`` as in ARGoS:
+    ``b`` the robot's bias of that wheel, ``f`` a factor drawn for each command
+    (factor_avg, factor_stddev), applied only when a wheel is to turn (a robot told
+    to stand still stands still).
     """
-    params, keys, clock, bias = noise
-    noisy = keys.shape[0] > 0
+    d = DIFFERENTIAL_STEERING
+    noisy = is_on(noise, d)
+    tick = tick_of(noise)
     for q in range(idx.shape[0]):
         vl, vr = _wheels(force[q, 0], force[q, 1], 0.5 * separation, max_wheel_speed)
         i = idx[q]
         if noisy and (vl != 0.0 or vr != 0.0):
-            vl = _factor(keys[i], clock[0], 0, params[0], params[2]) * (vl + bias[i, 0])
-            vr = _factor(keys[i], clock[0], 1, params[1], params[3]) * (vr + bias[i, 1])
+            key = noise[0][d, i]
+            vl = _factor(key, tick, 0, value(noise, d, 0), value(noise, d, 2)) * (
+                vl + bias(noise, i, 0)
+            )
+            vr = _factor(key, tick, 1, value(noise, d, 1), value(noise, d, 3)) * (
+                vr + bias(noise, i, 1)
+            )
         v[i], omega[i] = _unicycle(vl, vr, separation)
 
 

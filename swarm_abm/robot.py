@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from swarm_abm import physics
+from swarm_abm.noise import no_noise
 
 
 @dataclass(frozen=True)
@@ -151,5 +152,5 @@ def drive(
         omega,
         spec.wheel_separation,
         spec.max_wheel_speed,
-        physics.NO_WHEEL_NOISE,
+        no_noise(),
     )

@@ -158,19 +158,17 @@ class CompiledTick:
         cx, cy, a, b = sensors.base_ellipse or (0.0, 0.0, 1.0, 1.0)
         ground = (sensors.ground_offsets, float(cx), float(cy), float(a), float(b),
                   float(spec.ground_threshold), sensors.base_ellipse is not None,
-                  np.zeros(n, np.bool_), sensors.ground_noise)  # fmt: skip
+                  np.zeros(n, np.bool_))  # fmt: skip
         swarm = (model.state, model.t_in_state, model.state_ticks, model.transitions,
                  model.join_distance, model._v, model._omega, model._moving, model.distance,
                  model.collisions)  # fmt: skip
         radio = (sensors.broadcast, model.sent_state, machine.broadcast, model.landmark_explored,
-                 model.landmark_time, sensors.reach(model.params.explored_range),
-                 sensors.rab_noise)  # fmt: skip
+                 model.landmark_time, sensors.reach(model.params.explored_range))  # fmt: skip
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
-                  float(spec.max_wheel_speed), float(model.dt), spec.friction,
-                  model.wheel_noise)  # fmt: skip
+                  float(spec.max_wheel_speed), float(model.dt), spec.friction)  # fmt: skip
         args = (n, codes, rules, sensors.body, sensors.kernel_world, sensors.prox,
                 sensors.light_sensors, ground, swarm, radio, motors,
-                model.coverage.kernel_args)  # fmt: skip
+                model.coverage.kernel_args, sensors.noise)  # fmt: skip
         compiled = all(t[1] != _PYTHON for t in terms)
         return cls(model, args, cls.schema_key(machine), terms, compiled)
 
@@ -178,11 +176,11 @@ class CompiledTick:
         """Run tick ``tick``; return the coverable cells it newly visited."""
         model = self.model
         ground = self.args[7]
+        model.sensors.noise[1][0] = tick  # the noise draws of this tick (run_tick's too)
         if not ground[6]:  # a base that is not an ellipse: its test, in Python (shapely)
             returning = np.flatnonzero(model.state == model.machine.code["returning"])
             ground[7][returning] = model.sensors.in_base(returning)
         model.sensors.expire()
-        model.sensors.clock[0] = tick  # the noise draws of this tick
         CompiledTick.running = self
         try:
             if not self.compiled:
@@ -263,16 +261,15 @@ def _call_reset(term, idx):
 
 
 @njit(inline="always")  # its one caller: no library of its own to optimise and link again
-def _move(rng, n, changed, body, world, prox, light, swarm, motors):
+def _move(rng, n, changed, body, world, prox, light, swarm, motors, noise):
     """Motor schemas → wheel speeds → kinematics with contacts."""
     state, v, omega, moving = swarm[0], swarm[5], swarm[6], swarm[7]
-    start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction, wheel_noise = (
-        motors)  # fmt: skip
+    start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction = motors
     pos, heading, radius = body
     discs, segs, disc_grid = world
     prox_angles = prox[0]
     light_angles = light[2]
-    prox_buf = prox[-2]
+    prox_buf = prox[7]
     for i in range(n):
         v[i] = 0.0
         omega[i] = 0.0
@@ -294,7 +291,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
         near = np.zeros(k, np.bool_)
         for t in range(lo, hi):
             if code[t] == _BALLISTIC or code[t] == _WALK:
-                near = near_obstacle(idx, body, world, prox)
+                near = near_obstacle(idx, body, world, prox, noise)
                 break
         x = np.zeros(k)
         y = np.zeros(k)
@@ -306,13 +303,13 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
             if c == _BALLISTIC:
                 ballistic_forces(rng, near, par[t, 0], par[t, 1], f)
             elif c == _RING_FIELD:
-                proximity(idx, body, world, prox)
+                proximity(idx, body, world, prox, noise)
                 ring_field(prox_buf, idx, basis[t, 0], basis[t, 1], par[t, 0], f)
             elif c == _PHOTOTAXIS:
-                light_readings(idx, body, world, light)
-                phototaxis_forces(light[-2], idx, light_angles, f)
+                light_readings(idx, body, world, light, noise)
+                phototaxis_forces(light[6], idx, light_angles, f)
             elif c == _WALK:
-                proximity(select(idx, near, True), body, world, prox)
+                proximity(select(idx, near, True), body, world, prox, noise)
                 w = slot[t]
                 walk_forces(rng, idx, near, heading, prox_buf, idx, prox_angles, mem[w, 0],
                             mem[w, 1], par[t], dt, f)  # fmt: skip
@@ -320,7 +317,7 @@ def _move(rng, n, changed, body, world, prox, light, swarm, motors):
                 _call_forces(t, idx, f)
             add_force(f, scale[t], single, x, y, force)
         resultant_of(single, x, y, force)
-        physics.drive(force, idx, v, omega, separation, max_wheel, wheel_noise)
+        physics.drive(force, idx, v, omega, separation, max_wheel, noise)
         for i in idx:
             moving[i] = True
     physics.move_and_collide(pos, heading[:n], v, omega, dt, moving, radius,
@@ -346,11 +343,16 @@ def send(n, state, sent, table, broadcast, explored, everyone):
 
 @njit
 def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, radio, motors,
-             coverage):  # fmt: skip
-    """One tick of the model (the steps of :meth:`SwarmModel.step`); returns new coverage cells."""
+             coverage, noise):  # fmt: skip
+    """One tick of the model (the steps of :meth:`SwarmModel.step`); returns new coverage cells.
+
+    ``noise``: the devices' noise (:func:`swarm_abm.noise.kernel_noise`), whose draws
+    are keyed by the tick ``t``.
+    """
     pos = body[0]
     state, t_in_state, state_ticks, transitions_ = swarm[0], swarm[1], swarm[2], swarm[3]
-    broadcast, sent, table, explored, explored_time, explored_range, rab_noise = radio
+    broadcast, sent, table, explored, explored_time, explored_range = radio
+    noise[1][0] = t  # the noise draws of this tick
     fill_grid(pos, world[0])
     prox[-1][:] = False  # this tick's readings are yet to be read
     light[-1][:] = False
@@ -365,20 +367,20 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
         pending = select(np.arange(n, n + explored.shape[0]), explored, False)
         if pending.shape[0]:
             count = heard(pending, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast,
-                          rab_noise)  # fmt: skip
+                          noise)  # fmt: skip
             for j in pending:
                 if count[j, 0] > 0:
                     explored[j - n] = True
                     explored_time[j - n] = t
 
-    new = transitions(rng, codes, rules, body, world, ground, swarm, broadcast, rab_noise)
+    new = transitions(rng, codes, rules, body, world, ground, swarm, broadcast, noise)
     changed = np.zeros(n, np.bool_)
     for i in range(n):
         if new[i] != state[i]:
             changed[i] = True
             transitions_[state[i], new[i]] += 1
         state[i] = new[i]
-    _move(rng, n, changed, body, world, prox, light, swarm, motors)
+    _move(rng, n, changed, body, world, prox, light, swarm, motors, noise)
     for i in range(n):
         t_in_state[i] = 1 if changed[i] else t_in_state[i] + 1
         state_ticks[i, state[i]] += 1

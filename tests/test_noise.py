@@ -9,7 +9,7 @@ from swarm_abm.cli import main
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.experiment import experiment_from_dict, load_experiment
 from swarm_abm.model import SwarmModel
-from swarm_abm.noise import NONE, Noise, parse_noise, uniform
+from swarm_abm.noise import _BIAS, NONE, Noise, kernel_noise, parse_noise, uniform
 from swarm_abm.parameters import run_config
 from swarm_abm.sensors import NEIGHBOUR_SIGNAL
 
@@ -29,7 +29,7 @@ def placed(noise, positions, headings=None, states=None, boxes=0, rng=7):
 
 def at_tick(m, tick):
     """The model's sensors as they read during tick ``tick`` (the noise draws of that tick)."""
-    m.sensors.clock[0] = tick
+    m.sensors.noise[1][0] = tick
     m.sensors.begin_tick()
     return m.sensors
 
@@ -147,9 +147,8 @@ def test_wheel_factor_has_its_mean_and_spread_and_the_bias_is_drawn_once():
                         f"differential_steering.factor_stddev={std},"
                         "differential_steering.bias_avg=0.001,"
                         "differential_steering.bias_stddev_right=0.002")  # fmt: skip
-    clock = np.zeros(1, np.int64)
-    wheels = physics.wheel_noise(noise, 11, n, clock)
-    bias = wheels[3]
+    wheels = kernel_noise(noise, 11, n, n, 3.0)
+    bias = wheels[1][_BIAS:].reshape(n, 2)
     assert np.all(bias[:, 0] == 0.001)
     assert abs(bias[:, 1].mean() - 0.001) < 4 * 0.002 / np.sqrt(n)
     assert abs(bias[:, 1].std() - 0.002) < 0.0002
@@ -157,7 +156,7 @@ def test_wheel_factor_has_its_mean_and_spread_and_the_bias_is_drawn_once():
     separation = 0.14
     factors = []
     for tick in range(3):
-        clock[0] = tick
+        wheels[1][0] = tick
         v, omega = np.empty(n), np.empty(n)
         physics.drive(force, np.arange(n), v, omega, separation, 0.3, wheels)
         left = v - 0.5 * separation * omega

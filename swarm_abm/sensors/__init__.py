@@ -19,7 +19,7 @@ import numpy as np
 import shapely
 
 from swarm_abm.geometry import StaticWorld
-from swarm_abm.noise import Noise, kernel_noise, perturb
+from swarm_abm.noise import GROUND, Noise, kernel_noise, perturb
 from swarm_abm.robot import RobotSpec
 from swarm_abm.sensors import light as _light
 from swarm_abm.sensors import proximity as _proximity
@@ -111,7 +111,9 @@ class Sensors:
         seed: the run's seed, which the noise streams derive from.
 
     Attributes:
-        clock: the tick being run, which the noise draws are keyed by.
+        noise: the devices' noise as the kernels take it
+            (:func:`swarm_abm.noise.kernel_noise`); ``noise[1][0]`` the tick the draws
+            are keyed by.
 
     """
 
@@ -141,21 +143,12 @@ class Sensors:
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
         self.ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
-        noise = noise or Noise()
-        self.clock = np.zeros(1, np.int64)
+        self.noise = kernel_noise(noise or Noise(), seed, self.n, positions.shape[0],
+                                  spec.rab_range)  # fmt: skip
         #: the proximity ring's parameters and this tick's readings, as the kernels take them
-        self.prox = _proximity.parameters(
-            spec, self.n, kernel_noise(noise, "proximity", seed, self.n, self.clock)
-        )
+        self.prox = _proximity.parameters(spec, self.n)
         #: the light sensors' parameters and this tick's readings
-        self.light_sensors = _light.parameters(spec, body_height, lights, self.n, kernel_noise(
-            noise, "light", seed, self.n, self.clock))  # fmt: skip
-        #: the ground sensors' noise, as the kernels take it
-        self.ground_noise = kernel_noise(noise, "ground", seed, self.n, self.clock)
-        params, keys, _ = kernel_noise(noise, "range_and_bearing", seed, positions.shape[0],
-                                       self.clock)  # fmt: skip
-        #: the range-and-bearing noise of every receiver (robots and landmarks), and the range
-        self.rab_noise = (np.append(params, spec.rab_range), keys, self.clock)
+        self.light_sensors = _light.parameters(spec, body_height, lights, self.n)
         self._ground = _Cache(self.n, len(spec.ground_points))
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._expired = True
@@ -188,7 +181,7 @@ class Sensors:
         """Rows ``idx`` of a sensor's readings, which ``kernel`` computes where not read yet."""
         if self._expired:
             self.begin_tick()
-        kernel(idx, self.body, self.kernel_world, sensor)
+        kernel(idx, self.body, self.kernel_world, sensor, self.noise)
         return sensor[-2][idx]
 
     def proximity(self, idx: np.ndarray) -> np.ndarray:
@@ -203,7 +196,7 @@ class Sensors:
         """
         if self._expired:
             self.begin_tick()
-        return _proximity.near_obstacle(idx, self.body, self.kernel_world, self.prox)
+        return _proximity.near_obstacle(idx, self.body, self.kernel_world, self.prox, self.noise)
 
     def light(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
@@ -239,7 +232,7 @@ class Sensors:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
         ids, geo = line_of_sight_pairs(receivers, emitters, rng, self.positions, self.radius,
-                                       self.discs, self.world.segs, self.rab_noise)  # fmt: skip
+                                       self.discs, self.world.segs, self.noise)  # fmt: skip
         return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
 
     def rab_count(
@@ -266,7 +259,7 @@ class Sensors:
         def summarise(missing: np.ndarray, values: np.ndarray) -> None:
             line_of_sight_summary(
                 missing, self._sent(channel), self.reach(max_range), self.positions,
-                self.radius, self.discs, self.world.segs, self.rab_noise, values,
+                self.radius, self.discs, self.world.segs, self.noise, values,
             )  # fmt: skip
 
         return cache.get(receivers, summarise)
@@ -295,4 +288,4 @@ class Sensors:
             px = self.positions[idx, 0][:, None] + c * ox - s * oy
             py = self.positions[idx, 1][:, None] + s * ox + c * oy
             out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
-        perturb(out, idx, self.ground_noise)  # ARGoS's noise_level, when set
+        perturb(out, idx, self.noise, GROUND)  # ARGoS's noise_level, when set

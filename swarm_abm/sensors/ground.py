@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
-from swarm_abm.noise import perturb
+from swarm_abm.noise import GROUND, perturb
 
 
 @njit
@@ -28,16 +28,16 @@ def ground_ellipse(robots, pos, heading, offsets, cx, cy, a, b, out):
 
 
 @njit
-def in_base(idx, body, ground):
+def in_base(idx, body, ground, noise):
     """Whether each robot of ``idx`` is in the base: all its ground readings <= the threshold.
 
-    ``ground`` is ``(offsets, cx, cy, a, b, threshold, ellipse, home, noise)``: the
-    readings over an elliptic base are computed here (with their noise); over another
-    base ``home`` holds the answer per robot, computed by
+    ``ground`` is ``(offsets, cx, cy, a, b, threshold, ellipse, home)``: the readings
+    over an elliptic base are computed here (with their ``noise``); over another base
+    ``home`` holds the answer per robot, computed by
     :meth:`swarm_abm.sensors.Sensors.in_base`.
     """
     pos, heading, _ = body
-    offsets, cx, cy, a, b, threshold, ellipse, home, noise = ground
+    offsets, cx, cy, a, b, threshold, ellipse, home = ground
     out = np.zeros(idx.shape[0], np.bool_)
     if not ellipse:
         for q in range(idx.shape[0]):
@@ -45,7 +45,7 @@ def in_base(idx, body, ground):
         return out
     readings = np.empty((pos.shape[0], offsets.shape[0]))
     ground_ellipse(idx, pos, heading, offsets, cx, cy, a, b, readings)
-    perturb(readings, idx, noise)  # ARGoS's noise_level, when set (docs/model.md §4)
+    perturb(readings, idx, noise, GROUND)  # ARGoS's noise_level, when set (docs/model.md §4)
     for q in range(idx.shape[0]):
         out[q] = True
         for p in range(offsets.shape[0]):

@@ -7,27 +7,27 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
-from swarm_abm.noise import perturb
+from swarm_abm.noise import LIGHT, perturb
 from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import _EPS, _segment_blocked_by_discs, _segment_blocked_by_segments, _wrap
 
 
-def parameters(spec, body_height: float, lights: np.ndarray, n: int, noise: tuple) -> tuple:
+def parameters(spec, body_height: float, lights: np.ndarray, n: int) -> tuple:
     """The light sensors as :func:`light` takes them, with this tick's readings.
 
-    ``(body height, ring height, angles, lights, max distance, decay, noise, readings,
-    valid)``: ``noise`` as :func:`swarm_abm.noise.kernel_noise` gives it, the readings
-    of the ``n`` robots, ``valid`` where computed since the tick began.
+    ``(body height, ring height, angles, lights, max distance, decay, readings,
+    valid)``: the readings of the ``n`` robots, ``valid`` where computed since the
+    tick began.
     """
     return (float(body_height), float(spec.light_ring_height),
             np.ascontiguousarray(spec.light_angles, np.float64),
             np.ascontiguousarray(lights, np.float64), float(spec.light_max_distance),
-            float(spec.light_decay), noise, np.zeros((n, spec.light_sensors)),
+            float(spec.light_decay), np.zeros((n, spec.light_sensors)),
             np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit
-def light(idx, body, world, sensor):
+def light(idx, body, world, sensor, noise):
     """Light readings of robots ``idx`` (docs/model.md §4), with occlusion, into the readings.
 
     ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
@@ -44,7 +44,7 @@ def light(idx, body, world, sensor):
     """
     pos, heading, radius = body
     (d_start, d_items, d_grid), (xy, seg_height, s_start, s_items, s_grid), _ = world
-    body_height, ring_height, angles, lights, max_distance, decay, noise, out, valid = sensor
+    body_height, ring_height, angles, lights, max_distance, decay, out, valid = sensor
     robots = unread(idx, valid)
     k = robots.shape[0]
     na = angles.shape[0]
@@ -91,4 +91,4 @@ def light(idx, body, world, sensor):
         for a in range(na):
             if out[i, a] > 1.0:
                 out[i, a] = 1.0
-    perturb(out, robots, noise)
+    perturb(out, robots, noise, LIGHT)

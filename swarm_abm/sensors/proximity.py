@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
-from swarm_abm.noise import perturb
+from swarm_abm.noise import PROXIMITY, is_on, perturb
 from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import (
     _closest_on_segment,
@@ -129,13 +129,12 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
     return True
 
 
-def parameters(spec, n: int, noise: tuple) -> tuple:
+def parameters(spec, n: int) -> tuple:
     """The ring as the kernels take it, with this tick's readings.
 
     ``(angles, range, saturation, numerator, offset, near threshold, near by kernel,
-    noise, readings, valid)``: ``noise`` as :func:`swarm_abm.noise.kernel_noise` gives
-    it, the readings of the ``n`` robots, ``valid`` where computed since the tick
-    began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
+    readings, valid)``: the readings of the ``n`` robots, ``valid`` where computed
+    since the tick began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
 
     The near-obstacle test looks only at bodies closer than the distance where the
     reading falls to the threshold when the reading never grows with the distance
@@ -145,11 +144,11 @@ def parameters(spec, n: int, noise: tuple) -> tuple:
     by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
     return (np.ascontiguousarray(spec.proximity_angles, np.float64), float(spec.proximity_range),
             float(sat), float(num), float(off), float(spec.near_obstacle), bool(by_kernel),
-            noise, np.zeros((n, spec.proximity_rays)), np.zeros(n, np.bool_))  # fmt: skip
+            np.zeros((n, spec.proximity_rays)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit
-def proximity(idx, body, world, prox):
+def proximity(idx, body, world, prox, noise):
     """Proximity readings of robots ``idx`` (docs/model.md §4) into rows of the readings.
 
     Each robot's rays are cast once per tick. Each ray starts on the body
@@ -157,20 +156,21 @@ def proximity(idx, body, world, prox):
     range the reading is 1 if d < saturation else ``numerator / (d + offset)``;
     0 when nothing is in range. With ``noise_level`` (docs/model.md §4, *Noise*),
     uniform noise in ±level is added to every reading, in range or not, and the
-    reading clamped to [0, 1], as ARGoS does.
+    reading clamped to [0, 1], as ARGoS does (``noise``:
+    :func:`swarm_abm.noise.kernel_noise`).
     """
     pos, heading, radius = body
     discs, segs, _ = world
-    angles, ray_len, sat, num, off, _, _, noise, readings, valid = prox
+    angles, ray_len, sat, num, off, _, _, readings, valid = prox
     missing = unread(idx, valid)
     if missing.shape[0]:
         _proximity_rays(missing, pos, heading, radius, angles, ray_len, ray_len, discs, segs,
                         sat, num, off, 0.0, readings, np.zeros(0, np.bool_))  # fmt: skip
-        perturb(readings, missing, noise)
+        perturb(readings, missing, noise, PROXIMITY)
 
 
 @njit
-def near_obstacle(idx, body, world, prox):
+def near_obstacle(idx, body, world, prox, noise):
     """Whether some proximity reading of each robot of ``idx`` exceeds the near threshold.
 
     By kernel (see :func:`parameters`): a ray reads above the threshold only if
@@ -180,11 +180,11 @@ def near_obstacle(idx, body, world, prox):
     """
     pos, heading, radius = body
     discs, segs, _ = world
-    angles, ray_len, sat, num, off, threshold, by_kernel, noise, readings, _ = prox
+    angles, ray_len, sat, num, off, threshold, by_kernel, readings, _ = prox
     k = idx.shape[0]
     out = np.zeros(k, np.bool_)
-    if not by_kernel or noise[1].shape[0]:  # noisy readings: compared one by one
-        proximity(idx, body, world, prox)
+    if not by_kernel or is_on(noise, PROXIMITY):  # noisy readings: compared one by one
+        proximity(idx, body, world, prox, noise)
         for q in range(k):
             for r in range(readings.shape[1]):
                 if readings[idx[q], r] > threshold:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
-from swarm_abm.noise import normal, uniform
+from swarm_abm.noise import RANGE_AND_BEARING, is_on, normal, tick_of, uniform, value
 from swarm_abm.spatial import (
     _discs_near,
     _segment_blocked_by_discs,
@@ -25,16 +25,32 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    params, keys, clock = noise
+    keys = noise[0]
+    noisy, tick, std, drop, full = _noise_numbers(noise)
     search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
     for q in range(receivers.shape[0]):
         i = receivers[q]
+        key = keys[RANGE_AND_BEARING, i] if noisy else np.uint64(0)
         count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
                                 d_grid, xy, s_start, s_items, s_grid, e_start, e_items, e_grid,
-                                ones, found, heard, params, keys, clock[0])  # fmt: skip
+                                ones, found, heard, noisy, key, tick, std, drop,
+                                full)  # fmt: skip
         out[i, 0] = count
         out[i, 1] = nearest
+
+
+@njit(inline="always")
+def _noise_numbers(noise):
+    """``(noisy, tick, noise_std_dev, packet_drop_prob, RAB range)`` as scalars.
+
+    :func:`_heard` takes scalars: arrays passed to it per receiver would cost
+    reference counts, as much as a query (see its docstring).
+    """
+    if not is_on(noise, RANGE_AND_BEARING):
+        return False, np.int64(0), 0.0, 0.0, 0.0
+    return (True, tick_of(noise), value(noise, RANGE_AND_BEARING, 0),
+            value(noise, RANGE_AND_BEARING, 1), value(noise, RANGE_AND_BEARING, 2))  # fmt: skip
 
 
 @njit(inline="always")
@@ -44,7 +60,9 @@ def _reach(max_range, noise):
     Under noise a message from farther than the reader's range may read closer (ARGoS
     perturbs every message the medium delivers, then the controller filters).
     """
-    return max_range if noise[1].shape[0] == 0 else max(max_range, noise[0][2])
+    if not is_on(noise, RANGE_AND_BEARING):
+        return max_range
+    return max(max_range, value(noise, RANGE_AND_BEARING, 2))
 
 
 @njit(inline="always")
@@ -91,7 +109,8 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     """
     d_start, d_items, d_grid = discs
     xy, _, s_start, s_items, s_grid = segs
-    params, keys, clock = noise
+    keys = noise[0]
+    noisy, tick, std, drop, full = _noise_numbers(noise)
     search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
     cap = max(16, receivers.shape[0])
@@ -100,9 +119,10 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     m = 0
     for q in range(receivers.shape[0]):
         i = receivers[q]
+        key = keys[RANGE_AND_BEARING, i] if noisy else np.uint64(0)
         count, _ = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid,
                           xy, s_start, s_items, s_grid, e_start, e_items, e_grid, ones, found,
-                          heard, params, keys, clock[0])  # fmt: skip
+                          heard, noisy, key, tick, std, drop, full)  # fmt: skip
         if m + count > cap:  # grow the buffers: only the links found are ever held
             cap = max(2 * cap, m + count)
             ids = _grown(ids, m, cap)
@@ -120,9 +140,8 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
             dy = pos[j, 1] - pos[i, 1]
             ids[m, 0] = q
             ids[m, 1] = j
-            if keys.shape[0]:
-                _, dx, dy, geo[m, 0] = _message(keys[i], clock[0], j, dx, dy, params[0],
-                                                params[1])  # fmt: skip
+            if noisy:
+                _, dx, dy, geo[m, 0] = _message(key, tick, j, dx, dy, std, drop)
             else:
                 geo[m, 0] = math.sqrt(dx**2 + dy**2)
             geo[m, 1] = math.atan2(dy, dx)
@@ -167,8 +186,8 @@ def _link_search(emitters, max_range, pos, radius, d_grid, xy):
 
 @njit(inline="always")
 def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, xy, s_start,
-           s_items, s_grid, e_start, e_items, e_grid, ones, found, heard, params, keys,
-           tick):  # fmt: skip
+           s_items, s_grid, e_start, e_items, e_grid, ones, found, heard, noisy, key, tick, std,
+           drop, full):  # fmt: skip
     """The emitters body ``i`` hears: ``(count, nearest range)``, their positions in ``heard``.
 
     An emitter j is heard at receiver i when it is another body, its centre is
@@ -180,13 +199,12 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     called per receiver, a call with this many arguments cost 0.1 µs, a third of
     a query with no emitter in range.
 
-    Under noise (``keys`` not empty: a stream per body; ``params``: noise_std_dev,
-    packet_drop_prob, the RAB range) every message within the RAB range goes
-    through :func:`_message`, and those kept whose perturbed range is within
-    ``max_range`` are heard.
+    Under noise (``noisy``: ``key`` the receiver's stream, ``std`` and ``drop``
+    noise_std_dev and packet_drop_prob, ``full`` the RAB range) every message
+    within the RAB range goes through :func:`_message`, and those kept whose
+    perturbed range is within ``max_range`` are heard.
     """
-    noisy = keys.shape[0] > 0
-    reach = max(max_range, params[2]) if noisy else max_range
+    reach = max(max_range, full) if noisy else max_range
     r2 = reach * reach
     ax = pos[i, 0]
     ay = pos[i, 1]
@@ -204,7 +222,7 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
         ) or _segment_blocked_by_segments(ax, ay, bx, by, xy, s_start, s_items, s_grid, ones):
             continue
         if noisy:
-            kept, _, _, d = _message(keys[i], tick, j, bx - ax, by - ay, params[0], params[1])
+            kept, _, _, d = _message(key, tick, j, bx - ax, by - ay, std, drop)
             if not kept or d > max_range:
                 continue
         else:
@@ -229,8 +247,8 @@ def _grown(rows, m, cap):
 def heard(receivers, channel, max_range, body, world, broadcast, noise):
     """Rows ``receivers``: ``(count, nearest range)`` of last tick's messages on ``channel``.
 
-    ``noise``: the range-and-bearing noise (:func:`_message`), as
-    :meth:`swarm_abm.sensors.Sensors.rab_noise` holds it.
+    ``noise``: the devices' noise (:func:`swarm_abm.noise.kernel_noise`; this one's:
+    :func:`_message`).
     """
     pos, _, radius = body
     discs, segs, _ = world
