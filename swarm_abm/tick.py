@@ -176,8 +176,8 @@ class CompiledTick:
         """Run tick ``tick``; return the coverable cells it newly visited."""
         model = self.model
         ground = self.args[7]
-        model.sensors.noise[1][0] = tick  # the noise draws of this tick (run_tick's too)
         if not ground[6]:  # a base that is not an ellipse: its test, in Python (shapely)
+            model.sensors.noise[1][0] = tick  # its noise draws are this tick's (as run_tick's)
             returning = np.flatnonzero(model.state == model.machine.code["returning"])
             ground[7][returning] = model.sensors.in_base(returning)
         model.sensors.expire()
