@@ -320,7 +320,7 @@ def normal(key, tick, index):
     return math.sqrt(-2.0 * math.log(u)) * math.cos(2.0 * math.pi * v)
 
 
-@njit
+@njit(inline="always")  # a call per reading kernel would cost even without noise
 def perturb(readings, robots, noise, device):
     """Uniform noise in ±level on every reading of rows ``robots``, then clamped to [0, 1].
 
