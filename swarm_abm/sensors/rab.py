@@ -29,13 +29,22 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     noisy, tick, std, drop, full = _noise_numbers(noise)
     search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
+    if not noisy:  # the loop without noise: _heard's noise code compiled away
+        for q in range(receivers.shape[0]):
+            i = receivers[q]
+            count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
+                                    d_grid, xy, s_start, s_items, s_grid, e_start, e_items,
+                                    e_grid, ones, found, heard, False, np.uint64(0), 0, 0.0, 0.0,
+                                    0.0)  # fmt: skip
+            out[i, 0] = count
+            out[i, 1] = nearest
+        return
     for q in range(receivers.shape[0]):
         i = receivers[q]
-        key = keys[RANGE_AND_BEARING, i] if noisy else np.uint64(0)
         count, nearest = _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items,
                                 d_grid, xy, s_start, s_items, s_grid, e_start, e_items, e_grid,
-                                ones, found, heard, noisy, key, tick, std, drop,
-                                full)  # fmt: skip
+                                ones, found, heard, True, keys[RANGE_AND_BEARING, i], tick, std,
+                                drop, full)  # fmt: skip
         out[i, 0] = count
         out[i, 1] = nearest
 
