@@ -74,7 +74,7 @@ def _reach(max_range, noise):
     return max(max_range, value(noise, RANGE_AND_BEARING, 2))
 
 
-@njit  # called only under noise: not inlined into every copy of _heard
+@njit(inline="always")
 def _message(key, tick, j, dx, dy, std, drop):
     """A message from body ``j`` at ``(dx, dy)`` under ARGoS's noise: ``(kept, dx, dy, range)``.
 
