@@ -113,13 +113,26 @@ class Noise:
         return dict(self.given).get((device, name), setting(device, name).default)
 
     def active(self) -> Noise:
-        """Only the settings that differ from no noise."""
-        return _ordered({k: v for k, v in self.given if v != setting(*k).default})
+        """Only the settings that make noise.
+
+        A wheel's own no-noise value over a both-wheels attribute is kept: it makes
+        that wheel noiseless.
+        """
+        given = dict(self.given)
+
+        def needed(key: tuple[str, str], v: float) -> bool:
+            device, name = key
+            if v != setting(device, name).default:
+                return True
+            both = name.rsplit("_", 1)[0] if name.endswith(("_left", "_right")) else None
+            return both is not None and given.get((device, both), v) != v
+
+        return _ordered({k: v for k, v in self.given if needed(k, v)})
 
     def label(self) -> str:
         """``proximity.noise_level=0.05,...`` of the settings that make noise; ``none``."""
         items = self.active().given
-        return ",".join(f"{d}.{n}={v:g}" for (d, n), v in items) or NONE
+        return ",".join(f"{d}.{n}={_number(v)}" for (d, n), v in items) or NONE
 
     def on(self, device: str) -> bool:
         """Whether ``device`` makes any noise."""
@@ -131,6 +144,12 @@ class Noise:
 
 #: The label of no noise at all (the ``noise`` parameter's default).
 NONE = "none"
+
+
+def _number(v: float) -> str:
+    """``v`` in its shortest spelling that reads back as ``v`` (``0.05``, ``2``)."""
+    short = f"{v:g}"
+    return short if float(short) == v else repr(v)
 
 
 def _ordered(values: Mapping[tuple[str, str], float]) -> Noise:

@@ -56,6 +56,14 @@ def test_a_wheels_own_attribute_overrides_the_one_of_both_wheels():
     from swarm_abm.noise import wheel_values
 
     assert wheel_values(n)[:2] == (3.0, 2.0)
+    # a wheel's own no-noise value over the other attribute is kept in the label
+    n = parse_noise("differential_steering.factor_avg=2,differential_steering.factor_avg_left=1")
+    assert wheel_values(parse_noise(n.label()))[:2] == (1.0, 2.0)
+
+
+def test_a_label_reads_back_as_the_same_values():
+    n = parse_noise("proximity.noise_level=0.1234567,light.noise_level=0.05")
+    assert parse_noise(n.label()) == n and "light.noise_level=0.05" in n.label()
 
 
 # ------------------------------------------------------------------ the distributions
