@@ -31,8 +31,8 @@ the file's order) and cell ``c``, replicate ``r`` gets seed
 the experiment alone, never on where or in which order it runs.
 
 The package ships the study's experiments (:func:`builtin_experiments`):
-``study`` (the default of ``swarm-abm sweep``), ``random_layouts`` and
-``arena_6x6``.
+``study`` (the default of ``swarm-abm sweep``), ``random_layouts``,
+``arena_6x6`` and ``noise`` (one kind of ARGoS noise at a time, docs/model.md §4).
 """
 
 from __future__ import annotations
@@ -239,6 +239,10 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
             from swarm_abm.composition import parse_walk
 
             return parse_walk(value).label()
+        if name == "noise":
+            from swarm_abm.noise import parse_noise
+
+            return parse_noise(value, source=key).label()
         if name == "arena":
             from swarm_abm.arena import load_arena
 
@@ -248,7 +252,8 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
 
             load_composition(value)
     except SwarmConfigError as err:
-        where = ": ".join(p for p in (err.source, err.key) if p and p not in ("--walk", name))
+        where = ": ".join(p for p in (err.source, err.key)
+                          if p and p not in ("--walk", name, key))  # fmt: skip
         problem = f"{where}: {err.problem}" if where else err.problem
         kind = InvalidFileError if type(err) is SwarmConfigError else type(err)
         raise kind(
@@ -409,7 +414,7 @@ def builtin_experiments() -> dict[str, str]:
 
 
 def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
-    """A shipped experiment by name (``study``, ``random_layouts``, ``arena_6x6``) or a file.
+    """A shipped experiment by name (``study``, ``random_layouts``, ``noise``...) or a file.
 
     Raises:
         SwarmConfigError: if the name is unknown, the file is missing or not TOML, or

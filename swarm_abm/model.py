@@ -33,6 +33,7 @@ from swarm_abm.datacollection import make_datacollector
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
+from swarm_abm.noise import Noise, parse_noise
 from swarm_abm.parameters import PARAMETERS, fresh_seed, keywords, with_keywords
 from swarm_abm.robot import RobotSpec
 from swarm_abm.schema import whole
@@ -92,12 +93,12 @@ class SwarmModel(mesa.Model):
     Every argument is a keyword. The run parameters are those of
     :data:`swarm_abm.parameters.PARAMETERS`, under the names of the command line's
     flags, the run configuration's fields and the results' columns, each with its
-    declared default (the signature lists them; :attr:`run_parameters` holds a
-    model's): arena, robots, cluster_size, boxes, ticks, join, controller, walk,
-    agent_every, argos_seed. A None is the arena file's or the controller file's
-    value. Beyond the command line's forms, ``arena`` may be an
-    :class:`~swarm_abm.arena.ArenaSpec` and ``controller`` a
-    :class:`~swarm_abm.composition.Composition`.
+    declared default and help (the signature lists them, ``swarm-abm run --help``
+    explains them; :attr:`run_parameters` holds a model's). A None is the arena
+    file's or the controller file's value. Beyond the command line's forms,
+    ``arena`` may be an :class:`~swarm_abm.arena.ArenaSpec`, ``controller`` a
+    :class:`~swarm_abm.composition.Composition` and ``noise`` (sensor and actuator
+    noise as ARGoS has it, docs/model.md §4, *Noise*) a :class:`~swarm_abm.noise.Noise`.
 
     Args:
         params: every state-machine number as a
@@ -124,6 +125,7 @@ class SwarmModel(mesa.Model):
     Attributes:
         seed: the seed the run can be reproduced with.
         run_parameters: every run parameter of this model, given or its default.
+        noise: the noise the devices make (a :class:`~swarm_abm.noise.Noise`).
         layout: the concrete arena of this run.
         positions: ``(n, 2)`` robot positions, a view of the Mesa space's array.
         heading: ``(n,)`` robot headings.
@@ -162,6 +164,12 @@ class SwarmModel(mesa.Model):
         if run["walk"] is not None:
             composition = composition.with_walk(parse_walk(run["walk"]))
         self.composition = composition
+        noise = run["noise"]
+        if noise is None:
+            noise = composition.noise
+        elif not isinstance(noise, Noise):
+            noise = parse_noise(noise)
+        self.noise = noise.active()
         overrides = {k: v for k in ("cluster_size", "join")
                      if (v := run[k]) is not None}  # fmt: skip
         base = params if params is not None else composition.controller_params()
@@ -208,7 +216,7 @@ class SwarmModel(mesa.Model):
                           dtype=np.float64).reshape(-1, 4)  # fmt: skip
         self.sensors = Sensors(self.world, self.robot, self.bodies, self.body_heading, self.radius,
                                self.robot.height, lights, self.layout.base, base_ellipse,
-                               n_robots)  # fmt: skip
+                               n_robots, self.noise, self.seed)  # fmt: skip
 
         graph = composition.state_machine(self.params)
         self.machine = StateMachine(graph, initial="resting")

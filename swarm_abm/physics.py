@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.noise import DIFFERENTIAL_STEERING, bias, is_on, normal, tick_of, value
 from swarm_abm.spatial import (
     _EPS,
     _cell,
@@ -271,12 +272,37 @@ def wheel_speeds(length, angle, half_separation, max_wheel_speed):
     return v_left, v_right
 
 
+@njit(inline="always")
+def _factor(key, tick, wheel, avg, std):
+    """A wheel's factor for one command: Gaussian of mean ``avg``, ``avg`` when ``std`` is 0."""
+    return avg + std * normal(key, tick, wheel) if std > 0.0 else avg
+
+
 @njit
-def drive(force, idx, v, omega, separation, max_wheel_speed):
-    """Forces ``(length, angle)`` of robots ``idx`` to unicycle speeds, into ``v``, ``omega``."""
+def drive(force, idx, v, omega, separation, max_wheel_speed, noise):
+    """Forces ``(length, angle)`` of robots ``idx`` to unicycle speeds, into ``v``, ``omega``.
+
+    With the differential steering's noise (``noise``: :func:`swarm_abm.noise.kernel_noise`;
+    docs/model.md §4, *Noise*) each wheel's speed ``w`` becomes ``f·(w + b)`` as in ARGoS:
+    ``b`` the robot's bias of that wheel, ``f`` a factor drawn for each command
+    (factor_avg, factor_stddev), applied only when a wheel is to turn (a robot told
+    to stand still stands still).
+    """
+    d = DIFFERENTIAL_STEERING
+    noisy = is_on(noise, d)
+    tick = tick_of(noise)
     for q in range(idx.shape[0]):
         vl, vr = _wheels(force[q, 0], force[q, 1], 0.5 * separation, max_wheel_speed)
-        v[idx[q]], omega[idx[q]] = _unicycle(vl, vr, separation)
+        i = idx[q]
+        if noisy and (vl != 0.0 or vr != 0.0):
+            key = noise[0][d, i]
+            vl = _factor(key, tick, 0, value(noise, d, 0), value(noise, d, 2)) * (
+                vl + bias(noise, i, 0)
+            )
+            vr = _factor(key, tick, 1, value(noise, d, 1), value(noise, d, 3)) * (
+                vr + bias(noise, i, 1)
+            )
+        v[i], omega[i] = _unicycle(vl, vr, separation)
 
 
 @njit(inline="always")

@@ -19,6 +19,7 @@ import numpy as np
 import shapely
 
 from swarm_abm.geometry import StaticWorld
+from swarm_abm.noise import GROUND, Noise, kernel_noise, perturb
 from swarm_abm.robot import RobotSpec
 from swarm_abm.sensors import light as _light
 from swarm_abm.sensors import proximity as _proximity
@@ -106,6 +107,13 @@ class Sensors:
         base_ellipse: ``(cx, cy, a, b)`` when the base is a disc or an axis-aligned
             ellipse (fast path), else None.
         n_robots: the first ``n_robots`` bodies are robots.
+        noise: the devices' noise (docs/model.md §4, *Noise*); none when None.
+        seed: the run's seed, which the noise streams derive from.
+
+    Attributes:
+        noise: the devices' noise as the kernels take it
+            (:func:`swarm_abm.noise.kernel_noise`); ``noise[1][0]`` the tick the draws
+            are keyed by.
 
     """
 
@@ -121,6 +129,8 @@ class Sensors:
         base,
         base_ellipse: tuple[float, float, float, float] | None,
         n_robots: int,
+        noise: Noise | None = None,
+        seed: int = 0,
     ) -> None:
         self.world = world
         self.spec = spec
@@ -133,6 +143,8 @@ class Sensors:
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
         self.ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
+        self.noise = kernel_noise(noise or Noise(), seed, self.n, positions.shape[0],
+                                  spec.rab_range)  # fmt: skip
         #: the proximity ring's parameters and this tick's readings, as the kernels take them
         self.prox = _proximity.parameters(spec, self.n)
         #: the light sensors' parameters and this tick's readings
@@ -169,7 +181,7 @@ class Sensors:
         """Rows ``idx`` of a sensor's readings, which ``kernel`` computes where not read yet."""
         if self._expired:
             self.begin_tick()
-        kernel(idx, self.body, self.kernel_world, sensor)
+        kernel(idx, self.body, self.kernel_world, sensor, self.noise)
         return sensor[-2][idx]
 
     def proximity(self, idx: np.ndarray) -> np.ndarray:
@@ -184,7 +196,7 @@ class Sensors:
         """
         if self._expired:
             self.begin_tick()
-        return _proximity.near_obstacle(idx, self.body, self.kernel_world, self.prox)
+        return _proximity.near_obstacle(idx, self.body, self.kernel_world, self.prox, self.noise)
 
     def light(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 24)`` light readings of robots ``idx``, occlusion included."""
@@ -219,9 +231,8 @@ class Sensors:
         if receivers.size == 0 or emitters.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
-        ids, geo = line_of_sight_pairs(
-            receivers, emitters, rng, self.positions, self.radius, self.discs, self.world.segs
-        )
+        ids, geo = line_of_sight_pairs(receivers, emitters, rng, self.positions, self.radius,
+                                       self.discs, self.world.segs, self.noise)  # fmt: skip
         return Links(ids[:, 0], ids[:, 1], geo[:, 0], geo[:, 1], receivers, self.heading)
 
     def rab_count(
@@ -248,7 +259,7 @@ class Sensors:
         def summarise(missing: np.ndarray, values: np.ndarray) -> None:
             line_of_sight_summary(
                 missing, self._sent(channel), self.reach(max_range), self.positions,
-                self.radius, self.discs, self.world.segs, values,
+                self.radius, self.discs, self.world.segs, self.noise, values,
             )  # fmt: skip
 
         return cache.get(receivers, summarise)
@@ -270,10 +281,11 @@ class Sensors:
         if self.base_ellipse is not None:
             ground_ellipse(idx, self.positions, self.heading, self.ground_offsets,
                                    *self.base_ellipse, out)  # fmt: skip
-            return
-        h = self.heading[idx]
-        c, s = np.cos(h)[:, None], np.sin(h)[:, None]
-        ox, oy = self.ground_offsets[:, 0], self.ground_offsets[:, 1]
-        px = self.positions[idx, 0][:, None] + c * ox - s * oy
-        py = self.positions[idx, 1][:, None] + s * ox + c * oy
-        out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
+        else:
+            h = self.heading[idx]
+            c, s = np.cos(h)[:, None], np.sin(h)[:, None]
+            ox, oy = self.ground_offsets[:, 0], self.ground_offsets[:, 1]
+            px = self.positions[idx, 0][:, None] + c * ox - s * oy
+            py = self.positions[idx, 1][:, None] + s * ox + c * oy
+            out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
+        perturb(out, idx, self.noise, GROUND)  # ARGoS's noise_level, when set

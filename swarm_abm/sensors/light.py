@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.noise import LIGHT, perturb
 from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import _EPS, _segment_blocked_by_discs, _segment_blocked_by_segments, _wrap
 
@@ -26,7 +27,7 @@ def parameters(spec, body_height: float, lights: np.ndarray, n: int) -> tuple:
 
 
 @njit
-def light(idx, body, world, sensor):
+def light(idx, body, world, sensor, noise):
     """Light readings of robots ``idx`` (docs/model.md §4), with occlusion, into the readings.
 
     ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
@@ -39,7 +40,9 @@ def light(idx, body, world, sensor):
     when a body (box, wall, robot, landmark) of height h cuts the 3-D ray from
     the origin to the light below h: the horizontal crossing must happen before
     the fraction ``(h - ring) / (light height - ring)`` of the way.
-    Each robot's readings are computed once per tick.
+    Each robot's readings are computed once per tick. With ``noise_level``
+    (docs/model.md §4, *Noise*), uniform noise in ±level is added to every reading
+    and the reading clamped to [0, 1], as ARGoS does.
     """
     pos, heading, radius = body
     (d_start, d_items, d_grid), (xy, seg_height, s_start, s_items, s_grid), _ = world
@@ -90,3 +93,4 @@ def light(idx, body, world, sensor):
         for a in range(na):
             if out[i, a] > 1.0:
                 out[i, a] = 1.0
+    perturb(out, robots, noise, LIGHT)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from swarm_abm.compiling import njit
+from swarm_abm.noise import PROXIMITY, is_on, perturb
 from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import (
     _closest_on_segment,
@@ -147,13 +148,16 @@ def parameters(spec, n: int) -> tuple:
 
 
 @njit
-def proximity(idx, body, world, prox):
+def proximity(idx, body, world, prox, noise):
     """Proximity readings of robots ``idx`` (docs/model.md §4) into rows of the readings.
 
     Each robot's rays are cast once per tick. Each ray starts on the body
     surface; with d the distance from the surface to the nearest hit within the
     range the reading is 1 if d < saturation else ``numerator / (d + offset)``;
-    0 when nothing is in range.
+    0 when nothing is in range. With ``noise_level`` (docs/model.md §4, *Noise*),
+    uniform noise in ±level is added to every reading, in range or not, and the
+    reading clamped to [0, 1], as ARGoS does (``noise``:
+    :func:`swarm_abm.noise.kernel_noise`).
     """
     pos, heading, radius = body
     discs, segs, _ = world
@@ -162,10 +166,11 @@ def proximity(idx, body, world, prox):
     if missing.shape[0]:
         _proximity_rays(missing, pos, heading, radius, angles, ray_len, ray_len, discs, segs,
                         sat, num, off, 0.0, readings, np.zeros(0, np.bool_))  # fmt: skip
+        perturb(readings, missing, noise, PROXIMITY)
 
 
 @njit
-def near_obstacle(idx, body, world, prox):
+def near_obstacle(idx, body, world, prox, noise):
     """Whether some proximity reading of each robot of ``idx`` exceeds the near threshold.
 
     By kernel (see :func:`parameters`): a ray reads above the threshold only if
@@ -178,8 +183,8 @@ def near_obstacle(idx, body, world, prox):
     angles, ray_len, sat, num, off, threshold, by_kernel, readings, _ = prox
     k = idx.shape[0]
     out = np.zeros(k, np.bool_)
-    if not by_kernel:
-        proximity(idx, body, world, prox)
+    if not by_kernel or is_on(noise, PROXIMITY):  # noisy readings: compared one by one
+        proximity(idx, body, world, prox, noise)
         for q in range(k):
             for r in range(readings.shape[1]):
                 if readings[idx[q], r] > threshold:
