@@ -693,7 +693,7 @@ def _build_parser() -> argparse.ArgumentParser:
         default=None,
         help="root of all seeds (default: a fresh one, printed and saved)",
     )
-    _run_flags(compare, ("ticks", "join"))
+    _run_flags(compare, ("ticks", "join", "noise"))
     _run_flags(compare, ("controller",), helps={"controller": "controller file whose walk is "
                                                               "replaced"})  # fmt: skip
     _flag(compare, "--jobs", default=None, help="worker processes (default: all cores)")
@@ -1066,8 +1066,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     try:
         result = cmp.compare(
             args.walk, **grid, seeds=args.seeds, root_seed=root, ticks=args.ticks,
-            join=args.join, controller=args.controller, store=store, force=args.force,
-            jobs=args.jobs, scheduler=args.scheduler,
+            join=args.join, controller=args.controller, noise=args.noise, store=store,
+            force=args.force, jobs=args.jobs, scheduler=args.scheduler,
         )  # fmt: skip
     except RunsFailedError as err:
         result = err.partial
@@ -1080,7 +1080,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         return 130 if result.outcome.interrupted and not result.outcome.failed else 1
     settings = result.settings
     print(f"swarm-abm {__version__} compare  root seed {root}  ticks {settings['ticks']}  "
-          f"join {settings['join']}")  # fmt: skip
+          f"join {settings['join']}  noise {settings['noise'] or 'none'}")  # fmt: skip
     print(result.text())
     print(f"\nwrote {', '.join(p.name for p in written)} in {args.out_dir}; runs in {store}")
     return 0

@@ -201,7 +201,7 @@ class Comparison:
         summary: per cell and walk: goodness with 95 % intervals, times, coverage.
         tests: the paired Wilcoxon tests, Holm-adjusted per cell.
         outcome: what the sweep did (runs already in the store, succeeded, failed).
-        settings: ticks, join rule and controller of every run.
+        settings: ticks, join rule, controller and noise of every run.
 
     """
 
@@ -318,6 +318,7 @@ def compare(
     ticks: int | None = defaults.TICKS,
     join: str | None = None,
     controller: str | None = None,
+    noise: str | None = None,
     store=None,
     force: bool = False,
     jobs: int | None = None,
@@ -337,6 +338,8 @@ def compare(
         ticks: horizon of every run.
         join: join rule of every run (None: the controller's).
         controller: controller file of every run (None: the study's).
+        noise: sensor and actuator noise of every run, as ``--noise``
+            (``"proximity.noise_level=0.05,..."``; None: the controller file's).
         store: a results store folder (or :class:`~swarm_abm.store.ResultsStore`) the
             runs are written to and resumed from; None: a temporary one.
         force: run again the runs the store has finished.
@@ -360,7 +363,7 @@ def compare(
     from swarm_abm.sweep import RunsFailedError, run_sweep
 
     labels = check_walks(walks, controller)
-    base = run_config(ticks=ticks, join=join, controller=controller)
+    base = run_config(ticks=ticks, join=join, controller=controller, noise=noise)
     cells = []
     for a, r, n, b in itertools.product(arena, robots, cluster_size, boxes):
         config = resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b))
@@ -387,8 +390,8 @@ def compare(
     summary = summary_table(frame, rng) if not frame.empty else pd.DataFrame()
     tests = paired_tests(frame) if not frame.empty else pd.DataFrame()
     result = Comparison(labels, cells, root, seeds, frame, summary, tests, outcome,
-                        {"ticks": base.ticks, "join": base.join,
-                         "controller": controller})  # fmt: skip
+                        {"ticks": base.ticks, "join": base.join, "controller": controller,
+                         "noise": base.noise})  # fmt: skip
     if outcome.failed:
         where = (f"; the finished runs are in {store.path} (the same call resumes)"
                  if isinstance(store, ResultsStore) and str(store.path) != tmp

@@ -91,6 +91,7 @@ def test_compare_runs_paired_walks_and_writes_results_tables_and_figure(tmp_path
         (["--walk", "levy", "levy"], "twice"),
         (["--walk", "levy", "ballistic", "--robots", "500"], "robots"),
         (["--walk", "levy", "phototaxis"], "not a walk"),
+        (["--walk", "levy", "ballistic", "--noise", "light.noise_level=-1"], "out of range"),
     ],
 )
 def test_compare_bad_input_is_a_clear_error_before_anything_runs(tmp_path, args, text):
@@ -118,6 +119,19 @@ def test_swarm_abm_compare_returns_frames_and_tests_writes_them_and_resumes_from
     assert [p.name for p in written] == ["results.csv", "summary.csv", "tests.csv", "et.png",
                                          "compare.json"]  # fmt: skip
     assert "levy vs ballistic" in result.text()
+
+
+def test_compare_runs_every_walk_with_the_noise_it_is_given(tmp_path):
+    import swarm_abm
+
+    result = swarm_abm.compare(["levy", "ballistic"], robots=[5], boxes=[0], seeds=2,
+                               root_seed=2, ticks=40, jobs=1, progress=False,
+                               noise="proximity.noise_level=0.1")  # fmt: skip
+    assert result.complete and (result.frame["noise"] == "proximity.noise_level=0.1").all()
+    assert result.settings["noise"] == "proximity.noise_level=0.1"
+    quiet = swarm_abm.compare(["levy", "ballistic"], robots=[5], boxes=[0], seeds=2,
+                              root_seed=2, ticks=40, jobs=1, progress=False)  # fmt: skip
+    assert (quiet.frame["noise"] == "none").all() and quiet.settings["noise"] is None
 
 
 def test_swarm_abm_compare_is_callable_straight_after_import_swarm_abm():
