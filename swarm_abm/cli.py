@@ -480,6 +480,10 @@ report.md, trials.csv, importances.csv, test.csv and convergence.png.
 """
 
 
+#: The run parameters whose values make a tuning's instances (``tune``'s flags).
+TUNE_AXES = ("arena", "robots", "cluster_size", "boxes", "ticks", "noise")
+
+
 def _add_tune_parser(sub) -> None:
     """The ``tune`` subcommand."""
     tune = sub.add_parser(
@@ -521,16 +525,8 @@ def _add_tune_parser(sub) -> None:
                       "instances (default: goodness)")  # fmt: skip
     tune.add_argument("--minimize", action="store_const", const="minimize", dest="direction",
                       default=None, help="minimise the objective (default: maximise)")  # fmt: skip
-    axes = (
-        ("--arena", "NAME|FILE", str, "arenas (landmark layouts) of the instances"),
-        ("--robots", "N", _positive, "swarm sizes of the instances"),
-        ("--cluster-size", "N", _positive, "cluster sizes of the instances"),
-        ("--boxes", "N", _non_negative, "box counts of the instances"),
-        ("--ticks", "T", _positive, "horizons of the instances"),
-    )
-    for flag, metavar, kind, text in axes:
-        tune.add_argument(flag, nargs="+", type=kind, default=None, metavar=metavar,
-                          help=f"{text} (default: the file's, else the study's)")  # fmt: skip
+    _run_flags(tune, TUNE_AXES, many=True, default="the file's, else the study's",
+               helps={"arena": "arenas (landmark layouts) of the instances"})  # fmt: skip
     tune.add_argument("--controller", nargs=1, default=None, metavar="FILE",
                       help="the controller tuned; its values are the start "
                       "(default: the study's)")  # fmt: skip
@@ -564,8 +560,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from swarm_abm.sweep import RunsFailedError
     from swarm_abm.tune import tune
 
-    axes = {n: getattr(args, n) for n in ("arena", "robots", "cluster_size", "boxes", "ticks",
-                                          "controller")}  # fmt: skip
+    axes = {n: getattr(args, n) for n in (*TUNE_AXES, "controller")}
     try:
         result = tune(
             args.param, out=args.out, store=args.store, experiment=args.experiment,

@@ -146,6 +146,15 @@ def test_a_tune_file_gives_the_space_instances_and_budget(tmp_path):
     assert make_spec(experiment=path, budget=100, params=["lam=1:9"]).budget == 100
 
 
+def test_tune_races_its_instances_under_the_noise_its_flag_gives():
+    from swarm_abm import cli
+
+    args = cli._build_parser().parse_args(["tune", "--noise", "light.noise_level=0.1"])
+    spec = make_spec(noise=args.noise, robots=[8])
+    jobs = spec.experiment.jobs()
+    assert jobs and all(j.config.noise == "light.noise_level=0.1" for j in jobs)
+
+
 @pytest.mark.parametrize(
     ("flags", "says"),
     [
