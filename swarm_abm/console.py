@@ -105,7 +105,9 @@ class Progress:
         self.note = self.note if note is None else note
         now = time.monotonic()
         if before < self.warm <= self.done:
-            self.warm_at = now
+            # the rate starts here: units that came with the one that ended the warm-up
+            # (a round of runs at once) took no time of their own after it
+            self.warm_at, self.warm = now, self.done
         if self.bar is None:
             return
         left = self.left(now)

@@ -237,6 +237,19 @@ def test_the_time_left_appears_only_after_the_first_wave_and_enough_runs_after_i
     assert all(shown[first - 1 :])
 
 
+def test_a_round_of_runs_arriving_at_once_gives_no_time_left_from_an_instant():
+    # tune's display: a round (one run per worker) at once, after a resumed part
+    from swarm_abm.console import Progress
+
+    bar = Progress(2000, "run", enabled=False, warm=2, measured=3, initial=40)
+    start = time.monotonic()
+    bar.update(units=20)  # ends the warm-up: no rate yet, whatever came with it
+    assert bar.left(start + 1.0) is None
+    bar.update(units=20)
+    left = bar.left(bar.warm_at + 10.0)  # 20 runs in 10 s: 2 a second
+    assert left == pytest.approx((2000 - 80) / 2.0)
+
+
 class _Flat(Behaviour):
     """A plugin's mistake: one number per robot instead of (length, angle)."""
 
