@@ -288,7 +288,8 @@ class Workers:
     """Where runs execute: this process, spawned local worker processes, or a Dask cluster.
 
     One object serves any number of rounds (``swarm-abm tune`` runs hundreds on one
-    pool); the pool starts at the first round of more than one run. Each round's
+    pool); the pool starts at the first round, and every round runs there (a round
+    of one run too: this process never compiles the kernels beside its workers). Each round's
     outcomes ``(position, record or None, error)`` come as they finish. A run that
     raises is an outcome with its error; a local worker that dies (killed, out of
     memory) fails the runs of the round not yet done, with its exit code and whether
@@ -327,7 +328,7 @@ class Workers:
         """Run the ``(position, job)`` items; yield each outcome as it finishes."""
         if self.client is not None:
             yield from self._on_dask(items)
-        elif self.count == 1 or len(items) == 1:
+        elif self.count == 1:
             yield from map(_run, items)
         else:
             yield from self._on_pool(items)
