@@ -27,7 +27,7 @@ def line_of_sight_summary(receivers, emitters, max_range, pos, radius, discs, se
     xy, _, s_start, s_items, s_grid = segs
     keys = noise[0]
     noisy, tick, std, drop, full = _noise_numbers(noise)
-    search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
+    search = _link_search(emitters, _reach(max_range, noisy, full), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
     if not noisy:  # the loop without noise: _heard's noise code compiled away
         for q in range(receivers.shape[0]):
@@ -63,15 +63,13 @@ def _noise_numbers(noise):
 
 
 @njit(inline="always")
-def _reach(max_range, noise):
-    """How far messages are looked for: the reader's range; the RAB range under noise.
+def _reach(max_range, noisy, full):
+    """How far messages are looked for: the reader's range; the RAB range ``full`` under noise.
 
     Under noise a message from farther than the reader's range may read closer (ARGoS
     perturbs every message the medium delivers, then the controller filters).
     """
-    if not is_on(noise, RANGE_AND_BEARING):
-        return max_range
-    return max(max_range, value(noise, RANGE_AND_BEARING, 2))
+    return max(max_range, full) if noisy else max_range
 
 
 @njit(inline="always")
@@ -120,7 +118,7 @@ def line_of_sight_pairs(receivers, emitters, max_range, pos, radius, discs, segs
     xy, _, s_start, s_items, s_grid = segs
     keys = noise[0]
     noisy, tick, std, drop, full = _noise_numbers(noise)
-    search = _link_search(emitters, _reach(max_range, noise), pos, radius, d_grid, xy)
+    search = _link_search(emitters, _reach(max_range, noisy, full), pos, radius, d_grid, xy)
     e_start, e_items, e_grid, found, heard, ones, rmax = search
     cap = max(16, receivers.shape[0])
     ids = np.empty((cap, 2), np.int64)
@@ -214,7 +212,7 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     within the RAB range goes through :func:`_message`, and those kept whose
     perturbed range is within ``max_range`` are heard.
     """
-    reach = max(max_range, full) if noisy else max_range
+    reach = _reach(max_range, noisy, full)
     r2 = reach * reach
     ax = pos[i, 0]
     ay = pos[i, 1]
