@@ -3,6 +3,19 @@
 Each table row is one mistake a user makes, with what the error must name.
 """
 
+#: A controller file's states as the study's: tests append a ``[parameters]`` table to it
+#: (malformed ones, and good ones that set a run's numbers).
+STUDY_STATES = """
+[states.exploring]
+behaviours = [{ name = "ballistic" }]
+[states.biased_exploration]
+behaviours = [{ name = "ballistic" }]
+[states.returning]
+gain = 0.1
+behaviours = [{ name = "phototaxis", weight = 0.5 },
+              { name = "tangential_avoidance", weight = 0.5 }]
+"""
+
 # (arena file text, dotted key, offending value as it appears in the message)
 ARENA_FILES = [
     # (file text, dotted key, offending value as it appears in the message)

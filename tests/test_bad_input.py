@@ -1,20 +1,9 @@
 """Malformed input, table-driven: one line on stderr naming the key, exit 2, no traceback."""
 
 import pytest
-from malformed import ARENA_FILES
+from malformed import ARENA_FILES, STUDY_STATES
 
 from swarm_abm.cli import main
-
-STUDY_STATES = """
-[states.exploring]
-behaviours = [{ name = "ballistic" }]
-[states.biased_exploration]
-behaviours = [{ name = "ballistic" }]
-[states.returning]
-gain = 0.1
-behaviours = [{ name = "phototaxis", weight = 0.5 },
-              { name = "tangential_avoidance", weight = 0.5 }]
-"""
 
 # (controller file text, words the message must contain)
 CONTROLLERS = [

@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 import pytest
+from malformed import STUDY_STATES
 from matplotlib.colors import to_rgba
 from PIL import Image
 
@@ -356,19 +357,7 @@ def test_viz_on_a_busy_port_is_one_line_and_exit_2(capsys):
     assert err.startswith("swarm-abm: error: --port") and f"127.0.0.1:{port}" in err
 
 
-CONTROLLER = """
-[states.exploring]
-behaviours = [{ name = "ballistic" }]
-[states.biased_exploration]
-behaviours = [{ name = "ballistic" }]
-[states.returning]
-gain = 0.1
-behaviours = [{ name = "phototaxis", weight = 0.5 },
-              { name = "tangential_avoidance", weight = 0.5 }]
-[parameters]
-cluster_size = 5
-join = "formula"
-"""
+CONTROLLER = STUDY_STATES + '[parameters]\ncluster_size = 5\njoin = "formula"\n'
 
 
 @needs_app
