@@ -319,7 +319,7 @@ class Workers:
             self.client, self.own_client = _dask_client(scheduler)
             self.count = max(1, sum(self.client.nthreads().values()))
             return
-        self.count = (os.cpu_count() or 1) if processes is None else processes
+        self.count = processes or os.cpu_count() or 1  # None or 0: all cores, as before
         if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
             raise SwarmConfigError("need at least one process", key="--jobs", value=processes,
                                    allowed="a whole number >= 1")  # fmt: skip
