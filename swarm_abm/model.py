@@ -329,11 +329,19 @@ class SwarmModel(mesa.Model):
     # -- results ------------------------------------------------------------------
 
     def run(self, progress=None) -> SwarmModel:
-        """Run to the horizon; ``progress`` is called with the tick after each step."""
-        while self.running:
-            self.step()
-            if progress is not None:
-                progress(self.steps)
+        """Run to the horizon; ``progress`` is called with the tick after each step.
+
+        Ctrl-C raises KeyboardInterrupt between two ticks, never inside one: raised
+        while Numba converts a tick's arguments (it runs Python code for the
+        generator), it crashed the process (SIGSEGV), losing the run.
+        """
+        with _InterruptsBetweenTicks() as held:
+            while self.running:
+                self.step()
+                if held.caught:
+                    raise KeyboardInterrupt
+                if progress is not None:
+                    progress(self.steps)
         return self
 
     @property
@@ -368,6 +376,37 @@ class SwarmModel(mesa.Model):
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""
         return np.bincount(self.state, minlength=len(self.machine.names))
+
+
+class _InterruptsBetweenTicks:
+    """Hold Ctrl-C (SIGINT) back while in the block: ``caught`` says one came.
+
+    Only Python's own handler (the one that raises KeyboardInterrupt) is replaced,
+    and it is back when the block ends: a SIGINT ignored (a sweep's workers) or
+    handled by the user's own code stays so. Only the main thread can set
+    handlers; elsewhere no signal arrives, and nothing is held.
+    """
+
+    caught = False
+
+    def __enter__(self) -> _InterruptsBetweenTicks:
+        import signal
+        import threading
+
+        self.previous = None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):  # fmt: skip
+            self.previous = signal.signal(signal.SIGINT, self._hold)
+        return self
+
+    def _hold(self, signum, frame) -> None:
+        self.caught = True
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None:
+            import signal
+
+            signal.signal(signal.SIGINT, self.previous)
 
 
 def warm_up(compiled: bool | None = None, walk: str | None = None, controller=None) -> float:

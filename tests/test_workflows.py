@@ -340,6 +340,21 @@ def test_an_interrupted_run_is_flagged_and_scored_over_the_ticks_it_ran(tmp_path
     assert f"over the {record['ticks_run']} ticks run" in stderr
 
 
+def test_ctrl_c_during_a_run_stops_it_after_the_tick_under_way_never_inside_one():
+    # raised while Numba converts a tick's arguments, KeyboardInterrupt crashed the process
+    model = SwarmModel(robots=4, ticks=50, rng=2)
+    with pytest.raises(KeyboardInterrupt):
+        model.run(lambda tick: signal.raise_signal(signal.SIGINT) if tick == 10 else None)
+    assert model.steps == 11 and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    ignoring = SwarmModel(robots=4, ticks=50, rng=2)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a sweep's worker has it
+    try:
+        ignoring.run(lambda tick: signal.raise_signal(signal.SIGINT) if tick == 10 else None)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert ignoring.steps == 50
+
+
 def test_a_tick_interrupted_while_its_data_is_added_leaves_no_column_longer():
     model = SwarmModel(robots=4, ticks=20, rng=2)
     model.step()
