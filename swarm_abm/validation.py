@@ -34,9 +34,12 @@ An optional *states file* (same configurations, one row per run, columns
 ``frac_<state>`` and transition counts such as ``departures``) compares where
 the robots' time goes: the share of robot-time per state and the mean number
 of each transition per run, and the give-up rate per exploring tick with its
-binomial interval (:func:`give_up_rates`). :func:`homing` compares homing:
+binomial interval (:func:`give_up_rates`), each with its noise floor
+(:func:`share_floor`; ``identical_within``). :func:`homing` compares homing:
 mean returning bouts, and the time to reach the base from a distance in the
-reference's tracked runs.
+reference's tracked runs; :func:`light_exposure` reads the light sensors at every
+tracked sample, the reference's and the model's, to tell how often a returning
+robot has the light hidden.
 """
 
 from __future__ import annotations
@@ -411,15 +414,7 @@ def compare_states(states: pd.DataFrame, model: pd.DataFrame, configurations: Se
     ``columns``: those of the configurations (:attr:`Reference.columns`).
     """
     rows = []
-    keys = [k for k in columns if k in states.columns]
-    for c, configuration in enumerate(configurations):
-        mask = np.ones(len(states), dtype=bool)
-        for key, value in zip(columns, configuration, strict=True):
-            if key in keys:
-                mask &= (states[key] == value).to_numpy()
-        ref, mod = states[mask], model[model["cell"] == c]
-        if ref.empty or mod.empty:
-            continue
+    for configuration, ref, mod in _state_runs(states, model, configurations, columns):
         base = dict(zip(columns.values(), configuration, strict=True))
         for theirs, ours in STATE_NAMES.items():
             if f"frac_{theirs}" in ref and f"share_{ours}" in mod:
@@ -432,6 +427,43 @@ def compare_states(states: pd.DataFrame, model: pd.DataFrame, configurations: Se
                              "reference": float(ref[theirs].mean()),
                              "model": float(mod[f"n_{u}_to_{v}"].mean())})  # fmt: skip
     return pd.DataFrame(rows)
+
+
+def _state_runs(states: pd.DataFrame, model: pd.DataFrame, configurations: Sequence[tuple],
+                columns: dict[str, str]):  # fmt: skip
+    """Per configuration both sides ran: ``(configuration, reference runs, model runs)``."""
+    keys = [k for k in columns if k in states.columns]
+    for c, configuration in enumerate(configurations):
+        mask = np.ones(len(states), dtype=bool)
+        for key, value in zip(columns, configuration, strict=True):
+            if key in keys:
+                mask &= (states[key] == value).to_numpy()
+        ref, mod = states[mask], model[model["cell"] == c]
+        if not (ref.empty or mod.empty):
+            yield configuration, ref, mod
+
+
+def share_floor(states: pd.DataFrame, model: pd.DataFrame, configurations: Sequence[tuple],
+                rng: np.random.Generator, columns: dict[str, str] = CONFIG_COLUMNS,
+                resamples: int = 2000) -> np.ndarray:  # fmt: skip
+    """Per resample, the configurations whose state shares all agree within the tolerance.
+
+    The resampling of :class:`NoiseFloor`, for :func:`share_line`'s count: under the
+    hypothesis that the model matches the reference, each configuration's per-run
+    shares of robot-time (every state both sides have) are pooled, and each side's
+    runs are drawn again from the pool.
+    """
+    both = [(t, o) for t, o in STATE_NAMES.items()
+            if f"frac_{t}" in states and f"share_{o}" in model]  # fmt: skip
+    ok = np.zeros(resamples, dtype=np.int64)
+    for _, ref, mod in _state_runs(states, model, configurations, columns):
+        r = ref[[f"frac_{t}" for t, _ in both]].to_numpy(dtype=float)
+        m = mod[[f"share_{o}" for _, o in both]].to_numpy(dtype=float)
+        pool = np.vstack([r, m])
+        r_s = pool[rng.integers(0, len(pool), (resamples, len(r)))].mean(axis=1)
+        m_s = pool[rng.integers(0, len(pool), (resamples, len(m)))].mean(axis=1)
+        ok += np.all(np.abs(m_s - r_s) <= SHARE_TOLERANCE + 1e-12, axis=1)
+    return ok
 
 
 def read_states(path: str | Path) -> pd.DataFrame:
@@ -449,8 +481,12 @@ def read_states(path: str | Path) -> pd.DataFrame:
     return frame
 
 
-def share_line(states: pd.DataFrame) -> str:
-    """How many configurations' shares of robot-time per state agree within SHARE_TOLERANCE."""
+def share_line(states: pd.DataFrame, floor: np.ndarray | None = None) -> str:
+    """How many configurations' shares of robot-time per state agree within SHARE_TOLERANCE.
+
+    With ``floor`` (:func:`share_floor`), also what a model matching the reference
+    exactly would count.
+    """
     shares = states[states["quantity"].str.startswith("share ")]
     gap = (shares["model"] - shares["reference"]).abs()
     keys = list(CONFIG_COLUMNS.values())[:3]
@@ -460,7 +496,12 @@ def share_line(states: pd.DataFrame) -> str:
     return (f"share of robot-time in every state within {SHARE_TOLERANCE:g} of the reference's "
             f"in {ok} of {len(worst)} configurations (largest gap: {w['quantity'][6:]} at "
             f"{w['robots']}/{w['cluster_size']}/{w['boxes']}, {w['model']:.3f} against "
-            f"{w['reference']:.3f})")  # fmt: skip
+            f"{w['reference']:.3f})"
+            + ("" if floor is None else
+               f"; a model matching the reference exactly: {np.median(floor):.0f} of "
+               f"{len(worst)} (median of {len(floor)} resamples), all {len(worst)} in "
+               f"{np.mean(floor == len(worst)):.0%}, {ok} or fewer in "
+               f"{np.mean(floor <= ok):.0%}"))  # fmt: skip
 
 
 def give_up_line(rates: dict) -> str:
@@ -469,7 +510,10 @@ def give_up_line(rates: dict) -> str:
     verdict = "within" if rates["within"] else "outside"
     return (f"give-ups per exploring tick: reference {r:.6f} (95% {rlo:.6f}-{rhi:.6f}), model "
             f"{m:.6f} (95% {mlo:.6f}-{mhi:.6f}): {verdict} the reference's interval; "
-            f"two-sample p = {rates['p_value']:.2g}")  # fmt: skip
+            f"two-sample p = {rates['p_value']:.2g}"
+            + ("" if "identical_within" not in rates else
+               f"; a model giving up exactly as the reference does lands within it in "
+               f"{rates['identical_within']:.0%} of resamples"))  # fmt: skip
 
 
 def summary_line(table: pd.DataFrame) -> str:
@@ -613,6 +657,7 @@ class Validation:
         warnings: reference seeds whose layout could not be placed (their runs drew their own).
         settings: root seed, ticks, alpha and the number of model runs.
         give_ups: with a states file, :func:`give_up_rates`.
+        share_floor: with a states file, :func:`share_floor`'s counts.
 
     """
 
@@ -625,6 +670,7 @@ class Validation:
     warnings: list[str]
     settings: dict
     give_ups: dict | None = None
+    share_floor: np.ndarray | None = None
 
     def text(self) -> str:
         """The tables, the summary and the noise floor (what ``swarm-abm validate`` prints)."""
@@ -633,7 +679,7 @@ class Validation:
             out += ["\nwhere the time goes (share of robot-time; transitions per run):",
                     format_states(self.states)]  # fmt: skip
             if not self.states.empty:
-                out.append(share_line(self.states))
+                out.append(share_line(self.states, self.share_floor))
             if self.give_ups is not None:
                 out.append(give_up_line(self.give_ups))
         out += ["\n" + summary_line(self.table), noise_line(self.table, self.floor)]
@@ -707,12 +753,14 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
     floor = noise_floor(ref, model, base.ticks, rng)
     table["null_difference_median"] = floor.difference_median
     table["null_times_ok_share"] = floor.times_ok_share
-    compared = rates = None
+    compared = rates = shares = None
     if state_runs is not None:
         compared = compare_states(state_runs, model, ref.configurations(), ref.columns)
+        shares = share_floor(state_runs, model, ref.configurations(), rng, ref.columns)
         if {"give_ups", "frac_exploring", "robots"} <= set(state_runs.columns):
-            rates = give_up_rates(state_runs, model, base.ticks)
-    return Validation(ref, model, table, floor, compared, result, unplaced, settings, rates)
+            rates = give_up_rates(state_runs, model, base.ticks, rng)
+    return Validation(ref, model, table, floor, compared, result, unplaced, settings, rates,
+                      shares)  # fmt: skip
 
 
 # -- homing and give-ups ------------------------------------------------------------
@@ -735,7 +783,8 @@ def mean_return_bout(model) -> float:
 
 
 def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
-                 bins: Sequence[float] = HOMING_BINS) -> pd.DataFrame:  # fmt: skip
+                 bins: Sequence[float] = HOMING_BINS,
+                 by_origin: bool = False) -> pd.DataFrame:  # fmt: skip
     """Mean time to reach the base from a distance, per configuration and distance bin.
 
     ``tracks`` has a row per robot and sample (columns of the reference's tracks file:
@@ -743,6 +792,8 @@ def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
     state names or the model's). A homing bout runs from the first sample in returning
     to the first sample at rest after it; its distance is the robot's from the base's
     centre at that first sample. Bouts still open at the last sample are left out.
+    With ``by_origin`` the bouts are also split by the state of the sample before the
+    bout (``origin``: ``exploring`` after a give-up, ``reconnaissance``, ...).
     """
     names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
     keys = ["robots", "cluster_size", "obstacles"]
@@ -758,11 +809,13 @@ def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
             elif state[k] != "returning" and start is not None:
                 if state[k] == "resting":
                     d = math.hypot(x[start] - base_centre[0], y[start] - base_centre[1])
-                    rows.append((*config, d, tick[k] - tick[start]))
+                    origin = state[start - 1] if start else "unknown"
+                    rows.append((*config, d, origin, tick[k] - tick[start]))
                 start = None
-    bouts = pd.DataFrame(rows, columns=[*keys, "distance", "ticks"])
+    bouts = pd.DataFrame(rows, columns=[*keys, "distance", "origin", "ticks"])
     bouts["bin"] = pd.cut(bouts["distance"], list(bins), right=False)
-    out = bouts.dropna(subset=["bin"]).groupby([*keys, "bin"], observed=True)["ticks"]
+    split = [*keys, "bin", *(["origin"] if by_origin else [])]
+    out = bouts.dropna(subset=["bin"]).groupby(split, observed=True)["ticks"]
     return out.agg(["mean", "sem", "count"]).reset_index()
 
 
@@ -785,7 +838,8 @@ def model_tracks(robots: int, cluster_size: int, boxes: int, argos_seed: int, se
         if model.steps % every == 0:
             parts.append(pd.DataFrame({
                 "robot": np.arange(robots), "tick": model.steps, "x": model.positions[:, 0],
-                "y": model.positions[:, 1], "state": [names[s] for s in model.state]}))  # fmt: skip
+                "y": model.positions[:, 1], "heading": model.heading.copy(),
+                "state": [names[s] for s in model.state]}))  # fmt: skip
     frame = pd.concat(parts, ignore_index=True)
     frame = frame.assign(robots=robots, cluster_size=cluster_size, obstacles=boxes,
                          seed=seed)  # fmt: skip
@@ -793,13 +847,15 @@ def model_tracks(robots: int, cluster_size: int, boxes: int, argos_seed: int, se
 
 
 def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int = 10,
-           root_seed: int = 1, **run: Any) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
+           root_seed: int = 1, by_origin: bool = False,
+           **run: Any) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
     """Homing, model against reference: mean return bout, and time to the base by distance.
 
     Per configuration of the states file, ``runs`` model runs on its reference's layouts
     (their seeds in turn) give the mean ``mean_return_bout``; per configuration of the
     tracks file, ``runs`` model runs on each tracked run's layout, sampled every 10 ticks,
-    give :func:`homing_times`, as the tracks do. ``"study"`` names the shipped files.
+    give :func:`homing_times` (``by_origin`` passed on), as the tracks do. ``"study"``
+    names the shipped files.
     Returns the two tables, with standard errors and the model's relative difference.
     The tracked runs are unseeded ones (the same controller stream): homing draws no
     random numbers, so they serve.
@@ -830,34 +886,134 @@ def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int
             frame, _ = model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
                                     **run)  # fmt: skip
             sampled.append(frame.assign(seed=f"{seed}/{len(sampled)}"))
-    ref_times = homing_times(ref_tracks, centre)
-    mod_times = homing_times(pd.concat(sampled, ignore_index=True), centre)
-    times = ref_times.merge(mod_times, on=[*keys, "bin"], suffixes=("_reference", "_model"))
+    split = {"by_origin": by_origin}
+    ref_times = homing_times(ref_tracks, centre, **split)
+    mod_times = homing_times(pd.concat(sampled, ignore_index=True), centre, **split)
+    on = [*keys, "bin", *(["origin"] if by_origin else [])]
+    times = ref_times.merge(mod_times, on=on, suffixes=("_reference", "_model"))
     for table, (a, b) in ((bout_table, ("reference", "model")),
                           (times, ("mean_reference", "mean_model"))):  # fmt: skip
         table["relative"] = table[b] / table[a] - 1.0
     return bout_table, times
 
 
-def give_up_rates(states: pd.DataFrame, model: pd.DataFrame, ticks: int) -> dict:
+def _wilson(events, trials) -> tuple:
+    """A binomial rate and its Wilson 95 % interval (element-wise on arrays)."""
+    p, z = events / trials, 1.959963984540054
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials**2)) / (1 + z * z / trials)
+    return p, centre - half, centre + half
+
+
+#: :func:`light_exposure`'s classes of a returning robot's sample.
+EXPOSURE = ("lit", "hidden", "out of range")
+
+
+def _exposure(tracks: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int]:
+    """One tracked run's returning samples, classed (:data:`EXPOSURE`), and its homecomings.
+
+    ``probe`` is a model on the run's layout: each sample's positions are put into
+    it and its light sensors read, so the occlusion rule is the model's own.
+    ``progress`` is the distance gained toward the light per tick until the robot's
+    next sample, ``every`` ticks later (none when that one is not returning).
+    """
+    names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
+    light = probe.layout.lights[0]
+    (lx, ly), rise2 = light.position, (light.height - probe.robot.light_ring_height) ** 2
+    robot = tracks["robot"].astype(str).str.lstrip("fb").astype(int)
+    frame = tracks.assign(state=tracks["state"].map(names), robot=robot)
+    frame = frame.sort_values(["tick", "robot"])
+    rows = []
+    for tick, g in frame.groupby("tick", sort=True):
+        back = g[g["state"] == "returning"]
+        if back.empty:
+            continue
+        probe.positions[g["robot"].to_numpy()] = g[["x", "y"]].to_numpy()
+        probe.sensors.begin_tick()
+        idx = back["robot"].to_numpy()
+        seen = probe.sensors.light(idx).max(axis=1) > 0
+        dist = np.hypot(back["x"].to_numpy() - lx, back["y"].to_numpy() - ly)
+        far = np.sqrt(dist**2 + rise2) / light.intensity > probe.robot.light_max_distance
+        cls = np.where(seen, EXPOSURE[0], np.where(far, EXPOSURE[2], EXPOSURE[1]))
+        rows.append(pd.DataFrame({"robot": idx, "tick": tick, "cls": cls, "dist": dist}))
+    out = pd.concat(rows, ignore_index=True).sort_values(["robot", "tick"])
+    following = out.groupby("robot")[["tick", "dist"]].shift(-1)
+    steps = following["tick"] - out["tick"]
+    out["progress"] = ((out["dist"] - following["dist"]) / steps).where(steps == every)
+    by_robot = frame.sort_values(["robot", "tick"])
+    before = by_robot.groupby("robot")["state"].shift()
+    return out, int(((before == "returning") & (by_robot["state"] == "resting")).sum())
+
+
+def light_exposure(tracks: str | Path = "study", runs: int = 4, root_seed: int = 1,
+                   **run: Any) -> pd.DataFrame:  # fmt: skip
+    """How returning robots see the light, model against reference, on the tracked layouts.
+
+    Every returning sample of the reference's tracks, and of ``runs`` model runs on
+    each tracked run's layout (sampled as the tracks are), is classed ``lit``,
+    ``hidden`` (within the light's range, yet no reading: a body cuts the ray) or
+    ``out of range``, by putting the sample's robots into a model on that layout and
+    reading its light sensors. One row per configuration and source (``reference``,
+    ``model``): the homecomings; per homecoming, the returning ticks in each class (a
+    sample stands for the ticks to the next one); the hidden share of the returning
+    samples; the mean progress toward the light (mm per tick) while lit and while
+    hidden. The tracked runs are unseeded ones; homing draws no random numbers, so
+    they serve, as in :func:`homing`.
+    """
+    ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
+    rng = np.random.default_rng(root_seed)
+    keys = ["robots", "cluster_size", "obstacles"]
+    parts = []
+    for (*config, seed), ref in ref_tracks.groupby([*keys, "seed"], sort=False):
+        every = int(np.diff(np.sort(ref["tick"].unique())).min())
+        probe = RunConfig(robots=config[0], cluster_size=config[1], boxes=config[2],
+                          argos_seed=int(seed), **run).build(0)  # fmt: skip
+        models = [model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
+                               every=every, **run)[0] for _ in range(runs)]  # fmt: skip
+        for source, t in [("reference", ref), *(("model", m) for m in models)]:
+            samples, homes = _exposure(t, probe, every)
+            parts.append((*config, source, every, homes, samples))
+    rows = []
+    for (*config, source), group in pd.DataFrame(parts).groupby([0, 1, 2, 3], sort=False):
+        homes, every = int(group[5].sum()), int(group[4].iloc[0])
+        samples = pd.concat(list(group[6]), ignore_index=True)
+        count = samples["cls"].value_counts()
+        per = {f"ticks {c}": every * int(count.get(c, 0)) / homes if homes else math.nan
+               for c in EXPOSURE}  # fmt: skip
+        progress = samples.groupby("cls")["progress"].mean() * 1000.0
+        rows.append({**dict(zip(keys, config, strict=True)), "source": source,
+                     "homecomings": homes, **per,
+                     "hidden share": float(count.get("hidden", 0)) / len(samples),
+                     "progress lit": float(progress.get("lit", math.nan)),
+                     "progress hidden": float(progress.get("hidden", math.nan))})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def give_up_rates(states: pd.DataFrame, model: pd.DataFrame, ticks: int,
+                  rng: np.random.Generator | None = None,
+                  resamples: int = 2000) -> dict:  # fmt: skip
     """Give-ups per exploring tick, pooled over every run, with binomial 95 % intervals.
 
     The reference's exploring ticks are ``frac_exploring`` x robots x ``ticks`` per run,
-    the model's ``share_exploring`` likewise; intervals are Wilson's.
+    the model's ``share_exploring`` likewise; intervals are Wilson's. With ``rng``,
+    ``"identical_within"`` is the noise floor of ``"within"``: the share of ``resamples``
+    pairs of binomial draws at the pooled rate (a model that gives up exactly as the
+    reference does, over the same exploring ticks) where the model's rate lands inside
+    the reference's interval.
     """
-
-    def rate(events: float, trials: float) -> tuple[float, float, float]:
-        p, z = events / trials, 1.959963984540054
-        centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
-        half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials**2)) / (1 + z * z / trials)
-        return p, centre - half, centre + half
-
-    ref = rate(float(states["give_ups"].sum()),
-               float((states["frac_exploring"] * states["robots"]).sum() * ticks))  # fmt: skip
-    mod = rate(float(model["n_exploring_to_returning"].sum()),
-               float((model["share_exploring"] * model["robots"]).sum() * ticks))  # fmt: skip
-    return {"reference": ref, "model": mod, "within": ref[1] <= mod[0] <= ref[2],
-            "p_value": _two_rates_p(*ref, *mod)}  # fmt: skip
+    events = (float(states["give_ups"].sum()), float(model["n_exploring_to_returning"].sum()))
+    trials = (float((states["frac_exploring"] * states["robots"]).sum() * ticks),
+              float((model["share_exploring"] * model["robots"]).sum() * ticks))  # fmt: skip
+    ref, mod = (tuple(map(float, _wilson(e, n))) for e, n in zip(events, trials, strict=True))
+    out = {"reference": ref, "model": mod, "within": ref[1] <= mod[0] <= ref[2],
+           "p_value": _two_rates_p(*ref, *mod)}  # fmt: skip
+    if rng is not None:
+        pooled = sum(events) / sum(trials)
+        n_ref, n_mod = (round(n) for n in trials)
+        _, lo, hi = _wilson(rng.binomial(n_ref, pooled, resamples).astype(float), n_ref)
+        m = rng.binomial(n_mod, pooled, resamples) / n_mod
+        out["identical_within"] = float(np.mean((lo <= m) & (m <= hi)))
+    return out
 
 
 def _two_rates_p(r, rlo, rhi, m, mlo, mhi) -> float:

@@ -3,7 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.stats import mannwhitneyu
+from scipy.stats import mannwhitneyu, norm
 
 from swarm_abm import validation as val
 from swarm_abm.cli import main
@@ -226,6 +226,75 @@ def test_the_share_line_counts_configurations_whose_every_state_agrees():
     assert "resting at 30/3/0, 0.520 against 0.500" in line
 
 
+def _share_runs(frac_returning, share_returning):
+    """A states frame and a model frame of one configuration, two states per run."""
+    states = pd.DataFrame({"robots": 30, "cluster_size": 3, "obstacles": 0,
+                           "frac_returning_base": frac_returning,
+                           "frac_exploring": 1.0 - np.asarray(frac_returning)})  # fmt: skip
+    model = pd.DataFrame({"cell": 0, "share_returning": share_returning,
+                          "share_exploring": 1.0 - np.asarray(share_returning)})  # fmt: skip
+    return states, model
+
+
+def test_the_share_noise_floor_counts_what_resamples_of_the_pooled_runs_agree_on():
+    configurations = [(30, 3, 0, "side")]
+    rng = np.random.default_rng(0)
+    # every run alike: any resample of the pool agrees exactly
+    same = _share_runs([0.12] * 20, [0.12] * 30)
+    assert np.all(val.share_floor(*same, configurations, rng, resamples=50) == 1)
+    # spread runs: the means of 20 and of 30 draws from the pool differ by at most 0.01
+    # with probability 2 Phi(0.01 / se) - 1, se = sd(pool) sqrt(1/20 + 1/30)
+    ref, mod = np.linspace(0.04, 0.20, 20), np.linspace(0.04, 0.20, 30)
+    se = np.concatenate([ref, mod]).std() * np.sqrt(1 / 20 + 1 / 30)
+    agree = val.share_floor(*_share_runs(ref, mod), configurations, rng, resamples=4000).mean()
+    assert agree == pytest.approx(2 * norm.cdf(0.01 / se) - 1, abs=0.03)
+    rows = [dict(robots=30, cluster_size=3, boxes=0, quantity="share returning",
+                 reference=0.12, model=0.125)]  # fmt: skip
+    line = val.share_line(pd.DataFrame(rows), np.array([1, 0, 0, 1]))
+    assert "in 1 of 1 configurations" in line
+    assert "exactly: 0 of 1 (median of 4 resamples), all 1 in 50%, 1 or fewer in 100%" in line
+
+
+def test_the_give_up_noise_floor_is_the_share_of_identical_models_inside_the_interval():
+    states = pd.DataFrame({"robots": [30] * 20, "frac_exploring": 0.75, "give_ups": 70})
+    model = pd.DataFrame({"robots": [30] * 30, "share_exploring": 0.75,
+                          "n_exploring_to_returning": 70})  # fmt: skip
+    rates = val.give_up_rates(states, model, ticks=3000, rng=np.random.default_rng(1),
+                              resamples=4000)  # fmt: skip
+    # with equal rates and 1.5 times the reference's trials, the model's estimate lies
+    # within the reference's 95 % interval with probability 2 Phi(1.96 / sqrt(1 + 2/3)) - 1
+    assert rates["identical_within"] == pytest.approx(0.870, abs=0.02)
+    assert "lands within it in 87% of resamples" in val.give_up_line(rates)
+    assert "identical_within" not in val.give_up_rates(states, model, ticks=3000)
+
+
+def test_light_exposure_classes_returning_samples_with_the_model_s_own_light_sensors(tmp_path):
+    # robot 0 homes from (1, 0) with robot 1 between it and the light (0, 0, 0.5 m up):
+    # hidden; robot 2 homes from the other side: lit; robot 4 in the corner, farther
+    # than 2.5 m from the light: out of range. The others stand along the bottom wall.
+    rows = []
+    for tick, x0, x2, s0 in ((10, 1.0, -1.0, "returning_base"), (20, 0.95, -0.97, "returning_base"),
+                             (30, 0.9, -0.94, "resting")):  # fmt: skip
+        for r in range(30):
+            x, y, state = -1.5 + 0.1 * r, -1.7, "exploring"
+            if r in (0, 1, 2, 4):
+                x, y, state = {0: (x0, 0.0, s0), 1: (0.85, 0.0, "exploring"),
+                               2: (x2, 0.0, "returning_base"),
+                               4: (1.8, 1.8, "returning_base")}[r]  # fmt: skip
+            rows.append((30, 3, 0, 1, f"fb{r}", tick, x, y, 0.0, state))
+    path = tmp_path / "tracks.csv"
+    columns = ["robots", "cluster_size", "obstacles", "seed", "robot", "tick", "x", "y",
+               "heading", "state"]  # fmt: skip
+    pd.DataFrame(rows, columns=columns).to_csv(path, index=False)
+    (row,) = val.light_exposure(path, runs=0).to_dict("records")
+    assert row["source"] == "reference" and row["homecomings"] == 1
+    # a sample stands for 10 ticks: lit 3, hidden 2, out of range 3 samples
+    assert (row["ticks lit"], row["ticks hidden"], row["ticks out of range"]) == (30, 20, 30)
+    assert row["hidden share"] == pytest.approx(2 / 8)
+    assert row["progress hidden"] == pytest.approx(5.0)  # 0.05 m in 10 ticks, in mm per tick
+    assert row["progress lit"] == pytest.approx(3.0)
+
+
 def test_homing_time_runs_from_the_first_returning_sample_to_the_first_resting_one():
     def sample(robot, tick, x, state):
         return dict(robots=30, cluster_size=1, obstacles=0, seed=1, robot=robot, tick=tick, x=x,
@@ -243,6 +312,8 @@ def test_homing_time_runs_from_the_first_returning_sample_to_the_first_resting_o
     times = val.homing_times(pd.DataFrame(rows), (0.0, 0.0))
     assert times["mean"].tolist() == [40.0, 10.0] and times["count"].tolist() == [1, 1]
     assert [b.left for b in times["bin"]] == [1.0, 2.0]
+    split = val.homing_times(pd.DataFrame(rows), (0.0, 0.0), by_origin=True)
+    assert split["origin"].tolist() == ["exploring", "unknown"]  # fb1 starts returning
 
 
 def test_mean_return_bout_counts_the_ticks_from_entering_returning_to_the_homecoming(scene):
