@@ -51,7 +51,7 @@ from swarm_abm.controller import (
 )
 from swarm_abm.errors import InvalidFileError, SwarmConfigError
 from swarm_abm.noise import DEVICES, Noise
-from swarm_abm.schema import Finite, Table, Text, json_schema, number, validate
+from swarm_abm.schema import Finite, Table, Text, json_schema, validate
 
 BUILTIN = "study"
 WALK_STATES = (EXPLORING, BIASED)
@@ -181,8 +181,7 @@ def _device_tables(kind: str) -> type[Table]:
     for device, (k, _, settings) in DEVICES.items():
         if k != kind:
             continue
-        fields = {s.name: (number(**{b: v for b, v in (("ge", s.minimum), ("le", s.maximum))
-                                     if v is not None}) | None,
+        fields = {s.name: (s.annotation() | None,
                            Field(None, description=f"{s.help} (no noise: {s.default:g}"
                                  f"{' ' + s.unit if s.unit else ''})"))
                   for s in settings}  # fmt: skip

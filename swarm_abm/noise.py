@@ -49,6 +49,13 @@ class Setting:
             return f"a number >= {self.minimum:g}"
         return "a finite number"
 
+    def annotation(self) -> Any:
+        """The pydantic type of a value (every check's, a controller file's schema's)."""
+        from swarm_abm import schema
+
+        bounds = {"ge": self.minimum, "le": self.maximum}
+        return schema.number(**{k: v for k, v in bounds.items() if v is not None})
+
 
 def _wheel_settings() -> tuple[Setting, ...]:
     base = (
@@ -168,24 +175,19 @@ def check(device: str, name: str, value: Any, *, source: str | None, key: str) -
     if name not in names:
         raise InvalidFileError(f"unknown attribute of {device}{did_you_mean(name, names)}",
                                source=source, key=key, allowed=", ".join(names))  # fmt: skip
+    from pydantic import TypeAdapter
+
+    from swarm_abm import schema
+
     s = setting(device, name)
     number = value
-    if isinstance(value, str):
+    if isinstance(value, str):  # a flag's or a reference column's text
         try:
             number = float(value)
         except ValueError:
-            number = None
-    if (isinstance(number, bool) or not isinstance(number, int | float | np.integer | np.floating)
-            or not math.isfinite(number)):  # fmt: skip
-        raise InvalidFileError("expected a finite number", source=source, key=key, value=value,
-                               allowed=s.allowed())  # fmt: skip
-    number = float(number)
-    if (s.minimum is not None and number < s.minimum) or (
-        s.maximum is not None and number > s.maximum
-    ):
-        raise InvalidFileError("out of range", source=source, key=key, value=value,
-                               allowed=s.allowed())  # fmt: skip
-    return number
+            pass
+    return schema.checked(TypeAdapter(s.annotation()), number, key, source=source,
+                          allowed=s.allowed(), error=InvalidFileError)  # fmt: skip
 
 
 def parse_noise(text: str | None, source: str = "--noise") -> Noise:

@@ -103,15 +103,14 @@ class Parameter:
 
     def check(self, value: Any, key: str | None = None, source: str | None = None) -> Any:
         """``value`` checked against the declaration (a float for a number)."""
-        from pydantic import TypeAdapter, ValidationError
+        from pydantic import TypeAdapter
 
+        from swarm_abm import schema
         from swarm_abm.errors import InvalidFileError
 
-        try:
-            return TypeAdapter(self.annotation()).validate_python(value)
-        except ValidationError:
-            raise InvalidFileError("invalid value", source=source, key=key or self.name,
-                                   value=value, allowed=self.allowed()) from None  # fmt: skip
+        adapter = TypeAdapter(self.annotation())
+        return schema.checked(adapter, value, key or self.name, source=source,
+                              allowed=self.allowed(), error=InvalidFileError)  # fmt: skip
 
     def parse(self, text: str) -> Any:
         """A flag's value from its text (an argparse ``type``)."""

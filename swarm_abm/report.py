@@ -240,7 +240,7 @@ def bars_figure(table: pd.DataFrame):
     hue = _series(table)
     sizes = sorted(table["cluster_size"].unique())
     fig, axes = _figure(len(sizes), width=6.0, height=3.6, cols=2)
-    hues = list(table.groupby(hue, sort=True).groups) if hue else [None]
+    hues = sorted(set(table[hue].itertuples(index=False, name=None))) if hue else [None]
     width = 0.8 / len(hues)
     for ax, size in zip(axes, sizes, strict=False):
         block = table[table["cluster_size"] == size]

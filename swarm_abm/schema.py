@@ -261,17 +261,27 @@ def _whole_at_least(minimum: int) -> TypeAdapter:
     return TypeAdapter(integer(ge=minimum))
 
 
+def checked(adapter: TypeAdapter, value: Any, key: str, *, source: str | None = None,
+            allowed: str | None = None,
+            error: type[SwarmConfigError] = SwarmConfigError) -> Any:  # fmt: skip
+    """``value`` validated by ``adapter``, or one ``error`` naming ``key`` in our words.
+
+    The one check of a single value (a run parameter, a noise setting, a count):
+    pydantic's first error worded as a file's (:func:`config_error`), with ``allowed``
+    (what the declaration allows, in words) where given.
+    """
+    try:
+        return adapter.validate_python(value)
+    except ValidationError as exc:
+        problem, default, _ = _wording(exc.errors(include_url=False)[0], None)
+        raise error(problem, source=source, key=key, value=value,
+                    allowed=allowed or default) from None  # fmt: skip
+
+
 def whole(value: Any, key: str, minimum: int, *, source: str | None = None) -> int:
     """``value`` as an int >= ``minimum``, or a :class:`SwarmConfigError` naming ``key``."""
-    try:
-        return _whole_at_least(minimum).validate_python(value)
-    except ValidationError as exc:
-        first = exc.errors(include_url=False)[0]
-        problem, allowed, _ = _wording(first, None)
-        if first["type"] == "greater_than_equal":
-            allowed = f"an integer >= {minimum}"
-        raise SwarmConfigError(problem, source=source, key=key, value=value,
-                               allowed=allowed or f"an integer >= {minimum}") from None  # fmt: skip
+    return checked(_whole_at_least(minimum), value, key, source=source,
+                   allowed=f"an integer >= {minimum}")  # fmt: skip
 
 
 def _no_nulls(node: Any) -> Any:
