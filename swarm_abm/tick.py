@@ -7,7 +7,8 @@ with its concept: landmarks hear explored notifications (the RAB sensor,
 forces (each built-in behaviour's kernel in its own module under
 ``behaviours/``), the forces become wheel speeds and the robots move with
 contacts (:mod:`swarm_abm.physics`), and the tick's bookkeeping. :func:`run_tick`
-runs them in one call. A behaviour without a compiled form (a plugin, see
+runs them in one call, which :func:`ticks` makes for a model tick after tick. A
+behaviour without a compiled form (a plugin, see
 :meth:`swarm_abm.behaviour.Behaviour.compiled_form`) is called back in Python
 from there (Numba's object mode) through its :meth:`forces`, with the same
 sensors and the same generator; so is every behaviour of a model built with
@@ -96,14 +97,20 @@ class CompiledTick:
         self.key = key
         self.behaviours = [t[4] for t in terms]
         self.compiled = compiled
+        self._clock = np.zeros(1, np.int64)  # the tick the compiled loop runs next
+        self._ticks = self._rng = None
 
     @staticmethod
-    def schema_key(machine) -> tuple:
-        """What the plan was built from: each state's behaviour instances, weights and gain."""
-        return tuple(None if schema is None else
-                     (schema.gain, tuple((id(b), b.__dict__.get("remaining") is not None and
-                                          id(b.remaining), w) for b, w in schema.behaviours))
-                     for schema in machine.schemas)  # fmt: skip
+    def schema_key(machine) -> list:
+        """What the plan was built from: each state's behaviour instances, weights and gain.
+
+        With each behaviour, its step memory (``remaining``, which the plan makes a view).
+        Lists, not generators: the model compares it every tick.
+        """
+        return [None if schema is None else
+                (schema.gain, [(id(b), w, id(b.__dict__.get("remaining")))
+                               for b, w in schema.behaviours])
+                for schema in machine.schemas]  # fmt: skip
 
     def current(self, machine) -> bool:
         """Whether the motor schemas are still those the plan was built from.
@@ -192,12 +199,16 @@ class CompiledTick:
             model.sensors.expire()
 
     def _run(self, rng, tick: int) -> int:
-        call = self.__dict__.get("_call")
-        if call is None:
-            added = run_tick(rng, tick, *self.args)  # compiles, or loads from the cache
-            self._call = _entry_point(run_tick, (rng, tick, *self.args))
-            return added
-        return call(rng, tick, *self.args)
+        self._clock[0] = tick
+        run = self._ticks
+        if run is None or self._rng is not rng:  # the first tick, or the model's rng replaced
+            run = self._ticks = ticks(rng, self._clock, *self.args)  # compiles, or loads the cache
+            self._rng = rng
+        try:
+            return next(run)
+        except BaseException:  # a tick that raised ended the compiled loop: the next makes another
+            self._ticks = None
+            raise
 
 
 @contextmanager
@@ -229,21 +240,6 @@ def _python_forces(term: int, idx: np.ndarray, out: np.ndarray) -> None:
 def _python_reset(term: int, idx: np.ndarray) -> None:
     """A behaviour called back from :func:`run_tick` forgets robots ``idx`` (entering its state)."""
     CompiledTick.running.behaviours[term].reset(idx)
-
-
-def _entry_point(dispatcher, args):
-    """The machine code a dispatcher runs for these argument types, called without dispatch.
-
-    Numba's dispatcher types every argument on every call; for a ``Generator``
-    that takes about 20 µs, a tenth of a study tick. The types of a model's
-    arguments never change, so they are resolved once here. Falls back to the
-    dispatcher itself if Numba's internals are not as expected.
-    """
-    try:
-        types = tuple(dispatcher.typeof_pyval(a) for a in args)
-        return dispatcher.overloads[types].entry_point
-    except (AttributeError, KeyError, TypeError):
-        return dispatcher
 
 
 @njit
@@ -356,7 +352,7 @@ def send(n, state, sent, table, broadcast, explored, explored_time, t, everyone)
         broadcast[n + j, LANDMARK_SIGNAL] = 0 if explored[j] and explored_time[j] < t else 1
 
 
-@njit
+@njit(inline="always")  # its one caller, ticks: compiled once, into it
 def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, radio, motors,
              coverage, noise):  # fmt: skip
     """One tick of the model (the steps of :meth:`SwarmModel.step`); returns new coverage cells.
@@ -402,3 +398,18 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
         state_ticks[i, state[i]] += 1
     send(n, before, sent, table, broadcast, explored, explored_time, t, False)
     return mark_visited(pos[:n], *coverage)
+
+
+@njit
+def ticks(rng, clock, n, codes, rules, body, world, prox, light, ground, swarm, radio, motors,
+          coverage, noise):  # fmt: skip
+    """The ticks of one model, one per ``next``: tick ``clock[0]``; each gives its new cells.
+
+    A compiled generator, whose arguments are converted from Python objects once,
+    when it is made, instead of on every tick: converting the random generator
+    and the 46 arrays of a study run took about 20 µs a tick of the 80 µs that
+    ``study-heaviest`` cost (``swarm-abm bench``).
+    """
+    while True:
+        yield run_tick(rng, clock[0], n, codes, rules, body, world, prox, light, ground, swarm,
+                       radio, motors, coverage, noise)  # fmt: skip
