@@ -25,55 +25,40 @@ if TYPE_CHECKING:
 AGENT_REPORTERS = {name: attrgetter(name) for name in ("kind", "state", "x", "y", "heading")}
 
 
-def landmarks_explored(model: SwarmModel) -> int:
-    """Landmarks explored so far: E(t)."""
-    return model.n_explored
+#: The built-in model variables, in their columns' order; a column per state of
+#: ``model.machine.names`` (the robots in it) follows them.
+MODEL_VARIABLES = ("seed", "landmarks_explored", "goodness", "exploration_times", "coverage")
 
 
-def coverage(model: SwarmModel) -> float:
-    """Fraction of the free floor visited by some robot so far."""
-    return model.coverage.fraction
+def model_row(model: SwarmModel) -> list:
+    """The built-in model variables of the model as it is, in their columns' order.
+
+    ``seed``: the seed the run can be repeated with (so mesa.batch_run's rows carry
+    it); ``landmarks_explored``: landmarks explored so far, E(t); ``goodness``: the
+    goodness of the run so far, the final one once the horizon is reached;
+    ``exploration_times``: the tick each landmark was explored, the horizon T for
+    those not (yet) explored; ``coverage``: the fraction of the free floor visited
+    by some robot so far; then the number of robots in each state.
+    """
+    explored, times, goodness = model._so_far()
+    return [model.seed, explored, goodness, times, model.coverage.fraction, *model.counts]
 
 
-def robots_in_state(model: SwarmModel, code: int) -> int:
-    """Number of robots in the state with index ``code`` (see ``model.machine.names``)."""
-    return model.counts[code]
-
-
-def goodness_so_far(model: SwarmModel) -> float:
-    """Goodness of the run so far: the final goodness once the horizon is reached."""
-    return model.goodness
-
-
-def exploration_times(model: SwarmModel) -> tuple[int, ...]:
-    """Tick each landmark was explored, the horizon T for those not (yet) explored."""
-    return model._so_far()[0]
-
-
-def seed(model: SwarmModel) -> int:
-    """The seed the run can be repeated with (so mesa.batch_run's rows carry it)."""
-    return model.seed
-
-
-#: The model reporters every run records, every tick.
-BUILTIN_REPORTERS = {
-    "seed": seed,
-    "landmarks_explored": landmarks_explored,
-    "goodness": goodness_so_far,
-    "exploration_times": exploration_times,
-    "coverage": coverage,
-}
+def model_variable(model: SwarmModel, column: int):
+    """Built-in variable ``column`` of :func:`model_row` (its reporter, in Mesa's form)."""
+    return model_row(model)[column]
 
 
 class SwarmDataCollector(DataCollector):
     """A Mesa DataCollector with fast built-in model reporters and agent data every k ticks.
 
-    The built-in model reporters (:data:`BUILTIN_REPORTERS` and robots per state)
-    are recorded every tick by calling each and appending its value to
-    ``model_vars`` (what Mesa's own ``collect`` does, without its per-value
-    ``deepcopy``: each returns a fresh value). A user's extra model reporters, in
-    any form Mesa takes, go through Mesa's ``collect`` every tick; agent
-    reporters (built-in and the user's) every ``agent_every`` ticks.
+    The built-in model variables (``builtin``, one reporter per column of
+    :func:`model_row`) are recorded every tick from one call of :func:`model_row`,
+    each value appended to its column of ``model_vars`` (what Mesa's own
+    ``collect`` does, without its per-value ``deepcopy``: each is a fresh value). A
+    user's extra model reporters, in any form Mesa takes, go through Mesa's
+    ``collect`` every tick; agent reporters (built-in and the user's) every
+    ``agent_every`` ticks.
     """
 
     def __init__(self, builtin, extra, agent_reporters, agent_every: int) -> None:
@@ -82,7 +67,6 @@ class SwarmDataCollector(DataCollector):
             raise ValueError(f"model reporter names taken by swarm-abm: {', '.join(clash)}")
         super().__init__(model_reporters={**builtin, **extra}, agent_reporters=agent_reporters)
         self._builtin = builtin
-        self._reporters = list(builtin.values())
         self._columns = [self.model_vars[name] for name in builtin]  # the row's order
         self._extra = extra
         self.agent_every = agent_every
@@ -94,7 +78,7 @@ class SwarmDataCollector(DataCollector):
         (an interrupted run is saved afterwards) would otherwise leave columns of
         different lengths, which no table can hold.
         """
-        values = [reporter(model) for reporter in self._reporters]
+        values = model_row(model)
         columns = self._columns
         rows = len(columns[0])
         try:
@@ -147,9 +131,8 @@ def make_datacollector(
     model: SwarmModel, model_reporters: dict | None = None, agent_reporters: dict | None = None
 ) -> SwarmDataCollector:
     """The model's collector: built-ins and ``model_reporters`` every tick, agents every k."""
-    builtin = dict(BUILTIN_REPORTERS)
-    for code, name in enumerate(model.machine.names):
-        builtin[name] = partial(robots_in_state, code=code)
+    names = (*MODEL_VARIABLES, *model.machine.names)
+    builtin = {name: partial(model_variable, column=i) for i, name in enumerate(names)}
     agents = dict(AGENT_REPORTERS) if model.agent_every or agent_reporters else {}
     agents.update(agent_reporters or {})
     every = model.agent_every or 1

@@ -357,21 +357,21 @@ class SwarmModel(mesa.Model):
     @property
     def goodness(self) -> float:
         """Goodness of the run so far (final once the horizon is reached; docs/model.md §7)."""
-        return self._so_far()[1]
+        return self._so_far()[2]
 
-    def _so_far(self) -> tuple[tuple[int, ...], float]:
-        """Exploration times and goodness, computed again only when a landmark was explored.
+    def _so_far(self) -> tuple[int, tuple[int, ...], float]:
+        """Landmarks explored, exploration times and goodness, computed again only when one was.
 
         (Landmarks are explored once and keep their time: the data collector asks
-        for both every tick, and they change a few times a run.)
+        for them every tick, and they change a few times a run.)
         """
-        key = (int(np.count_nonzero(self.landmark_explored)), self.horizon)
+        key = (self.n_explored, self.horizon)
         cached = self.__dict__.get("_so_far_cache")
         if cached is None or cached[0] != key:
             times = self.exploration_times
             value = float(goodness_rows(times, self.horizon)) if self.n_landmarks else 0.0
             cached = self._so_far_cache = (key, tuple(times.tolist()), value)
-        return cached[1], cached[2]
+        return key[0], cached[1], cached[2]
 
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""
