@@ -154,6 +154,10 @@ class SwarmModel(mesa.Model):
             run[name] = whole(run[name], name, PARAMETERS[name].minimum)
         self.seed = seed_of(rng)
         super().__init__(rng=self.seed)
+        #: what the model was built from, which a copy replays (:meth:`__reduce__`)
+        self._built = dict(params=params, robot=robot, model_reporters=model_reporters,
+                           agent_reporters=agent_reporters, rng=self.seed, compiled=compiled,
+                           **run)  # fmt: skip
         self.dt = TICK_SECONDS
         self.horizon, self.agent_every, n_robots = run["ticks"], run["agent_every"], run["robots"]
         if params is not None and not isinstance(params, ControllerParams):
@@ -277,6 +281,19 @@ class SwarmModel(mesa.Model):
         if tick >= self.horizon:
             self.running = False
 
+    def __reduce__(self):
+        """A copy or a pickle of a model is its run replayed from its seed to this tick.
+
+        Its arrays share memory (views into one another and into the compiled loop's
+        arguments), which a copy attribute by attribute would tear apart, so that the
+        copy ran differently. The replay is the same run, bit for bit
+        (``copy.deepcopy(model)`` branches a run in a notebook; ``pickle`` saves one).
+        A model changed by hand since it was built (:meth:`place`, a swapped
+        behaviour, an edited array) replays differently, and copying it raises
+        :class:`SwarmConfigError` instead of giving another run.
+        """
+        return (_replayed, (self._built, self.steps, _fingerprint(self)))
+
     @property
     def compiled(self) -> bool:
         """Whether every behaviour runs compiled (none is called back in Python: swarm_abm.tick)."""
@@ -376,6 +393,32 @@ class SwarmModel(mesa.Model):
     def state_counts(self) -> np.ndarray:
         """Number of robots in each state."""
         return np.bincount(self.state, minlength=len(self.machine.names))
+
+
+def _fingerprint(model: SwarmModel) -> str:
+    """A digest of a model's state: its tick, its robots, landmarks and generator."""
+    import hashlib
+
+    digest = hashlib.sha256(str((model.steps, model.rng.bit_generator.state)).encode())
+    for a in (model.bodies, model.body_heading, model.state, model.t_in_state,
+              model.landmark_time, model.state_ticks):  # fmt: skip
+        digest.update(np.ascontiguousarray(a).tobytes())
+    return digest.hexdigest()
+
+
+def _replayed(built: dict, steps: int, fingerprint: str) -> SwarmModel:
+    """The model built from ``built``, stepped to tick ``steps`` (:meth:`SwarmModel.__reduce__`)."""
+    model = SwarmModel(**built)
+    while model.steps < steps:
+        model.step()
+    if _fingerprint(model) != fingerprint:
+        raise SwarmConfigError(
+            "this model cannot be copied: it was changed by hand since it was built (place(), "
+            "a swapped behaviour or an edited array), so replaying its seed gives another run",
+            key="copy", value=f"tick {steps}",
+            allowed="copy a model that has only stepped; or build the new one yourself",
+        )  # fmt: skip
+    return model
 
 
 class _InterruptsBetweenTicks:

@@ -91,7 +91,10 @@ def test_compare_runs_paired_walks_and_writes_results_tables_and_figure(tmp_path
         (["--walk", "levy", "levy"], "twice"),
         (["--walk", "levy", "ballistic", "--robots", "500"], "robots"),
         (["--walk", "levy", "phototaxis"], "not a walk"),
-        (["--walk", "levy", "ballistic", "--noise", "light.noise_level=-1"], "must not be negative"),
+        (
+            ["--walk", "levy", "ballistic", "--noise", "light.noise_level=-1"],
+            "must not be negative",
+        ),
     ],
 )
 def test_compare_bad_input_is_a_clear_error_before_anything_runs(tmp_path, args, text):

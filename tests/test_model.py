@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from swarm_abm.agents import Landmark, Robot
@@ -179,6 +180,34 @@ def test_agent_level_data_only_every_k_ticks_and_off_by_default():
     robots = agents[agents["kind"] == "robot"]
     assert {"state", "x", "y", "heading"} <= set(agents.columns)
     assert len(robots) == 8 * 4
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_a_model_copied_mid_run_goes_on_exactly_as_the_original(how):
+    # a notebook branches a run with copy.deepcopy, or saves it with pickle: the copy
+    # continues the run tick for tick (it used to run differently from the next tick)
+    import copy
+
+    m = SwarmModel(robots=12, boxes=4, ticks=60, rng=5)
+    for _ in range(20):
+        m.step()
+    twin = copy.deepcopy(m) if how == "deepcopy" else pickle.loads(pickle.dumps(m))
+    m.run()
+    twin.run()
+    assert twin.positions is not m.positions
+    assert np.array_equal(twin.positions, m.positions) and twin.goodness == m.goodness
+    frames = [x.datacollector.get_model_vars_dataframe() for x in (m, twin)]
+    pd.testing.assert_frame_equal(*frames)
+
+
+def test_copying_a_model_changed_by_hand_is_refused_rather_than_wrong():
+    import copy
+
+    m = SwarmModel(robots=6, boxes=0, ticks=30, rng=2)
+    m.step()
+    m.place(m.positions + 0.01)
+    with pytest.raises(SwarmConfigError, match="changed by hand since it was built"):
+        copy.deepcopy(m)
 
 
 def test_reporters_are_picklable():
