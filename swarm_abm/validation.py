@@ -39,7 +39,8 @@ binomial interval (:func:`give_up_rates`), each with its noise floor
 mean returning bouts, and the time to reach the base from a distance in the
 reference's tracked runs; :func:`light_exposure` reads the light sensors at every
 tracked sample, the reference's and the model's, to tell how often a returning
-robot has the light hidden.
+robot has the light hidden, and :func:`returning_contacts` what a returning robot
+touches meanwhile and how fast it goes home then.
 """
 
 from __future__ import annotations
@@ -986,6 +987,102 @@ def light_exposure(tracks: str | Path = "study", runs: int = 4, root_seed: int =
                      "hidden share": float(count.get("hidden", 0)) / len(samples),
                      "progress lit": float(progress.get("lit", math.nan)),
                      "progress hidden": float(progress.get("hidden", math.nan))})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+#: Gaps (m) within which :func:`returning_contacts` counts a returning robot as touching
+#: another robot or a landmark (between the two bodies), or a box or a wall.
+TOUCH_GAP = {"robot": 0.005, "static": 0.002}
+
+
+def _touching(frame: pd.DataFrame, samples: pd.DataFrame, layout, radius: float) -> np.ndarray:
+    """What each returning sample touches (robot or landmark, box, wall, or nothing).
+
+    ``robot:<the nearest body's state>`` (``landmark`` for a landmark), ``box``, ``wall``
+    or ``free``, within :data:`TOUCH_GAP`; a robot or landmark counts before a box, a box
+    before a wall. ``frame`` holds every robot's samples (model state names, integer ``robot``),
+    ``samples`` the returning ones (:func:`_exposure`'s rows).
+    """
+    import shapely
+
+    boxes = shapely.union_all(list(layout.obstacles)) if len(layout.obstacles) else None
+    wall = layout.interior.exterior
+    marks = np.asarray(layout.landmarks, dtype=float).reshape(-1, 2)
+    by_tick = {tick: g for tick, g in frame.groupby("tick", sort=False)}
+    out = np.empty(len(samples), dtype=object)
+    for tick, rows in samples.groupby("tick", sort=False):
+        g = by_tick[tick]
+        robot = g["robot"].to_numpy()
+        bodies = np.vstack([g[["x", "y"]].to_numpy(), marks])
+        states = np.concatenate([g["state"].to_numpy(dtype=object), ["landmark"] * len(marks)])
+        row_of = {r: k for k, r in enumerate(robot)}
+        at = np.array([row_of[r] for r in rows["robot"]])
+        xy = bodies[at]
+        gap = np.linalg.norm(xy[:, None, :] - bodies[None, :, :], axis=2)
+        gap[np.arange(len(at)), at] = np.inf
+        nearest = gap.argmin(axis=1)
+        gap = gap[np.arange(len(at)), nearest] - 2.0 * radius
+        points = shapely.points(xy[:, 0], xy[:, 1])
+        box = shapely.distance(boxes, points) - radius if boxes is not None else np.inf
+        side = shapely.distance(wall, points) - radius
+        what = np.where(box < TOUCH_GAP["static"], "box",
+                        np.where(side < TOUCH_GAP["static"], "wall", "free"))  # fmt: skip
+        robots = np.char.add("robot:", states[nearest].astype(str))
+        out[rows.index.to_numpy()] = np.where(gap < TOUCH_GAP["robot"], robots, what)
+    return out
+
+
+def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: int = 1,
+                       **run: Any) -> pd.DataFrame:  # fmt: skip
+    """What returning robots touch, and how fast they go home meanwhile, model against reference.
+
+    Every returning sample of the reference's tracks, and of ``runs`` model runs on each
+    tracked run's layout (sampled as the tracks are), is classed by what the robot
+    touches (:func:`_touching`: another robot, by that robot's state, or a landmark; a
+    box; a wall; nothing) and by its light (:data:`EXPOSURE`, as :func:`light_exposure`).
+    One row per configuration, source, contact and light class: ``samples``, ``share`` of
+    the returning samples, ``ticks per homecoming``, and, over the samples whose next one
+    is returning too, ``progress`` toward the light and ``speed`` (mm per tick, over the
+    ``every`` ticks to the next sample) and ``still`` (the share moving less than
+    0.2 mm per tick).
+    """
+    names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
+    ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
+    rng = np.random.default_rng(root_seed)
+    keys = ["robots", "cluster_size", "obstacles"]
+    parts = []
+    for (*config, seed), ref in ref_tracks.groupby([*keys, "seed"], sort=False):
+        every = int(np.diff(np.sort(ref["tick"].unique())).min())
+        probe = RunConfig(robots=config[0], cluster_size=config[1], boxes=config[2],
+                          argos_seed=int(seed), **run).build(0)  # fmt: skip
+        models = [model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
+                               every=every, **run)[0] for _ in range(runs)]  # fmt: skip
+        for source, t in [("reference", ref), *(("model", m) for m in models)]:
+            samples, homes = _exposure(t, probe, every)
+            frame = t.assign(state=t["state"].map(names),
+                             robot=t["robot"].astype(str).str.lstrip("fb").astype(int))  # fmt: skip
+            samples = samples.reset_index(drop=True)
+            xy = frame.set_index(["robot", "tick"])[["x", "y"]]
+            here = xy.loc[list(zip(samples["robot"], samples["tick"], strict=True))].to_numpy()
+            later = list(zip(samples["robot"], samples["tick"] + every, strict=True))
+            there = xy.reindex(later).to_numpy()
+            samples["speed"] = np.where(samples["progress"].notna(),
+                                        np.hypot(*(there - here).T) / every, np.nan)  # fmt: skip
+            samples["touching"] = _touching(frame, samples, probe.layout, probe.robot.radius)
+            parts.append((*config, source, every, homes, samples))
+    rows = []
+    for (*config, source), group in pd.DataFrame(parts).groupby([0, 1, 2, 3], sort=False):
+        homes, every = int(group[5].sum()), int(group[4].iloc[0])
+        samples = pd.concat(list(group[6]), ignore_index=True)
+        for (touching, cls), s in samples.groupby(["touching", "cls"], sort=True):
+            moved = s.dropna(subset=["progress"])
+            rows.append({**dict(zip(keys, config, strict=True)), "source": source,
+                         "touching": touching, "light": cls, "samples": len(s),
+                         "share": len(s) / len(samples),
+                         "ticks per homecoming": every * len(s) / homes if homes else math.nan,
+                         "progress": float(moved["progress"].mean()) * 1000.0,
+                         "speed": float(moved["speed"].mean()) * 1000.0,
+                         "still": float((moved["speed"] < 2e-4).mean())})  # fmt: skip
     return pd.DataFrame(rows)
 
 

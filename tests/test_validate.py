@@ -364,3 +364,34 @@ def test_a_reference_whose_rows_carry_noise_settings_is_run_with_the_same_noise(
     assert sorted(runs["noise"]) == sorted(
         ["proximity.noise_level=0.05"] * 2 + ["range_and_bearing.packet_drop_prob=0.1", "none"]
     )
+
+
+def test_returning_contacts_classes_what_a_homing_robot_touches_and_how_fast_it_goes(tmp_path):
+    # robot 0 homes along y = 0.5 touching robot 1, an explorer 1 mm away beside it; robot 2
+    # homes alone from the other side; robot 3 homes against the bottom wall (centre
+    # 1 mm off touching). The others stand along the top wall, far from all three.
+    gap = 2 * 0.085037 + 0.001
+    rows = []
+    for tick, x0, x2, s0 in ((10, 1.0, -1.0, "returning_base"), (20, 0.96, -0.97, "returning_base"),
+                             (30, 0.92, -0.94, "resting")):  # fmt: skip
+        for r in range(30):
+            x, y, state = -1.5 + 0.1 * r, 1.7, "exploring"
+            if r in (0, 1, 2, 3):
+                x, y, state = {0: (x0, 0.5, s0), 1: (x0, 0.5 + gap, "exploring"),
+                               2: (x2, 0.0, "returning_base"),
+                               3: (0.0, -1.85 + 0.085037 + 0.001, "returning_base")}[r]  # fmt: skip
+            rows.append((30, 3, 0, 1, f"fb{r}", tick, x, y, 0.0, state))
+    path = tmp_path / "tracks.csv"
+    columns = ["robots", "cluster_size", "obstacles", "seed", "robot", "tick", "x", "y",
+               "heading", "state"]  # fmt: skip
+    pd.DataFrame(rows, columns=columns).to_csv(path, index=False)
+    table = val.returning_contacts(path, runs=0).set_index(["touching", "light"])
+    assert set(table["source"]) == {"reference"}
+    assert table.loc[("robot:exploring", "lit"), "samples"] == 2
+    assert table.loc[("free", "lit"), "samples"] == 3
+    assert table.loc[("wall", "lit"), "samples"] == 3
+    # robot 0 moves 0.04 m in 10 ticks: 4 mm per tick, its last step ending at rest
+    assert table.loc[("robot:exploring", "lit"), "speed"] == pytest.approx(4.0)
+    assert table.loc[("wall", "lit"), "still"] == 1.0  # robot 3 stands against the wall
+    assert table["share"].sum() == pytest.approx(1.0)
+    assert table.loc[("free", "lit"), "ticks per homecoming"] == 30.0  # one homecoming
