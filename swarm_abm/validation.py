@@ -946,6 +946,35 @@ def _exposure(tracks: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, in
     return out, int(((before == "returning") & (by_robot["state"] == "resting")).sum())
 
 
+def _tracked(tracks: str | Path, runs: int, root_seed: int, run: dict, detail=None):
+    """The returning samples of a tracks file and of model runs on its layouts, classed.
+
+    Per tracked run, the reference's tracks and ``runs`` model runs on that run's layout
+    (:func:`model_tracks`, sampled as the tracks are) give their returning samples
+    (:func:`_exposure`), to which ``detail(tracks, samples, probe, every)`` may add
+    columns. Yields ``(configuration, source, every, homecomings, samples)`` per
+    configuration and source (``reference``, ``model``), pooled over its tracked runs.
+    """
+    ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
+    rng = np.random.default_rng(root_seed)
+    parts = []
+    for (*config, seed), ref in ref_tracks.groupby(["robots", "cluster_size", "obstacles",
+                                                    "seed"], sort=False):  # fmt: skip
+        every = int(np.diff(np.sort(ref["tick"].unique())).min())
+        probe = RunConfig(robots=config[0], cluster_size=config[1], boxes=config[2],
+                          argos_seed=int(seed), **run).build(0)  # fmt: skip
+        models = [model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
+                               every=every, **run)[0] for _ in range(runs)]  # fmt: skip
+        for source, t in [("reference", ref), *(("model", m) for m in models)]:
+            samples, homes = _exposure(t, probe, every)
+            if detail is not None:
+                samples = detail(t, samples, probe, every)
+            parts.append((*config, source, every, homes, samples))
+    for (*config, source), group in pd.DataFrame(parts).groupby([0, 1, 2, 3], sort=False):
+        yield (config, source, int(group[4].iloc[0]), int(group[5].sum()),
+               pd.concat(list(group[6]), ignore_index=True))  # fmt: skip
+
+
 def light_exposure(tracks: str | Path = "study", runs: int = 4, root_seed: int = 1,
                    **run: Any) -> pd.DataFrame:  # fmt: skip
     """How returning robots see the light, model against reference, on the tracked layouts.
@@ -961,23 +990,9 @@ def light_exposure(tracks: str | Path = "study", runs: int = 4, root_seed: int =
     hidden. The tracked runs are unseeded ones; homing draws no random numbers, so
     they serve, as in :func:`homing`.
     """
-    ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
-    rng = np.random.default_rng(root_seed)
     keys = ["robots", "cluster_size", "obstacles"]
-    parts = []
-    for (*config, seed), ref in ref_tracks.groupby([*keys, "seed"], sort=False):
-        every = int(np.diff(np.sort(ref["tick"].unique())).min())
-        probe = RunConfig(robots=config[0], cluster_size=config[1], boxes=config[2],
-                          argos_seed=int(seed), **run).build(0)  # fmt: skip
-        models = [model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
-                               every=every, **run)[0] for _ in range(runs)]  # fmt: skip
-        for source, t in [("reference", ref), *(("model", m) for m in models)]:
-            samples, homes = _exposure(t, probe, every)
-            parts.append((*config, source, every, homes, samples))
     rows = []
-    for (*config, source), group in pd.DataFrame(parts).groupby([0, 1, 2, 3], sort=False):
-        homes, every = int(group[5].sum()), int(group[4].iloc[0])
-        samples = pd.concat(list(group[6]), ignore_index=True)
+    for config, source, every, homes, samples in _tracked(tracks, runs, root_seed, run):
         count = samples["cls"].value_counts()
         per = {f"ticks {c}": every * int(count.get(c, 0)) / homes if homes else math.nan
                for c in EXPOSURE}  # fmt: skip
@@ -1047,33 +1062,24 @@ def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: i
     0.2 mm per tick).
     """
     names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
-    ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
-    rng = np.random.default_rng(root_seed)
     keys = ["robots", "cluster_size", "obstacles"]
-    parts = []
-    for (*config, seed), ref in ref_tracks.groupby([*keys, "seed"], sort=False):
-        every = int(np.diff(np.sort(ref["tick"].unique())).min())
-        probe = RunConfig(robots=config[0], cluster_size=config[1], boxes=config[2],
-                          argos_seed=int(seed), **run).build(0)  # fmt: skip
-        models = [model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
-                               every=every, **run)[0] for _ in range(runs)]  # fmt: skip
-        for source, t in [("reference", ref), *(("model", m) for m in models)]:
-            samples, homes = _exposure(t, probe, every)
-            frame = t.assign(state=t["state"].map(names),
-                             robot=t["robot"].astype(str).str.lstrip("fb").astype(int))  # fmt: skip
-            samples = samples.reset_index(drop=True)
-            xy = frame.set_index(["robot", "tick"])[["x", "y"]]
-            here = xy.loc[list(zip(samples["robot"], samples["tick"], strict=True))].to_numpy()
-            later = list(zip(samples["robot"], samples["tick"] + every, strict=True))
-            there = xy.reindex(later).to_numpy()
-            samples["speed"] = np.where(samples["progress"].notna(),
-                                        np.hypot(*(there - here).T) / every, np.nan)  # fmt: skip
-            samples["touching"] = _touching(frame, samples, probe.layout, probe.robot.radius)
-            parts.append((*config, source, every, homes, samples))
+
+    def contacts(t, samples, probe, every):
+        frame = t.assign(state=t["state"].map(names),
+                         robot=t["robot"].astype(str).str.lstrip("fb").astype(int))  # fmt: skip
+        samples = samples.reset_index(drop=True)
+        xy = frame.set_index(["robot", "tick"])[["x", "y"]]
+        here = xy.loc[list(zip(samples["robot"], samples["tick"], strict=True))].to_numpy()
+        later = list(zip(samples["robot"], samples["tick"] + every, strict=True))
+        there = xy.reindex(later).to_numpy()
+        samples["speed"] = np.where(samples["progress"].notna(),
+                                    np.hypot(*(there - here).T) / every, np.nan)  # fmt: skip
+        samples["touching"] = _touching(frame, samples, probe.layout, probe.robot.radius)
+        return samples
+
     rows = []
-    for (*config, source), group in pd.DataFrame(parts).groupby([0, 1, 2, 3], sort=False):
-        homes, every = int(group[5].sum()), int(group[4].iloc[0])
-        samples = pd.concat(list(group[6]), ignore_index=True)
+    for config, source, every, homes, samples in _tracked(tracks, runs, root_seed, run,
+                                                          contacts):  # fmt: skip
         for (touching, cls), s in samples.groupby(["touching", "cls"], sort=True):
             moved = s.dropna(subset=["progress"])
             rows.append({**dict(zip(keys, config, strict=True)), "source": source,
