@@ -284,7 +284,7 @@ class SwarmModel(mesa.Model):
     def __reduce__(self):
         """A copy or a pickle of a model is its run replayed from its seed to this tick.
 
-        Its arrays share memory (views into one another and into the compiled loop's
+        Its arrays share memory (views into one another and into the compiled tick's
         arguments), which a copy attribute by attribute would tear apart, so that the
         copy ran differently. The replay is the same run, bit for bit
         (``copy.deepcopy(model)`` branches a run in a notebook; ``pickle`` saves one).

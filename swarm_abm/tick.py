@@ -7,7 +7,7 @@ with its concept: landmarks hear explored notifications (the RAB sensor,
 forces (each built-in behaviour's kernel in its own module under
 ``behaviours/``), the forces become wheel speeds and the robots move with
 contacts (:mod:`swarm_abm.physics`), and the tick's bookkeeping. :func:`run_tick`
-runs them in one call, which :func:`ticks` makes for a model tick after tick. A
+runs them in one call (:func:`run_bundled`, on the model's :class:`TickArguments`). A
 behaviour without a compiled form (a plugin, see
 :meth:`swarm_abm.behaviour.Behaviour.compiled_form`) is called back in Python
 from there (Numba's object mode) through its :meth:`forces`, with the same
@@ -29,7 +29,8 @@ import signal
 from contextlib import contextmanager
 
 import numpy as np
-from numba import objmode
+from numba import objmode, types
+from numba.experimental import structref
 
 from swarm_abm import physics
 from swarm_abm.behaviour import RobotView, checked_forces
@@ -97,8 +98,7 @@ class CompiledTick:
         self.key = key
         self.behaviours = [t[4] for t in terms]
         self.compiled = compiled
-        self._clock = np.zeros(1, np.int64)  # the tick the compiled loop runs next
-        self._ticks = self._rng = None
+        self._bundle = self._rng = None  # the arguments as Numba holds them (TickArguments)
 
     @staticmethod
     def schema_key(machine) -> list:
@@ -199,16 +199,11 @@ class CompiledTick:
             model.sensors.expire()
 
     def _run(self, rng, tick: int) -> int:
-        self._clock[0] = tick
-        run = self._ticks
-        if run is None or self._rng is not rng:  # the first tick, or the model's rng replaced
-            run = self._ticks = ticks(rng, self._clock, *self.args)  # compiles, or loads the cache
+        bundle = self._bundle
+        if bundle is None or self._rng is not rng:  # the first tick, or the model's rng replaced
+            bundle = self._bundle = TickArguments(rng, self.args)  # converted for Numba once
             self._rng = rng
-        try:
-            return next(run)
-        except BaseException:  # a tick that raised ended the compiled loop: the next makes another
-            self._ticks = None
-            raise
+        return run_bundled(bundle, tick)  # compiles, or loads from the cache, on the first call
 
 
 @contextmanager
@@ -352,7 +347,7 @@ def send(n, state, sent, table, broadcast, explored, explored_time, t, everyone)
         broadcast[n + j, LANDMARK_SIGNAL] = 0 if explored[j] and explored_time[j] < t else 1
 
 
-@njit(inline="always")  # its one caller, ticks: compiled once, into it
+@njit(inline="always")  # its one caller, run_bundled: compiled once, into it
 def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, radio, motors,
              coverage, noise):  # fmt: skip
     """One tick of the model (the steps of :meth:`SwarmModel.step`); returns new coverage cells.
@@ -400,16 +395,36 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     return mark_visited(pos[:n], *coverage)
 
 
-@njit
-def ticks(rng, clock, n, codes, rules, body, world, prox, light, ground, swarm, radio, motors,
-          coverage, noise):  # fmt: skip
-    """The ticks of one model, one per ``next``: tick ``clock[0]``; each gives its new cells.
+@structref.register
+class _TickArgumentsType(types.StructRef):
+    """The Numba type of :class:`TickArguments`."""
 
-    A compiled generator, whose arguments are converted from Python objects once,
-    when it is made, instead of on every tick: converting the random generator
-    and the 46 arrays of a study run took about 20 µs a tick of the 80 µs that
-    ``study-heaviest`` cost (``swarm-abm bench``).
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(t)) for name, t in fields)
+
+
+class TickArguments(structref.StructRefProxy):
+    """A model's generator and :func:`run_tick`'s arrays, converted for Numba once.
+
+    Passed to a compiled function, a structure is one pointer: Numba converting
+    the model's ``Generator`` and the 46 arrays of a study run on every call took
+    about 15 µs a tick of the 80 µs that ``study-heaviest`` cost (``swarm-abm
+    bench``); the draws still advance the model's own generator.
     """
-    while True:
-        yield run_tick(rng, clock[0], n, codes, rules, body, world, prox, light, ground, swarm,
-                       radio, motors, coverage, noise)  # fmt: skip
+
+    def __new__(cls, rng, args):
+        """The structure of ``rng`` and the tuple ``args`` (:attr:`CompiledTick.args`)."""
+        return structref.StructRefProxy.__new__(cls, rng, args)
+
+
+structref.define_proxy(TickArguments, _TickArgumentsType, ["rng", "args"])
+
+
+@njit
+def run_bundled(bundle, t):
+    """:func:`run_tick` of tick ``t`` on a model's :class:`TickArguments`."""
+    n, codes, rules, body, world, prox, light, ground, swarm, radio, motors, coverage, noise = (
+        bundle.args
+    )
+    return run_tick(bundle.rng, t, n, codes, rules, body, world, prox, light, ground, swarm,
+                    radio, motors, coverage, noise)  # fmt: skip
