@@ -72,6 +72,8 @@ STATE_NAMES = {
     "biased_exploration": "biased_exploration",
     "returning_base": "returning",
 }
+#: Either side's state name, to the model's (tracks carry the reference's or the model's).
+MODEL_STATE = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
 #: The reference's transition counts and the model's transitions.
 TRANSITIONS = {
     "departures": ("resting", "exploring"),
@@ -796,12 +798,11 @@ def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
     With ``by_origin`` the bouts are also split by the state of the sample before the
     bout (``origin``: ``exploring`` after a give-up, ``reconnaissance``, ...).
     """
-    names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
     keys = ["robots", "cluster_size", "obstacles"]
     rows = []
     frame = tracks.sort_values([*keys, "seed", "robot", "tick"])
     for (*config, _, _), g in frame.groupby([*keys, "seed", "robot"], sort=False):
-        state = g["state"].map(names).to_numpy()
+        state = g["state"].map(MODEL_STATE).to_numpy()
         tick, x, y = g["tick"].to_numpy(), g["x"].to_numpy(), g["y"].to_numpy()
         start = None
         for k in range(len(state)):
@@ -910,19 +911,23 @@ def _wilson(events, trials) -> tuple:
 EXPOSURE = ("lit", "hidden", "out of range")
 
 
-def _exposure(tracks: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int]:
+def _in_model_terms(tracks: pd.DataFrame) -> pd.DataFrame:
+    """Tracks with the model's state names and robot indices (ARGoS's ``fb3``: 3)."""
+    robot = tracks["robot"].astype(str).str.lstrip("fb").astype(int)
+    return tracks.assign(state=tracks["state"].map(MODEL_STATE), robot=robot)
+
+
+def _exposure(frame: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int]:
     """One tracked run's returning samples, classed (:data:`EXPOSURE`), and its homecomings.
 
+    ``frame`` is the run's tracks in the model's terms (:func:`_in_model_terms`).
     ``probe`` is a model on the run's layout: each sample's positions are put into
     it and its light sensors read, so the occlusion rule is the model's own.
     ``progress`` is the distance gained toward the light per tick until the robot's
     next sample, ``every`` ticks later (none when that one is not returning).
     """
-    names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
     light = probe.layout.lights[0]
     (lx, ly), rise2 = light.position, (light.height - probe.robot.light_ring_height) ** 2
-    robot = tracks["robot"].astype(str).str.lstrip("fb").astype(int)
-    frame = tracks.assign(state=tracks["state"].map(names), robot=robot)
     frame = frame.sort_values(["tick", "robot"])
     rows = []
     for tick, g in frame.groupby("tick", sort=True):
@@ -951,7 +956,7 @@ def _tracked(tracks: str | Path, runs: int, root_seed: int, run: dict, detail=No
 
     Per tracked run, the reference's tracks and ``runs`` model runs on that run's layout
     (:func:`model_tracks`, sampled as the tracks are) give their returning samples
-    (:func:`_exposure`), to which ``detail(tracks, samples, probe, every)`` may add
+    (:func:`_exposure`), to which ``detail(frame, samples, probe, every)`` may add
     columns. Yields ``(configuration, source, every, homecomings, samples)`` per
     configuration and source (``reference``, ``model``), pooled over its tracked runs.
     """
@@ -966,9 +971,10 @@ def _tracked(tracks: str | Path, runs: int, root_seed: int, run: dict, detail=No
         models = [model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
                                every=every, **run)[0] for _ in range(runs)]  # fmt: skip
         for source, t in [("reference", ref), *(("model", m) for m in models)]:
-            samples, homes = _exposure(t, probe, every)
+            frame = _in_model_terms(t)
+            samples, homes = _exposure(frame, probe, every)
             if detail is not None:
-                samples = detail(t, samples, probe, every)
+                samples = detail(frame, samples, probe, every)
             parts.append((*config, source, every, homes, samples))
     for (*config, source), group in pd.DataFrame(parts).groupby([0, 1, 2, 3], sort=False):
         yield (config, source, int(group[4].iloc[0]), int(group[5].sum()),
@@ -1061,12 +1067,9 @@ def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: i
     ``every`` ticks to the next sample) and ``still`` (the share moving less than
     0.2 mm per tick).
     """
-    names = {**STATE_NAMES, **{v: v for v in STATE_NAMES.values()}}
     keys = ["robots", "cluster_size", "obstacles"]
 
-    def contacts(t, samples, probe, every):
-        frame = t.assign(state=t["state"].map(names),
-                         robot=t["robot"].astype(str).str.lstrip("fb").astype(int))  # fmt: skip
+    def contacts(frame, samples, probe, every):
         samples = samples.reset_index(drop=True)
         xy = frame.set_index(["robot", "tick"])[["x", "y"]]
         here = xy.loc[list(zip(samples["robot"], samples["tick"], strict=True))].to_numpy()
