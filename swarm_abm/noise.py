@@ -185,7 +185,7 @@ def check(device: str, name: str, value: Any, *, source: str | None, key: str) -
         try:
             number = float(value)
         except ValueError:
-            pass
+            pass  # not a number: the check below says so, showing the text
     return schema.checked(TypeAdapter(s.annotation()), number, key, source=source,
                           allowed=s.allowed(), error=InvalidFileError)  # fmt: skip
 

@@ -98,7 +98,9 @@ class CompiledTick:
         self.key = key
         self.behaviours = [t[4] for t in terms]
         self.compiled = compiled
-        self._bundle = self._rng = None  # the arguments as Numba holds them (TickArguments)
+        # the arguments as Numba holds them (TickArguments), and the generator they were
+        # made with: the structure points into that Generator's state, so it is kept alive
+        self._bundle = self._rng = None
 
     @staticmethod
     def schema_key(machine) -> list:
