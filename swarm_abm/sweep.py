@@ -358,9 +358,12 @@ class Workers:
         A worker that died before its initialiser ran died importing the main script
         again (spawn does that); one that died later died in a run.
         """
+        # The pool's own thread ends the other workers and reaps them all. Waiting on the
+        # processes here too would race it for each exit status (the loser reads none).
+        manager = getattr(self.executor, "_executor_manager_thread", None)
+        if manager is not None:
+            manager.join(timeout=10.0)
         processes = list((getattr(self.executor, "_processes", None) or {}).values())
-        for process in processes:  # the pool ends the others; their codes are then known
-            process.join(timeout=2.0)
         codes = sorted({p.exitcode for p in processes
                         if p.exitcode not in (None, 0, -signal.SIGTERM)})  # fmt: skip
         code = f" (exit code {', '.join(map(str, codes))})" if codes else ""
