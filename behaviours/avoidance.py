@@ -18,8 +18,8 @@ if TYPE_CHECKING:
 @lru_cache(maxsize=16)
 def basis(spec: RobotSpec, offset: float) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors at each proximity sensor's angle + offset, divided by the sensor count."""
-    a = spec.proximity_angles + offset
-    return np.cos(a) / spec.proximity_rays, np.sin(a) / spec.proximity_rays
+    a = spec.proximity.angles + offset
+    return np.cos(a) / spec.proximity.rays, np.sin(a) / spec.proximity.rays
 
 
 def field(view: RobotView, gain: float, offset: float) -> np.ndarray:

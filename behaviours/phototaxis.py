@@ -23,7 +23,7 @@ class Phototaxis(Behaviour):
     def forces(self, view: RobotView) -> np.ndarray:
         """Towards the brightest sensor; the first sensor's angle when no light is seen."""
         out = np.empty((view.size, 2))
-        phototaxis_forces(view.light, np.arange(view.size), view.spec.light_angles, out)
+        phototaxis_forces(view.light, np.arange(view.size), view.spec.light.angles, out)
         return out
 
     def compiled_form(self) -> tuple[str, tuple[float, ...]]:

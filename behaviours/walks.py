@@ -144,11 +144,11 @@ class StableWalk(Behaviour):
         if self.remaining is None:
             raise RuntimeError(f"behaviour {self.name!r} is not bound: call bind(n_robots) first")
         near = view.near_obstacle
-        rays = view.spec.proximity_rays
+        rays = view.spec.proximity.rays
         prox = view.proximity if np.logical_or.reduce(near) else np.zeros((view.size, rays))
         out = np.empty((view.size, 2))
         walk_forces(view.rng, view.idx, near, view.model.heading, prox, np.arange(view.size),
-                    view.spec.proximity_angles, self.remaining, self.target,
+                    view.spec.proximity.angles, self.remaining, self.target,
                     np.array(self.compiled_form()[1]), view.dt, out)  # fmt: skip
         return out
 

@@ -148,8 +148,8 @@ class ArenaPainter:
         self._mark = np.where((luminance < 0.35)[:, None], to_rgba("white"), to_rgba(OUTLINE))
         self.ranges = []
         if ranges:
-            for reach, alpha, width in ((spec.radius + spec.proximity_range, 0.55, 0.6),
-                                        (spec.rab_range, 0.12, 0.5)):  # fmt: skip
+            for reach, alpha, width in ((spec.radius + spec.proximity.range, 0.55, 0.6),
+                                        (spec.rab.range, 0.12, 0.5)):  # fmt: skip
                 d = np.full(n, 2 * reach)
                 coll = EllipseCollection(d, d, np.zeros(n), units="xy", offsets=model.positions,
                                          offset_transform=transform, facecolors="none",

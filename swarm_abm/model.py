@@ -194,7 +194,7 @@ class SwarmModel(mesa.Model):
         self.n_robots = n_robots
         self.n_landmarks = len(self.layout.landmarks)
 
-        reach = self.robot.radius + self.robot.proximity_range + 0.05
+        reach = self.robot.radius + self.robot.proximity.range + 0.05
         self.world = compile_world(self.layout, reach=reach)
         self.space = make_space(self.layout.bounds, n_robots + self.n_landmarks, self.random)
         self.robots = Robot.create_agents(self, n_robots, self.space, index=list(range(n_robots)))

@@ -145,7 +145,7 @@ class CompiledTick:
         par = np.zeros((len(terms), 4))
         scale = np.array([t[3] for t in terms], np.float64)
         spec = model.robot
-        basis = np.zeros((len(terms), 2, spec.proximity_rays))
+        basis = np.zeros((len(terms), 2, spec.proximity.rays))
         walks = list({id(t[4]): t[4] for t in terms if t[1] == _WALK}.values())
         mem = np.zeros((max(len(walks), 1), 2, n))
         for w, behaviour in enumerate(walks):  # one memory per walk instance
@@ -164,10 +164,6 @@ class CompiledTick:
                 slot[k] = next(w for w, b in enumerate(walks) if b is behaviour)
 
         codes, rules = compiled_rules(model.params, machine, sensors)
-        cx, cy, a, b = sensors.base_ellipse or (0.0, 0.0, 1.0, 1.0)
-        ground = (sensors.ground_offsets, float(cx), float(cy), float(a), float(b),
-                  float(spec.ground_threshold), sensors.base_ellipse is not None,
-                  np.zeros(n, np.bool_))  # fmt: skip
         swarm = (model.state, model.t_in_state, model.state_ticks, model.transitions,
                  model.join_distance, model._v, model._omega, model._moving, model.distance,
                  model.collisions, model._motor_state)  # fmt: skip
@@ -176,7 +172,7 @@ class CompiledTick:
         motors = (start, code, par, scale, basis, mem, slot, float(spec.wheel_separation),
                   float(spec.max_wheel_speed), float(model.dt), spec.friction)  # fmt: skip
         args = (n, codes, rules, sensors.body, sensors.kernel_world, sensors.prox,
-                sensors.light_sensors, ground, swarm, radio, motors,
+                sensors.light_sensors, sensors.ground_sensors, swarm, radio, motors,
                 model.coverage.kernel_args, sensors.noise)  # fmt: skip
         compiled = all(t[1] != _PYTHON for t in terms)
         return cls(model, args, cls.schema_key(machine), terms, compiled)

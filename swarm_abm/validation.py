@@ -927,7 +927,7 @@ def _exposure(frame: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int
     next sample, ``every`` ticks later (none when that one is not returning).
     """
     light = probe.layout.lights[0]
-    (lx, ly), rise2 = light.position, (light.height - probe.robot.light_ring_height) ** 2
+    (lx, ly), rise2 = light.position, (light.height - probe.robot.light.ring_height) ** 2
     frame = frame.sort_values(["tick", "robot"])
     rows = []
     for tick, g in frame.groupby("tick", sort=True):
@@ -939,7 +939,7 @@ def _exposure(frame: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int
         idx = back["robot"].to_numpy()
         seen = probe.sensors.light(idx).max(axis=1) > 0
         dist = np.hypot(back["x"].to_numpy() - lx, back["y"].to_numpy() - ly)
-        far = np.sqrt(dist**2 + rise2) / light.intensity > probe.robot.light_max_distance
+        far = np.sqrt(dist**2 + rise2) / light.intensity > probe.robot.light.max_distance
         cls = np.where(seen, EXPOSURE[0], np.where(far, EXPOSURE[2], EXPOSURE[1]))
         rows.append(pd.DataFrame({"robot": idx, "tick": tick, "cls": cls, "dist": dist}))
     out = pd.concat(rows, ignore_index=True).sort_values(["robot", "tick"])

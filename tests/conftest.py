@@ -20,6 +20,7 @@ def make_scene(
     controller: ControllerParams | None = None,
     seed: int = 0,
     horizon: int = 3000,
+    robot=None,
     **arena,
 ) -> SwarmModel:
     """A basic-arena model with robots at given ``(x, y, heading, state)``.
@@ -31,6 +32,7 @@ def make_scene(
         controller: controller parameters.
         seed: model seed.
         horizon: T.
+        robot: the robots' :class:`~swarm_abm.robot.RobotSpec` (a foot-bot's by default).
         **arena: extra top-level arena tables (e.g. lights=[...]).
     """
     data = {
@@ -45,8 +47,9 @@ def make_scene(
     data.update(arena)
     spec = arena_from_dict(data, source="<test scene>", name="scene")
     model = SwarmModel(
-        arena=spec, robots=len(robots), boxes=0, params=controller, ticks=horizon, rng=seed
-    )
+        arena=spec, robots=len(robots), boxes=0, params=controller, ticks=horizon, rng=seed,
+        robot=robot,
+    )  # fmt: skip
     xy = np.array([[r[0], r[1]] for r in robots], dtype=float)
     model.place(xy, np.array([r[2] for r in robots]), [r[3] for r in robots])
     return model

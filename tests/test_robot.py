@@ -47,7 +47,7 @@ def test_force_vector_to_motion_turns_towards_its_side():
 
 
 def test_proximity_ring_starts_at_7_5_degrees_and_has_24_rays_15_degrees_apart():
-    a = np.degrees(SPEC.proximity_angles)
+    a = np.degrees(SPEC.proximity.angles)
     assert len(a) == 24
     assert a[0] == pytest.approx(7.5)
     np.testing.assert_allclose(np.diff(np.unwrap(np.radians(a))), math.radians(15))

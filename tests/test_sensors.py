@@ -78,7 +78,7 @@ def test_light_reading_never_exceeds_exp_minus_one_under_the_light(scene):
     # ARGoS's footbot_light casts its rays from the robot's origin on the floor: d >= 0.5 m
     m = scene([(0.0, 0.0, -RAY0, "resting")])
     assert read_light(m).max() == pytest.approx(math.exp(-1.0), rel=1e-12)
-    assert m.robot.light_ring_height == 0.0
+    assert m.robot.light.ring_height == 0.0
 
 
 def test_light_out_of_range_reads_zero(scene):
@@ -112,6 +112,24 @@ def test_a_box_hides_the_light_over_the_first_40_percent_of_the_ray(scene):
         box = {"centre": [centre, 0.0], "size": [0.2, 0.2]}
         m = scene([(1.0, 0.0, math.pi - RAY0, "resting")], obstacles=[box])
         assert (read_light(m)[0] == 0.0) == hidden, centre
+
+
+def test_a_sensor_s_numbers_are_its_own_and_reach_its_kernel(scene):
+    from swarm_abm.robot import RobotSpec
+    from swarm_abm.sensors.light import Light
+    from swarm_abm.sensors.proximity import Proximity
+    from swarm_abm.sensors.rab import RangeAndBearing
+
+    robots = [(0.0, 0.0, -RAY0, "resting"), (2 * R + 0.08, 0.0, 0.0, "resting")]
+    assert read_proximity(scene(robots))[0] == pytest.approx(reading(0.08), rel=1e-9)
+    short = RobotSpec(proximity=Proximity(range=0.05))
+    assert read_proximity(scene(robots, robot=short))[0] == 0.0  # beyond a 5 cm ray
+    m = scene([(0.0, 0.0, -RAY0, "resting")], robot=RobotSpec(light=Light(decay=3.0)))
+    assert read_light(m).max() == pytest.approx(math.exp(-1.5), rel=1e-12)
+    m = scene(robots, robot=RobotSpec(rab=RangeAndBearing(range=0.1)))
+    assert m.sensors.reach(None) == 0.1 and m.sensors.reach(0.65) == 0.1
+    assert RobotSpec().proximity == Proximity()
+    assert RobotSpec().light.angles[0] == pytest.approx(RAY0, rel=1e-12)
 
 
 def test_the_study_walls_are_0_2_m_high_and_robots_are_foot_bots():

@@ -119,7 +119,7 @@ def test_ranges_are_drawn_only_when_asked():
     assert plain.ranges == [] and len(ranged.ranges) == 2
     widths = [coll.get_widths()[0] / 2 for coll in ranged.ranges]  # diameters
     spec = model.robot
-    assert np.allclose(sorted(widths), [spec.radius + spec.proximity_range, spec.rab_range])
+    assert np.allclose(sorted(widths), [spec.radius + spec.proximity.range, spec.rab.range])
 
 
 def test_the_legend_names_every_state():

@@ -14,18 +14,21 @@ the model after the controllers ran), received at the current positions.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 
 from swarm_abm.geometry import StaticWorld
 from swarm_abm.noise import GROUND, Noise, kernel_noise, perturb
-from swarm_abm.robot import RobotSpec
 from swarm_abm.sensors import light as _light
 from swarm_abm.sensors import proximity as _proximity
 from swarm_abm.sensors.ground import ground_ellipse
 from swarm_abm.sensors.rab import line_of_sight_pairs, line_of_sight_summary
 from swarm_abm.spatial import fill_grid
+
+if TYPE_CHECKING:
+    from swarm_abm.robot import RobotSpec
 
 #: RAB channel indices (docs/model.md §4): landmark signal, explored notification, neighbour signal.
 LANDMARK_SIGNAL, EXPLORED_NOTIFICATION, NEIGHBOUR_SIGNAL = 0, 1, 2
@@ -142,14 +145,15 @@ class Sensors:
         self.base_ellipse = base_ellipse
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
-        self.ground_offsets = np.asarray(spec.ground_points, dtype=np.float64)
         self.noise = kernel_noise(noise or Noise(), seed, self.n, positions.shape[0],
-                                  spec.rab_range)  # fmt: skip
+                                  spec.rab.range)  # fmt: skip
         #: the proximity ring's parameters and this tick's readings, as the kernels take them
-        self.prox = _proximity.parameters(spec, self.n)
+        self.prox = spec.proximity.parameters(self.n)
         #: the light sensors' parameters and this tick's readings
-        self.light_sensors = _light.parameters(spec, body_height, lights, self.n)
-        self._ground = _Cache(self.n, len(spec.ground_points))
+        self.light_sensors = spec.light.parameters(body_height, lights, self.n)
+        #: the ground sensors' parameters, as the tick takes them
+        self.ground_sensors = spec.ground.parameters(base_ellipse, self.n)
+        self._ground = _Cache(self.n, len(spec.ground.points))
         self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._expired = True
         self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
@@ -189,7 +193,7 @@ class Sensors:
         return self._read(_proximity.proximity, self.prox, idx)
 
     def near_obstacle(self, idx: np.ndarray) -> np.ndarray:
-        """Whether some proximity reading of each robot exceeds ``spec.near_obstacle``.
+        """Whether some proximity reading of each robot exceeds ``spec.proximity.near_obstacle``.
 
         The same as comparing :meth:`proximity`, at a fraction of its cost: only
         the bodies close enough to give such a reading are looked at.
@@ -210,7 +214,7 @@ class Sensors:
 
     def in_base(self, idx: np.ndarray) -> np.ndarray:
         """Whether each robot is in the base: every ground reading <= the threshold."""
-        return np.all(self.ground(idx) <= self.spec.ground_threshold, axis=1)
+        return np.all(self.ground(idx) <= self.spec.ground.threshold, axis=1)
 
     def rab(self, receivers: np.ndarray, channel: int, max_range: float | None = None) -> Links:
         """Messages with a non-zero value on ``channel`` received by ``receivers``.
@@ -266,7 +270,7 @@ class Sensors:
 
     def reach(self, max_range: float | None) -> float:
         """A reader's range, at most the RAB range."""
-        return self.spec.rab_range if max_range is None else min(max_range, self.spec.rab_range)
+        return self.spec.rab.range if max_range is None else min(max_range, self.spec.rab.range)
 
     def _sent(self, channel: int) -> np.ndarray:
         """Bodies that sent on ``channel`` last tick (fixed during this tick)."""
@@ -279,12 +283,12 @@ class Sensors:
 
     def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
         if self.base_ellipse is not None:
-            ground_ellipse(idx, self.positions, self.heading, self.ground_offsets,
-                                   *self.base_ellipse, out)  # fmt: skip
+            ground_ellipse(idx, self.positions, self.heading, self.ground_sensors[0],
+                           *self.base_ellipse, out)  # fmt: skip
         else:
             h = self.heading[idx]
             c, s = np.cos(h)[:, None], np.sin(h)[:, None]
-            ox, oy = self.ground_offsets[:, 0], self.ground_offsets[:, 1]
+            ox, oy = self.ground_sensors[0][:, 0], self.ground_sensors[0][:, 1]
             px = self.positions[idx, 0][:, None] + c * ox - s * oy
             py = self.positions[idx, 1][:, None] + s * ox + c * oy
             out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)

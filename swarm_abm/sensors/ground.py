@@ -3,11 +3,41 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from swarm_abm.compiling import njit
 from swarm_abm.noise import GROUND, perturb
+
+
+@dataclass(frozen=True)
+class Ground:
+    """The ground sensors' numbers (docs/model.md §4), a foot-bot's by default.
+
+    Attributes:
+        points: the sensors' positions in the robot frame (m).
+        threshold: the robot is in the base when every reading is <= this.
+
+    """
+
+    points: tuple[tuple[float, float], ...] = (
+        (0.063, 0.0116),
+        (0.063, -0.0116),
+        (-0.063, 0.0116),
+        (-0.063, -0.0116),
+    )
+    threshold: float = 0.5
+
+    def parameters(self, base_ellipse: tuple[float, float, float, float] | None, n: int) -> tuple:
+        """The sensors as :func:`in_base` takes them.
+
+        ``(offsets, cx, cy, a, b, threshold, ellipse, home)``: the base's ellipse when it
+        is one, and ``home`` for the ``n`` robots over another base.
+        """
+        cx, cy, a, b = base_ellipse or (0.0, 0.0, 1.0, 1.0)
+        return (np.asarray(self.points, np.float64), float(cx), float(cy), float(a), float(b),
+                float(self.threshold), base_ellipse is not None, np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit

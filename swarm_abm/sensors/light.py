@@ -3,27 +3,54 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from swarm_abm.compiling import njit
 from swarm_abm.noise import LIGHT, perturb
-from swarm_abm.sensors.readings import unread
+from swarm_abm.sensors.readings import ring_angles, unread
 from swarm_abm.spatial import _EPS, _segment_blocked_by_discs, _segment_blocked_by_segments, _wrap
 
 
-def parameters(spec, body_height: float, lights: np.ndarray, n: int) -> tuple:
-    """The light sensors as :func:`light` takes them, with this tick's readings.
+@dataclass(frozen=True)
+class Light:
+    """The light sensors' numbers (docs/model.md §4), a foot-bot's by default.
 
-    ``(body height, ring height, angles, lights, max distance, decay, readings,
-    valid)``: the readings of the ``n`` robots, ``valid`` where computed since the
-    tick began.
+    Attributes:
+        sensors: number of sensors on the ring, evenly spaced.
+        first_angle: angle of the first sensor from the heading (rad), as the
+            proximity ring's.
+        ring_height: height above the floor the rays start from (m); 0, the robot's
+            origin on the floor, as ARGoS's foot-bot light sensor casts them.
+        max_distance: beyond this (3-D distance / intensity) a light reads 0 (m).
+        decay: the on-axis reading is exp(-decay * distance).
+
     """
-    return (float(body_height), float(spec.light_ring_height),
-            np.ascontiguousarray(spec.light_angles, np.float64),
-            np.ascontiguousarray(lights, np.float64), float(spec.light_max_distance),
-            float(spec.light_decay), np.zeros((n, spec.light_sensors)),
-            np.zeros(n, np.bool_))  # fmt: skip
+
+    sensors: int = 24
+    first_angle: float = math.radians(7.5)
+    ring_height: float = 0.0
+    max_distance: float = 2.5
+    decay: float = 2.0
+
+    @cached_property
+    def angles(self) -> np.ndarray:
+        """Sensor angles in the robot frame, counter-clockwise from the heading (rad)."""
+        return ring_angles(self.sensors, self.first_angle)
+
+    def parameters(self, body_height: float, lights: np.ndarray, n: int) -> tuple:
+        """The light sensors as :func:`light` takes them, with this tick's readings.
+
+        ``(body height, ring height, angles, lights, max distance, decay, readings,
+        valid)``: the readings of the ``n`` robots, ``valid`` where computed since the
+        tick began.
+        """
+        return (float(body_height), float(self.ring_height),
+                np.ascontiguousarray(self.angles, np.float64),
+                np.ascontiguousarray(lights, np.float64), float(self.max_distance),
+                float(self.decay), np.zeros((n, self.sensors)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from swarm_abm.compiling import njit
 from swarm_abm.noise import PROXIMITY, is_on, perturb
-from swarm_abm.sensors.readings import unread
+from swarm_abm.sensors.readings import ring_angles, unread
 from swarm_abm.spatial import (
     _closest_on_segment,
     _discs_near,
@@ -129,22 +131,50 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
     return True
 
 
-def parameters(spec, n: int) -> tuple:
-    """The ring as the kernels take it, with this tick's readings.
+@dataclass(frozen=True)
+class Proximity:
+    """The proximity ring's numbers (docs/model.md §4), a foot-bot's by default.
 
-    ``(angles, range, saturation, numerator, offset, near threshold, near by kernel,
-    readings, valid)``: the readings of the ``n`` robots, ``valid`` where computed
-    since the tick began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
+    Attributes:
+        rays: number of rays, evenly spaced.
+        first_angle: angle of the first ray from the heading (rad).
+        range: how far a ray reaches beyond the body surface (m).
+        saturation: below this surface distance the reading is 1 (m).
+        numerator: reading = numerator / (d + offset) beyond saturation.
+        offset: see ``numerator`` (m).
+        near_obstacle: a robot is near an obstacle when a reading exceeds this.
 
-    The near-obstacle test looks only at bodies closer than the distance where the
-    reading falls to the threshold when the reading never grows with the distance
-    (``near by kernel``), else it compares the readings.
     """
-    sat, num, off = spec.proximity_saturation, spec.proximity_numerator, spec.proximity_offset
-    by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
-    return (np.ascontiguousarray(spec.proximity_angles, np.float64), float(spec.proximity_range),
-            float(sat), float(num), float(off), float(spec.near_obstacle), bool(by_kernel),
-            np.zeros((n, spec.proximity_rays)), np.zeros(n, np.bool_))  # fmt: skip
+
+    rays: int = 24
+    first_angle: float = math.radians(7.5)
+    range: float = 0.10
+    saturation: float = 0.0099
+    numerator: float = 0.0100527
+    offset: float = 0.000163
+    near_obstacle: float = 0.8
+
+    @cached_property
+    def angles(self) -> np.ndarray:
+        """Ray angles in the robot frame, counter-clockwise from the heading (rad)."""
+        return ring_angles(self.rays, self.first_angle)
+
+    def parameters(self, n: int) -> tuple:
+        """The ring as the kernels take it, with this tick's readings.
+
+        ``(angles, range, saturation, numerator, offset, near threshold, near by kernel,
+        readings, valid)``: the readings of the ``n`` robots, ``valid`` where computed
+        since the tick began (the tick and :class:`swarm_abm.sensors.Sensors` share them).
+
+        The near-obstacle test looks only at bodies closer than the distance where the
+        reading falls to the threshold when the reading never grows with the distance
+        (``near by kernel``), else it compares the readings.
+        """
+        sat, num, off = self.saturation, self.numerator, self.offset
+        by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
+        return (np.ascontiguousarray(self.angles, np.float64), float(self.range), float(sat),
+                float(num), float(off), float(self.near_obstacle), bool(by_kernel),
+                np.zeros((n, self.rays)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -14,6 +15,18 @@ from swarm_abm.spatial import (
     _segment_blocked_by_segments,
     build_grid,
 )
+
+
+@dataclass(frozen=True)
+class RangeAndBearing:
+    """The range-and-bearing device's numbers (docs/model.md §4), a foot-bot's by default.
+
+    Attributes:
+        range: communication range, centre to centre (m).
+
+    """
+
+    range: float = 3.0
 
 
 @njit

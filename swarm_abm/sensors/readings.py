@@ -22,3 +22,9 @@ def unread(idx, valid):
             valid[i] = True
             count += 1
     return missing
+
+
+def ring_angles(count: int, first: float) -> np.ndarray:
+    """``count`` angles evenly spaced around the body, the first at ``first``, in [-π, π)."""
+    a = first + 2.0 * np.pi * np.arange(count) / count
+    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
