@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
@@ -73,6 +74,32 @@ def cache_folder() -> str:
     from platformdirs import user_cache_dir
 
     return os.path.join(user_cache_dir("swarm-abm", appauthor=False), "kernels", sources_digest())
+
+
+def is_cached(dispatcher) -> bool:
+    """Whether ``dispatcher`` (a kernel of :func:`njit`) has machine code in the cache."""
+    return os.path.exists(dispatcher._cache._cache_file._index_path)
+
+
+@contextmanager
+def cache_lock():
+    """Hold the machine-wide lock of this version's cache (while compiling into it).
+
+    Processes that start at once (a sweep's workers) then compile once, not each
+    the same. Where there is no ``fcntl`` (Windows), nothing is locked.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not a POSIX system
+        yield
+        return
+    os.makedirs(cache_folder(), exist_ok=True)
+    with open(os.path.join(cache_folder(), "compiling.lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 class _Locator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):

@@ -5,17 +5,18 @@ from __future__ import annotations
 import sys
 
 #: What a slow start says: the kernels are compiled once after an install.
-COMPILING = ("compiling the simulation kernels (once after an install: up to about a minute "
+COMPILING = ("compiling the simulation kernels (once after an install: about half a minute "
              "on 2 cores; they are cached on disk)")  # fmt: skip
 #: What a sweep says when no run has finished after a while.
-FIRST_RUNS = ("no run has finished yet: after an install, each worker first spends about a "
-              "minute compiling the simulation kernels (cached on disk afterwards)")  # fmt: skip
+FIRST_RUNS = ("no run has finished yet: after an install, one worker first spends about half "
+              "a minute compiling the simulation kernels on two cores while the others wait "
+              "(cached on disk afterwards)")  # fmt: skip
 
 
 class NoticeIfSlow:
     """Print ``message`` to stderr if the block is still running after ``after`` seconds.
 
-    The first run after an install compiles the kernels for about a minute
+    The first run after an install compiles the kernels for about half a minute
     before the first tick; without a word the command would look hung. Use it
     as a context manager, or :meth:`start` it and :meth:`cancel` it.
     """

@@ -38,7 +38,7 @@ from swarm_abm.behaviours.avoidance import ring_field
 from swarm_abm.behaviours.ballistic import ballistic_forces
 from swarm_abm.behaviours.phototaxis import phototaxis_forces
 from swarm_abm.behaviours.walks import walk_forces
-from swarm_abm.compiling import njit
+from swarm_abm.compiling import cache_lock, is_cached, njit
 from swarm_abm.controller import entry_ticks, transitions
 from swarm_abm.coverage import mark_visited
 from swarm_abm.physics import add_force, resultant_of
@@ -201,7 +201,76 @@ class CompiledTick:
         if bundle is None or self._rng is not rng:  # the first tick, or the model's rng replaced
             bundle = self._bundle = TickArguments(rng, self.args)  # converted for Numba once
             self._rng = rng
-        return run_bundled(bundle, tick)  # compiles, or loads from the cache, on the first call
+        if not run_bundled.overloads:  # this process's first tick: load it, or compile it
+            with cache_lock():  # one process compiles; the others wait, then load
+                if not is_cached(run_bundled):
+                    _compile_phases_in_two_processes()
+                return run_bundled(bundle, tick)
+        return run_bundled(bundle, tick)
+
+
+def _phases(half: int) -> None:
+    """Compile half of :func:`run_tick`'s phases (into the cache) by calling them from Python.
+
+    The halves take about as long to compile (about 15 s each after an install, on
+    the development machine; the helper process of half 1 also starts Python). The
+    calls give each phase the argument types it has inside :func:`run_tick`, on a
+    throw-away two-robot model, so that compiling :func:`run_bundled` afterwards
+    loads them from the cache (a phase given other types would only be compiled
+    again there: ``tests/test_tick.py`` checks none is).
+    """
+    from swarm_abm.model import SwarmModel
+
+    model = SwarmModel(robots=2, cluster_size=1, boxes=1, ticks=2, rng=0)
+    n, codes, rules, body, world, prox, light, ground, swarm, radio, motors, _, noise = (
+        model._tick.args
+    )
+    rng, idx, near, f = model.rng, np.arange(n), np.zeros(n, np.bool_), np.zeros((n, 2))
+    broadcast, explored_range, par, mem, dt = radio[0], radio[5], motors[2], motors[5], motors[9]
+    calls = [
+        (heard, idx, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast, noise),
+        (transitions, rng, codes, rules, body, world, ground, swarm, broadcast, noise),
+        (ballistic_forces, rng, near, par[0, 0], par[0, 1], f),
+        (light_readings, idx, body, world, light, noise),
+        (walk_forces, rng, idx, near, body[1], prox[7], idx, prox[0], mem[0, 0], mem[0, 1],
+         par[0], dt, f),
+        (near_obstacle, idx, body, world, prox, noise),
+        (physics.drive, f, idx, swarm[5], swarm[6], motors[7], motors[8], noise),
+        (physics.move_and_collide, body[0], body[1][:n], swarm[5], swarm[6], dt, swarm[7],
+         body[2], physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE, motors[10], swarm[8],
+         swarm[9], world[2], world[1]),
+    ]  # fmt: skip
+    for function, *arguments in calls[:5] if half == 0 else calls[5:]:
+        function(*arguments)
+
+
+def _compile_phases_in_two_processes() -> None:
+    """Compile :func:`run_tick`'s phases on two cores: half 1 in a helper process.
+
+    Numba compiles on one core; after an install this halves the wait before the
+    first tick. A helper that fails (or cannot start) leaves its half to
+    :func:`run_bundled`'s compile, which then compiles it as it would have anyway.
+    """
+    import subprocess
+    import sys
+
+    helper = None
+    if sys.executable:  # not in an embedded interpreter
+        try:
+            quiet = subprocess.DEVNULL
+            helper = subprocess.Popen([sys.executable, "-c", "from swarm_abm import tick; "
+                                       "tick._phases(1)"], stdin=quiet, stdout=quiet,
+                                      stderr=quiet)  # fmt: skip
+        except OSError:
+            pass
+    try:
+        _phases(0)
+    except BaseException:
+        if helper is not None:
+            helper.kill()
+        raise
+    if helper is not None:
+        helper.wait()
 
 
 @contextmanager
@@ -412,10 +481,19 @@ class TickArguments(structref.StructRefProxy):
 
     def __new__(cls, rng, args):
         """The structure of ``rng`` and the tuple ``args`` (:attr:`CompiledTick.args`)."""
-        return structref.StructRefProxy.__new__(cls, rng, args)
+        return _bundle(rng, args)
 
 
 structref.define_proxy(TickArguments, _TickArgumentsType, ["rng", "args"])
+
+
+@njit
+def _bundle(rng, args):
+    """A :class:`TickArguments`, built by cached compiled code.
+
+    Numba's own constructor is compiled anew in every process: 1.5 s at each start.
+    """
+    return TickArguments(rng, args)
 
 
 @njit

@@ -178,3 +178,27 @@ def test_sensor_readings_after_a_compiled_tick_are_taken_where_the_robots_are_no
     after = m.sensors.proximity(every).copy()
     m.sensors.begin_tick()  # index the bodies afresh, as the next tick would
     assert np.array_equal(after, m.sensors.proximity(every))
+
+
+def test_a_first_tick_after_an_install_compiles_each_phase_once_on_two_cores(tmp_path):
+    # From an empty cache the phases are compiled in two processes (tick._phases), then
+    # run_bundled, which loads them. Had _phases given a phase other argument types than
+    # run_tick does, run_bundled would have compiled it again: a second signature.
+    import os
+    import subprocess
+    import sys
+    from collections import Counter
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    script = "from swarm_abm.model import warm_up; warm_up()"
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                         text=True, timeout=900)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    signatures = Counter(p.name.split(".py")[0] for p in tmp_path.rglob("*.nbc"))
+    phases = ["rab.heard", "controller.transitions", "ballistic.ballistic_forces", "light.light",
+              "walks.walk_forces", "proximity.near_obstacle", "physics.drive",
+              "physics.move_and_collide", "tick.run_bundled"]  # fmt: skip
+    found = {name.rsplit("-", 1)[0]: count for name, count in signatures.items()}
+    assert {phase: found.get(phase) for phase in phases} == dict.fromkeys(phases, 1)
+    assert max(signatures.values()) == 1  # no kernel was compiled for two argument types
+    assert list(tmp_path.rglob("compiling.lock"))
