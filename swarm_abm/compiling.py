@@ -78,26 +78,30 @@ def cache_folder() -> str:
 
 def is_cached(dispatcher) -> bool:
     """Whether ``dispatcher`` (a kernel of :func:`njit`) has machine code in the cache."""
-    return os.path.exists(dispatcher._cache._cache_file._index_path)
+    cache_file = getattr(dispatcher._cache, "_cache_file", None)  # none: no cache usable
+    return cache_file is not None and os.path.exists(cache_file._index_path)
 
 
 @contextmanager
 def cache_lock():
-    """Hold the machine-wide lock of this version's cache (while compiling into it).
+    """Hold the machine-wide lock of this version's cache; yield whether it is held.
 
-    Processes that start at once (a sweep's workers) then compile once, not each
-    the same. Where there is no ``fcntl`` (Windows), nothing is locked.
+    Processes that start at once (a sweep's workers) then compile once, not each the
+    same. Where the cache folder cannot be written, or there is no ``fcntl``
+    (Windows), nothing is locked and False is yielded.
     """
     try:
         import fcntl
-    except ImportError:  # pragma: no cover - not a POSIX system
-        yield
+
+        os.makedirs(cache_folder(), exist_ok=True)
+        lock = open(os.path.join(cache_folder(), "compiling.lock"), "a")  # noqa: SIM115
+    except (ImportError, OSError):
+        yield False
         return
-    os.makedirs(cache_folder(), exist_ok=True)
-    with open(os.path.join(cache_folder(), "compiling.lock"), "a") as lock:
+    with lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            yield
+            yield True
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 

@@ -197,16 +197,18 @@ class CompiledTick:
             model.sensors.expire()
 
     def _run(self, rng, tick: int) -> int:
-        bundle = self._bundle
-        if bundle is None or self._rng is not rng:  # the first tick, or the model's rng replaced
-            bundle = self._bundle = TickArguments(rng, self.args)  # converted for Numba once
-            self._rng = rng
         if not run_bundled.overloads:  # this process's first tick: load it, or compile it
-            with cache_lock():  # one process compiles; the others wait, then load
-                if not is_cached(run_bundled):
+            with cache_lock() as held:  # one process compiles; the others wait, then load
+                if held and not is_cached(run_bundled):
                     _compile_phases_in_two_processes()
-                return run_bundled(bundle, tick)
-        return run_bundled(bundle, tick)
+                return run_bundled(self._bundled(rng), tick)
+        return run_bundled(self._bundled(rng), tick)
+
+    def _bundled(self, rng) -> TickArguments:
+        """The arguments as Numba takes them, converted once (again if the generator changed)."""
+        if self._bundle is None or self._rng is not rng:
+            self._bundle, self._rng = TickArguments(rng, self.args), rng
+        return self._bundle
 
 
 def _phases(half: int) -> None:
@@ -231,16 +233,17 @@ def _phases(half: int) -> None:
         (heard, idx, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast, noise),
         (transitions, rng, codes, rules, body, world, ground, swarm, broadcast, noise),
         (ballistic_forces, rng, near, par[0, 0], par[0, 1], f),
-        (light_readings, idx, body, world, light, noise),
         (walk_forces, rng, idx, near, body[1], prox[7], idx, prox[0], mem[0, 0], mem[0, 1],
          par[0], dt, f),
+        (light_readings, idx, body, world, light, noise),
         (near_obstacle, idx, body, world, prox, noise),
         (physics.drive, f, idx, swarm[5], swarm[6], motors[7], motors[8], noise),
         (physics.move_and_collide, body[0], body[1][:n], swarm[5], swarm[6], dt, swarm[7],
          body[2], physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE, motors[10], swarm[8],
          swarm[9], world[2], world[1]),
+        (_bundle, rng, model._tick.args),
     ]  # fmt: skip
-    for function, *arguments in calls[:5] if half == 0 else calls[5:]:
+    for function, *arguments in calls[:4] if half == 0 else calls[4:]:
         function(*arguments)
 
 
