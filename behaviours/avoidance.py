@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 def basis(spec: RobotSpec, offset: float) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors at each proximity sensor's angle + offset, divided by the sensor count."""
     a = spec.proximity.angles + offset
-    return np.cos(a) / spec.proximity.rays, np.sin(a) / spec.proximity.rays
+    return np.cos(a) / spec.proximity.count, np.sin(a) / spec.proximity.count
 
 
 def field(view: RobotView, gain: float, offset: float) -> np.ndarray:

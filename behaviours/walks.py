@@ -144,7 +144,7 @@ class StableWalk(Behaviour):
         if self.remaining is None:
             raise RuntimeError(f"behaviour {self.name!r} is not bound: call bind(n_robots) first")
         near = view.near_obstacle
-        rays = view.spec.proximity.rays
+        rays = view.spec.proximity.count
         prox = view.proximity if np.logical_or.reduce(near) else np.zeros((view.size, rays))
         out = np.empty((view.size, 2))
         walk_forces(view.rng, view.idx, near, view.model.heading, prox, np.arange(view.size),

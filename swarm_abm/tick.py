@@ -145,7 +145,7 @@ class CompiledTick:
         par = np.zeros((len(terms), 4))
         scale = np.array([t[3] for t in terms], np.float64)
         spec = model.robot
-        basis = np.zeros((len(terms), 2, spec.proximity.rays))
+        basis = np.zeros((len(terms), 2, spec.proximity.count))
         walks = list({id(t[4]): t[4] for t in terms if t[1] == _WALK}.values())
         mem = np.zeros((max(len(walks), 1), 2, n))
         for w, behaviour in enumerate(walks):  # one memory per walk instance

@@ -4,22 +4,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 from swarm_abm.compiling import njit
 from swarm_abm.noise import LIGHT, perturb
-from swarm_abm.sensors.readings import ring_angles, unread
+from swarm_abm.sensors.readings import Ring, unread
 from swarm_abm.spatial import _EPS, _segment_blocked_by_discs, _segment_blocked_by_segments, _wrap
 
 
 @dataclass(frozen=True)
-class Light:
+class Light(Ring):
     """The light sensors' numbers (docs/model.md §4), a foot-bot's by default.
 
     Attributes:
-        sensors: number of sensors on the ring, evenly spaced.
+        count: number of sensors, evenly spaced (:class:`~swarm_abm.sensors.readings.Ring`).
         first_angle: angle of the first sensor from the heading (rad), as the
             proximity ring's.
         ring_height: height above the floor the rays start from (m); 0, the robot's
@@ -29,16 +28,9 @@ class Light:
 
     """
 
-    sensors: int = 24
-    first_angle: float = math.radians(7.5)
     ring_height: float = 0.0
     max_distance: float = 2.5
     decay: float = 2.0
-
-    @cached_property
-    def angles(self) -> np.ndarray:
-        """Sensor angles in the robot frame, counter-clockwise from the heading (rad)."""
-        return ring_angles(self.sensors, self.first_angle)
 
     def parameters(self, body_height: float, lights: np.ndarray, n: int) -> tuple:
         """The light sensors as :func:`light` takes them, with this tick's readings.
@@ -50,7 +42,7 @@ class Light:
         return (float(body_height), float(self.ring_height),
                 np.ascontiguousarray(self.angles, np.float64),
                 np.ascontiguousarray(lights, np.float64), float(self.max_distance),
-                float(self.decay), np.zeros((n, self.sensors)), np.zeros(n, np.bool_))  # fmt: skip
+                float(self.decay), np.zeros((n, self.count)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 from swarm_abm.compiling import njit
 from swarm_abm.noise import PROXIMITY, is_on, perturb
-from swarm_abm.sensors.readings import ring_angles, unread
+from swarm_abm.sensors.readings import Ring, unread
 from swarm_abm.spatial import (
     _closest_on_segment,
     _discs_near,
@@ -132,11 +131,11 @@ def _ray_directions(heading, ca, sa, ux, uy, best):
 
 
 @dataclass(frozen=True)
-class Proximity:
+class Proximity(Ring):
     """The proximity ring's numbers (docs/model.md §4), a foot-bot's by default.
 
     Attributes:
-        rays: number of rays, evenly spaced.
+        count: number of rays, evenly spaced (:class:`~swarm_abm.sensors.readings.Ring`).
         first_angle: angle of the first ray from the heading (rad).
         range: how far a ray reaches beyond the body surface (m).
         saturation: below this surface distance the reading is 1 (m).
@@ -146,18 +145,11 @@ class Proximity:
 
     """
 
-    rays: int = 24
-    first_angle: float = math.radians(7.5)
     range: float = 0.10
     saturation: float = 0.0099
     numerator: float = 0.0100527
     offset: float = 0.000163
     near_obstacle: float = 0.8
-
-    @cached_property
-    def angles(self) -> np.ndarray:
-        """Ray angles in the robot frame, counter-clockwise from the heading (rad)."""
-        return ring_angles(self.rays, self.first_angle)
 
     def parameters(self, n: int) -> tuple:
         """The ring as the kernels take it, with this tick's readings.
@@ -174,7 +166,7 @@ class Proximity:
         by_kernel = sat > 0 and off > 0 and 0 <= num / (sat + off) <= 1
         return (np.ascontiguousarray(self.angles, np.float64), float(self.range), float(sat),
                 float(num), float(off), float(self.near_obstacle), bool(by_kernel),
-                np.zeros((n, self.rays)), np.zeros(n, np.bool_))  # fmt: skip
+                np.zeros((n, self.count)), np.zeros(n, np.bool_))  # fmt: skip
 
 
 @njit

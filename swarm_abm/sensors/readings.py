@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
 import numpy as np
 
 from swarm_abm.compiling import njit
@@ -24,7 +28,21 @@ def unread(idx, valid):
     return missing
 
 
-def ring_angles(count: int, first: float) -> np.ndarray:
-    """``count`` angles evenly spaced around the body, the first at ``first``, in [-π, π)."""
-    a = first + 2.0 * np.pi * np.arange(count) / count
-    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+@dataclass(frozen=True)
+class Ring:
+    """Sensors evenly spaced around the body (a foot-bot's 24, the first at 7.5°).
+
+    Attributes:
+        count: how many (rays, light sensors).
+        first_angle: angle of the first from the heading (rad).
+
+    """
+
+    count: int = 24
+    first_angle: float = math.radians(7.5)
+
+    @cached_property
+    def angles(self) -> np.ndarray:
+        """Their angles in the robot frame, counter-clockwise from the heading, in [-π, π)."""
+        a = self.first_angle + 2.0 * np.pi * np.arange(self.count) / self.count
+        return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
