@@ -352,6 +352,7 @@ class SwarmModel(mesa.Model):
         while Numba converts a tick's arguments (it runs Python code for the
         generator), it crashed the process (SIGSEGV), losing the run.
         """
+        self._tick.compile(self.rng)  # after an install: a compile Ctrl-C may interrupt
         with _InterruptsBetweenTicks() as held:
             while self.running:
                 self.step()

@@ -28,6 +28,7 @@ import inspect
 import signal
 from contextlib import contextmanager
 
+import numba
 import numpy as np
 from numba import objmode, types
 from numba.experimental import structref
@@ -197,12 +198,24 @@ class CompiledTick:
             model.sensors.expire()
 
     def _run(self, rng, tick: int) -> int:
-        if not run_bundled.overloads:  # this process's first tick: load it, or compile it
-            with cache_lock() as held:  # one process compiles; the others wait, then load
-                if held and not is_cached(run_bundled):
-                    _compile_phases_in_two_processes()
-                return run_bundled(self._bundled(rng), tick)
+        self.compile(rng)
         return run_bundled(self._bundled(rng), tick)
+
+    def compile(self, rng) -> None:
+        """Load the compiled tick for ``rng`` in this process, or compile it first.
+
+        After an install the phases are compiled on two cores (one process of the
+        machine compiles, the others wait, then load), then :func:`run_bundled`.
+        :meth:`SwarmModel.run <swarm_abm.model.SwarmModel.run>` calls it before it
+        holds Ctrl-C back until the end of a tick: a compile can then be interrupted.
+        """
+        if run_bundled.overloads:
+            return
+        with cache_lock() as held:
+            if held and not is_cached(run_bundled):
+                _compile_phases_in_two_processes()
+            fields = [("rng", numba.typeof(rng)), ("args", numba.typeof(self.args))]
+            run_bundled.compile((_TickArgumentsType(fields), types.int64))
 
     def _bundled(self, rng) -> TickArguments:
         """The arguments as Numba takes them, converted once (again if the generator changed)."""

@@ -181,16 +181,31 @@ def test_sensor_readings_after_a_compiled_tick_are_taken_where_the_robots_are_no
 
 
 def test_a_first_tick_after_an_install_compiles_each_phase_once_on_two_cores(tmp_path):
-    # From an empty cache the phases are compiled in two processes (tick._phases), then
-    # run_bundled, which loads them. Had _phases given a phase other argument types than
-    # run_tick does, run_bundled would have compiled it again: a second signature.
+    # From an empty cache (and again after a Ctrl-C in the compile) the phases are
+    # compiled in two processes (tick._phases), then run_bundled, which loads them. Had
+    # _phases given a phase other argument types than run_tick does, run_bundled would
+    # have compiled it again: a second signature.
     import os
+    import signal
     import subprocess
     import sys
+    import time
     from collections import Counter
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     script = "from swarm_abm.model import warm_up; warm_up()"
+    # Ctrl-C in the compile (the helper included: one process group) stops it there:
+    # run() holds Ctrl-C back only once the tick is compiled
+    first = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True,
+                             stderr=subprocess.PIPE, text=True)  # fmt: skip
+    while not list(tmp_path.rglob("compiling.lock")):  # the compile has begun
+        time.sleep(0.1)
+    time.sleep(3.0)
+    while first.poll() is None:  # again: Python drops one that lands in a finaliser
+        os.killpg(first.pid, signal.SIGINT)
+        time.sleep(1.0)
+    assert "KeyboardInterrupt" in first.communicate(timeout=120)[1]
+    assert not list(tmp_path.rglob("tick.run_bundled-*.nbc"))  # interrupted before its end
     out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
                          text=True, timeout=900)  # fmt: skip
     assert out.returncode == 0, out.stderr
