@@ -76,6 +76,11 @@ def cache_folder() -> str:
     return os.path.join(user_cache_dir("swarm-abm", appauthor=False), "kernels", sources_digest())
 
 
+#: Set in a compile helper's environment (:func:`swarm_abm.tick._phases`): it starts no
+#: helper and takes no lock (its parent holds it).
+HELPER = "SWARM_ABM_COMPILE_HELPER"
+
+
 def is_cached(dispatcher) -> bool:
     """Whether ``dispatcher`` (a kernel of :func:`njit`) has machine code in the cache."""
     cache_file = getattr(dispatcher._cache, "_cache_file", None)  # none: no cache usable
@@ -87,9 +92,13 @@ def cache_lock():
     """Hold the machine-wide lock of this version's cache; yield whether it is held.
 
     Processes that start at once (a sweep's workers) then compile once, not each the
-    same. Where the cache folder cannot be written, or there is no ``fcntl``
-    (Windows), nothing is locked and False is yielded.
+    same. Where the cache folder cannot be written, its file system has no locks, or
+    there is no ``fcntl`` (Windows), nothing is locked and False is yielded. A
+    compile helper (:func:`swarm_abm.tick._phases`) never takes it: its parent holds it.
     """
+    if os.environ.get(HELPER):
+        yield False
+        return
     try:
         import fcntl
 
@@ -99,7 +108,11 @@ def cache_lock():
         yield False
         return
     with lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        except OSError:  # a file system without locks (some NFS, Lustre mounts)
+            yield False
+            return
         try:
             yield True
         finally:

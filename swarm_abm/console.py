@@ -8,9 +8,9 @@ import sys
 COMPILING = ("compiling the simulation kernels (once after an install: about half a minute "
              "on 2 cores; they are cached on disk)")  # fmt: skip
 #: What a sweep says when no run has finished after a while.
-FIRST_RUNS = ("no run has finished yet: after an install, one worker first spends about half "
-              "a minute compiling the simulation kernels on two cores while the others wait "
-              "(cached on disk afterwards)")  # fmt: skip
+FIRST_RUNS = ("no run has finished yet: after an install, the workers first compile the "
+              "simulation kernels (about half a minute on two cores; cached on disk "
+              "afterwards)")  # fmt: skip
 
 
 class NoticeIfSlow:

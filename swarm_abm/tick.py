@@ -39,7 +39,7 @@ from swarm_abm.behaviours.avoidance import ring_field
 from swarm_abm.behaviours.ballistic import ballistic_forces
 from swarm_abm.behaviours.phototaxis import phototaxis_forces
 from swarm_abm.behaviours.walks import walk_forces
-from swarm_abm.compiling import cache_lock, is_cached, njit
+from swarm_abm.compiling import HELPER, cache_lock, is_cached, njit
 from swarm_abm.controller import entry_ticks, transitions
 from swarm_abm.coverage import mark_visited
 from swarm_abm.physics import add_force, resultant_of
@@ -187,6 +187,7 @@ class CompiledTick:
             returning = np.flatnonzero(model.state == model.machine.code["returning"])
             ground[7][returning] = model.sensors.in_base(returning)
         model.sensors.expire()
+        self.compile(rng)  # before Ctrl-C is held back for the tick: a compile may be stopped
         CompiledTick.running = self
         try:
             if not self.compiled:
@@ -198,22 +199,23 @@ class CompiledTick:
             model.sensors.expire()
 
     def _run(self, rng, tick: int) -> int:
-        self.compile(rng)
         return run_bundled(self._bundled(rng), tick)
 
     def compile(self, rng) -> None:
         """Load the compiled tick for ``rng`` in this process, or compile it first.
 
-        After an install the phases are compiled on two cores (one process of the
-        machine compiles, the others wait, then load), then :func:`run_bundled`.
-        :meth:`SwarmModel.run <swarm_abm.model.SwarmModel.run>` calls it before it
-        holds Ctrl-C back until the end of a tick: a compile can then be interrupted.
+        After an install the phases are compiled on two cores (where the cache can be
+        locked, one process compiles and the others wait, then load), then
+        :func:`run_bundled`. :meth:`step` and :meth:`SwarmModel.run
+        <swarm_abm.model.SwarmModel.run>` call it before they hold Ctrl-C back until
+        the end of a tick, so that a compile can be interrupted.
         """
         if run_bundled.overloads:
             return
         with cache_lock() as held:
             if held and not is_cached(run_bundled):
                 _compile_phases_in_two_processes()
+            self._bundled(rng)  # its constructor too, outside the tick
             fields = [("rng", numba.typeof(rng)), ("args", numba.typeof(self.args))]
             run_bundled.compile((_TickArgumentsType(fields), types.int64))
 
@@ -267,26 +269,31 @@ def _compile_phases_in_two_processes() -> None:
     first tick. A helper that fails (or cannot start) leaves its half to
     :func:`run_bundled`'s compile, which then compiles it as it would have anyway.
     """
+    import os
     import subprocess
     import sys
 
     helper = None
-    if sys.executable:  # not in an embedded interpreter
+    # a Python that runs -c (not a frozen app or a host program embedding Python, which
+    # would start its own main program), and not a helper itself
+    if sys.executable and not getattr(sys, "frozen", False) and not os.environ.get(HELPER):
         try:
             quiet = subprocess.DEVNULL
             helper = subprocess.Popen([sys.executable, "-c", "from swarm_abm import tick; "
                                        "tick._phases(1)"], stdin=quiet, stdout=quiet,
-                                      stderr=quiet)  # fmt: skip
+                                      stderr=quiet, env={**os.environ, HELPER: "1"})  # fmt: skip
         except OSError:
             pass
     try:
         _phases(0)
-    except BaseException:
         if helper is not None:
+            helper.wait(timeout=600)
+    except Exception:  # a half that failed, or a helper past 10 minutes (TimeoutExpired):
+        pass  # what they have not compiled, the compile that follows does
+    finally:
+        if helper is not None and helper.poll() is None:  # Ctrl-C, or the timeout
             helper.kill()
-        raise
-    if helper is not None:
-        helper.wait()
+            helper.wait()
 
 
 @contextmanager

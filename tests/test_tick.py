@@ -1,5 +1,7 @@
 """Every behaviour run compiled gives the run of its Python ``forces``; plugins are called back."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -180,12 +182,12 @@ def test_sensor_readings_after_a_compiled_tick_are_taken_where_the_robots_are_no
     assert np.array_equal(after, m.sensors.proximity(every))
 
 
+@pytest.mark.skipif(not hasattr(os, "killpg"), reason="process groups are POSIX")
 def test_a_first_tick_after_an_install_compiles_each_phase_once_on_two_cores(tmp_path):
     # From an empty cache (and again after a Ctrl-C in the compile) the phases are
     # compiled in two processes (tick._phases), then run_bundled, which loads them. Had
     # _phases given a phase other argument types than run_tick does, run_bundled would
     # have compiled it again: a second signature.
-    import os
     import signal
     import subprocess
     import sys
@@ -198,8 +200,9 @@ def test_a_first_tick_after_an_install_compiles_each_phase_once_on_two_cores(tmp
     # run() holds Ctrl-C back only once the tick is compiled
     first = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True,
                              stderr=subprocess.PIPE, text=True)  # fmt: skip
-    while not list(tmp_path.rglob("compiling.lock")):  # the compile has begun
-        time.sleep(0.1)
+    deadline = time.monotonic() + 300
+    while not list(tmp_path.rglob("compiling.lock")) and time.monotonic() < deadline:
+        time.sleep(0.1)  # until the compile has begun
     time.sleep(3.0)
     while first.poll() is None:  # again: Python drops one that lands in a finaliser
         os.killpg(first.pid, signal.SIGINT)
