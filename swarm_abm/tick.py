@@ -279,8 +279,10 @@ def _compile_phases_in_two_processes() -> None:
     if sys.executable and not getattr(sys, "frozen", False) and not os.environ.get(HELPER):
         try:
             quiet = subprocess.DEVNULL
-            helper = subprocess.Popen([sys.executable, "-c", "from swarm_abm import tick; "
-                                       "tick._phases(1)"], stdin=quiet, stdout=quiet,
+            # -P: not the working directory first on the path, where a clone's own
+            # swarm_abm/ (without its behaviours/ mapped in) would shadow the install
+            helper = subprocess.Popen([sys.executable, "-P", "-c", "from swarm_abm import "
+                                       "tick; tick._phases(1)"], stdin=quiet, stdout=quiet,
                                       stderr=quiet, env={**os.environ, HELPER: "1"})  # fmt: skip
         except OSError:
             pass
