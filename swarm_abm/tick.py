@@ -243,19 +243,24 @@ def _phases(half: int) -> None:
         model._tick.args
     )
     rng, idx, near, f = model.rng, np.arange(n), np.zeros(n, np.bool_), np.zeros((n, 2))
-    broadcast, explored_range, par, mem, dt = radio[0], radio[5], motors[2], motors[5], motors[9]
+    # named as run_tick and _move name them
+    pos, heading, radius = body
+    _, segs, disc_grid = world
+    v, omega, moving = swarm[5], swarm[6], swarm[7]
+    broadcast, explored_range = radio[0], radio[5]
+    _, _, par, _, _, mem, _, separation, max_wheel, dt, friction = motors
     calls = [
         (heard, idx, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast, noise),
         (transitions, rng, codes, rules, body, world, ground, swarm, broadcast, noise),
         (ballistic_forces, rng, near, par[0, 0], par[0, 1], f),
-        (walk_forces, rng, idx, near, body[1], prox[7], idx, prox[0], mem[0, 0], mem[0, 1],
+        (walk_forces, rng, idx, near, heading, prox[7], idx, prox[0], mem[0, 0], mem[0, 1],
          par[0], dt, f),
         (light_readings, idx, body, world, light, noise),
         (near_obstacle, idx, body, world, prox, noise),
-        (physics.drive, f, idx, swarm[5], swarm[6], motors[7], motors[8], noise),
-        (physics.move_and_collide, body[0], body[1][:n], swarm[5], swarm[6], dt, swarm[7],
-         body[2], physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE, motors[10], swarm[8],
-         swarm[9], world[2], world[1]),
+        (physics.drive, f, idx, v, omega, separation, max_wheel, noise),
+        (physics.move_and_collide, pos, heading[:n], v, omega, dt, moving, radius,
+         physics.CONTACT_SWEEPS, physics.CONTACT_TOLERANCE, friction, swarm[8], swarm[9],
+         disc_grid, segs),
         (_bundle, rng, model._tick.args),
     ]  # fmt: skip
     for function, *arguments in calls[:4] if half == 0 else calls[4:]:

@@ -63,6 +63,8 @@ from swarm_abm.sweep import Job, SweepResult
 #: The columns that define a configuration, and the model's name for each.
 CONFIG_COLUMNS = {"robots": "robots", "cluster_size": "cluster_size", "obstacles": "boxes",
                   "layout": "arena"}  # fmt: skip
+#: The columns that define a configuration in a states or tracks file (one layout).
+SIZE_COLUMNS = ["robots", "cluster_size", "obstacles"]
 #: The reference's state names (as in its controller) and the model's.
 STATE_NAMES = {
     "resting": "resting",
@@ -473,13 +475,12 @@ def read_states(path: str | Path) -> pd.DataFrame:
     """Read a states CSV (configuration columns, ``frac_<state>``, transition counts)."""
     source = str(path)
     frame = _read_csv(path, "--states", "a states CSV file")
-    needed = ["robots", "cluster_size", "obstacles"]
-    missing = [c for c in needed if c not in frame.columns]
+    missing = [c for c in SIZE_COLUMNS if c not in frame.columns]
     known = [c for c in frame.columns if c.startswith("frac_") or c in TRANSITIONS]
     if missing or not known:
         raise InvalidFileError(
             "missing columns", source=source, value=missing or "frac_<state> / counts",
-            allowed=", ".join(needed) + " and frac_<state> or " + ", ".join(TRANSITIONS),
+            allowed=", ".join(SIZE_COLUMNS) + " and frac_<state> or " + ", ".join(TRANSITIONS),
         )  # fmt: skip
     return frame
 
@@ -798,7 +799,7 @@ def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
     With ``by_origin`` the bouts are also split by the state of the sample before the
     bout (``origin``: ``exploring`` after a give-up, ``reconnaissance``, ...).
     """
-    keys = ["robots", "cluster_size", "obstacles"]
+    keys = SIZE_COLUMNS
     rows = []
     frame = tracks.sort_values([*keys, "seed", "robot", "tick"])
     for (*config, _, _), g in frame.groupby([*keys, "seed", "robot"], sort=False):
@@ -867,7 +868,7 @@ def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int
     ref_states = read_states(shipped(str(states), "states"))
     ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
     rng = np.random.default_rng(root_seed)
-    keys = ["robots", "cluster_size", "obstacles"]
+    keys = SIZE_COLUMNS
     bouts = []
     for config, g in ref_states.groupby(keys, sort=False):
         seeds = g["seed"].tolist()
@@ -963,8 +964,7 @@ def _tracked(tracks: str | Path, runs: int, root_seed: int, run: dict, detail=No
     ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
     rng = np.random.default_rng(root_seed)
     parts = []
-    for (*config, seed), ref in ref_tracks.groupby(["robots", "cluster_size", "obstacles",
-                                                    "seed"], sort=False):  # fmt: skip
+    for (*config, seed), ref in ref_tracks.groupby([*SIZE_COLUMNS, "seed"], sort=False):
         every = int(np.diff(np.sort(ref["tick"].unique())).min())
         probe = RunConfig(robots=config[0], cluster_size=config[1], boxes=config[2],
                           argos_seed=int(seed), **run).build(0)  # fmt: skip
@@ -996,7 +996,7 @@ def light_exposure(tracks: str | Path = "study", runs: int = 4, root_seed: int =
     hidden. The tracked runs are unseeded ones; homing draws no random numbers, so
     they serve, as in :func:`homing`.
     """
-    keys = ["robots", "cluster_size", "obstacles"]
+    keys = SIZE_COLUMNS
     rows = []
     for config, source, every, homes, samples in _tracked(tracks, runs, root_seed, run):
         count = samples["cls"].value_counts()
@@ -1067,7 +1067,7 @@ def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: i
     ``every`` ticks to the next sample) and ``still`` (the share moving less than
     0.2 mm per tick).
     """
-    keys = ["robots", "cluster_size", "obstacles"]
+    keys = SIZE_COLUMNS
 
     def contacts(frame, samples, probe, every):
         samples = samples.reset_index(drop=True)
