@@ -363,9 +363,15 @@ def compare(
     from swarm_abm.sweep import RunsFailedError, run_sweep
 
     labels = check_walks(walks, controller)
+    grid = {"arena": arena, "robots": robots, "cluster_size": cluster_size, "boxes": boxes}
+    for name, values in grid.items():
+        if isinstance(values, str) or not isinstance(values, Sequence):
+            raise SwarmConfigError(f"{name} is one of the grid's axes: a list of values",
+                                   key=name, value=values, allowed="a list or tuple, e.g. "
+                                   f"{name}=[{values!r}]")  # fmt: skip
     base = run_config(ticks=ticks, join=join, controller=controller, noise=noise)
     cells = []
-    for a, r, n, b in itertools.product(arena, robots, cluster_size, boxes):
+    for a, r, n, b in itertools.product(*grid.values()):
         config = resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b))
         config.build(0)  # every layout must be placeable before anything runs
         cells.append(config)

@@ -145,3 +145,15 @@ def test_swarm_abm_compare_is_callable_straight_after_import_swarm_abm():
             "assert compare is defined is swarm_abm.compare and make_jobs\n")  # fmt: skip
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+@pytest.mark.parametrize("axis, value", [("robots", 10), ("arena", "side"), ("boxes", 20)])
+def test_compare_with_one_value_where_the_grid_takes_a_list_says_so(axis, value):
+    from swarm_abm.comparison import compare
+    from swarm_abm.errors import SwarmConfigError
+
+    with pytest.raises(SwarmConfigError) as e:
+        compare(["levy", "ballistic"], seeds=1, ticks=10, progress=False, **{axis: value})
+    assert str(e.value) == (f"{axis}: {axis} is one of the grid's axes: a list of values "
+                            f"(got {value!r}); allowed: a list or tuple, e.g. "
+                            f"{axis}=[{value!r}]")  # fmt: skip
