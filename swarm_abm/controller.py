@@ -260,7 +260,7 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, noise)
                 if t_in_state[idx[q]] >= recon_ticks:
                     new[idx[q]] = returning
         elif s == returning:  # in the base
-            home = in_base(idx, body, ground, noise)
+            home = in_base(idx, body, world, ground, noise)
             for q in range(k):
                 if home[q]:
                     new[idx[q]] = resting

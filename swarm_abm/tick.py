@@ -181,11 +181,9 @@ class CompiledTick:
     def step(self, rng, tick: int) -> int:
         """Run tick ``tick``; return the coverable cells it newly visited."""
         model = self.model
-        ground = self.args[7]
-        if not ground[6]:  # a base that is not an ellipse: its test, in Python (shapely)
+        if not self.args[7][6]:  # a base that is not an ellipse: read with shapely, in Python
             model.sensors.noise[1][0] = tick  # its noise draws are this tick's (as run_tick's)
-            returning = np.flatnonzero(model.state == model.machine.code["returning"])
-            ground[7][returning] = model.sensors.in_base(returning)
+            model.sensors.ground(np.flatnonzero(model.state == model.machine.code["returning"]))
         model.sensors.expire()
         self.compile(rng)  # before Ctrl-C is held back for the tick: a compile may be stopped
         CompiledTick.running = self
@@ -459,6 +457,8 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
     fill_grid(pos, world[0])
     prox[-1][:] = False  # this tick's readings are yet to be read
     light[-1][:] = False
+    if ground[6]:  # else the returning robots' readings were taken before the tick (step)
+        ground[-1][:] = False
 
     # landmarks hear last tick's explored notifications
     any_sent = False

@@ -167,6 +167,24 @@ def test_ground_in_base_needs_all_four_points_on_black(scene):
     assert g.tolist() == [0.0, 0.0, 0.0, 0.0]
 
 
+def test_a_polygon_base_is_read_with_shapely_on_both_roads(scene):
+    # A square base: its readings come from shapely in Python, for the Python reader
+    # and, before each tick, for the compiled rule that takes returning robots home.
+    square = {"vertices": [[-0.4, -0.4], [0.4, -0.4], [0.4, 0.4], [-0.4, 0.4]]}
+    robots = [(0.0, 0.0, 0.0, "returning"), (0.4, 0.0, 0.0, "returning"),
+              (0.0, 0.39, 0.0, "resting")]  # fmt: skip
+    m = scene(robots, base=square)
+    m.sensors.begin_tick()
+    g = m.sensors.ground(np.arange(3))
+    assert g[0].tolist() == [0.0, 0.0, 0.0, 0.0]
+    assert g[1].tolist() == [1.0, 1.0, 0.0, 0.0]  # the front points are past the edge
+    assert g[2].tolist() == [1.0, 0.0, 1.0, 0.0]  # the left points are past the edge
+    assert m.sensors.in_base(np.arange(3)).tolist() == [True, False, False]
+    m = scene(robots, base=square)  # nothing read before its first tick
+    m.step()
+    assert [m.machine.names[s] for s in m.state[:2]] == ["resting", "returning"]
+
+
 def test_a_new_state_is_heard_two_ticks_after_the_transition_tick(scene):
     # A explores next to a landmark (joins at tick 1); B waits for one neighbour (N = 2).
     # As in the study's code, A sets its data in its waiting function, which first runs

@@ -21,10 +21,11 @@ import shapely
 
 from swarm_abm.geometry import StaticWorld
 from swarm_abm.noise import GROUND, Noise, kernel_noise, perturb
+from swarm_abm.sensors import ground as _ground
 from swarm_abm.sensors import light as _light
 from swarm_abm.sensors import proximity as _proximity
-from swarm_abm.sensors.ground import ground_ellipse
-from swarm_abm.sensors.rab import line_of_sight_pairs, line_of_sight_summary
+from swarm_abm.sensors.rab import heard, line_of_sight_pairs
+from swarm_abm.sensors.readings import unread
 from swarm_abm.spatial import fill_grid
 
 if TYPE_CHECKING:
@@ -76,25 +77,6 @@ class Links:
         return out
 
 
-class _Cache:
-    """Per-tick cache of one per-robot reading of ``width`` values."""
-
-    def __init__(self, n: int, width: int) -> None:
-        self.values = np.zeros((n, width))
-        self.valid = np.zeros(n, dtype=bool)
-
-    def reset(self) -> None:
-        self.valid[:] = False
-
-    def get(self, idx: np.ndarray, compute) -> np.ndarray:
-        """Rows ``idx``; ``compute(missing, values)`` fills the rows not yet valid."""
-        missing = idx[~self.valid[idx]]
-        if missing.size:
-            compute(missing, self.values)
-            self.valid[missing] = True
-        return self.values[idx]
-
-
 class Sensors:
     """All sensors of all robots of one model.
 
@@ -142,7 +124,6 @@ class Sensors:
         self.radius = radius
         self.body_height = float(body_height)
         self.base = base
-        self.base_ellipse = base_ellipse
         self.n = int(n_robots)
         self.broadcast = np.zeros((positions.shape[0], N_CHANNELS), dtype=np.int8)
         self.noise = kernel_noise(noise or Noise(), seed, self.n, positions.shape[0],
@@ -151,12 +132,9 @@ class Sensors:
         self.prox = spec.proximity.parameters(self.n)
         #: the light sensors' parameters and this tick's readings
         self.light_sensors = spec.light.parameters(body_height, lights, self.n)
-        #: the ground sensors' parameters, as the tick takes them
+        #: the ground sensors' parameters and this tick's readings
         self.ground_sensors = spec.ground.parameters(base_ellipse, self.n)
-        self._ground = _Cache(self.n, len(spec.ground.points))
-        self._summaries: dict[tuple[int, float | None], _Cache] = {}
         self._expired = True
-        self._emitters: list[np.ndarray | None] = [None] * N_CHANNELS
         g = world.disc_grid
         #: the bodies' disc grid as the kernels take it, refilled each tick
         self.discs = (np.zeros(g.nx * g.ny + 1, np.int64),
@@ -176,10 +154,7 @@ class Sensors:
         fill_grid(self.positions, self.discs)
         self.prox[-1][:] = False
         self.light_sensors[-1][:] = False
-        self._ground.reset()
-        for cache in self._summaries.values():
-            cache.reset()
-        self._emitters = [None] * N_CHANNELS
+        self.ground_sensors[-1][:] = False
 
     def _read(self, kernel, sensor: tuple, idx: np.ndarray) -> np.ndarray:
         """Rows ``idx`` of a sensor's readings, which ``kernel`` computes where not read yet."""
@@ -208,13 +183,22 @@ class Sensors:
 
     def ground(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 4)`` floor grey levels under the ground sensors (0 black … 1 white)."""
-        if self._expired:
-            self.begin_tick()
-        return self._ground.get(idx, self._compute_ground)
+        if not self.ground_sensors[6]:  # a base that is not an ellipse: shapely tests it
+            if self._expired:
+                self.begin_tick()
+            robots = unread(idx, self.ground_sensors[-1])
+            offsets, values = self.ground_sensors[0], self.ground_sensors[-2]
+            c, s = np.cos(self.heading[robots])[:, None], np.sin(self.heading[robots])[:, None]
+            px = self.positions[robots, 0][:, None] + c * offsets[:, 0] - s * offsets[:, 1]
+            py = self.positions[robots, 1][:, None] + s * offsets[:, 0] + c * offsets[:, 1]
+            values[robots] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
+            perturb(values, robots, self.noise, GROUND)  # ARGoS's noise_level, when set
+        return self._read(_ground.readings, self.ground_sensors, idx)
 
     def in_base(self, idx: np.ndarray) -> np.ndarray:
         """Whether each robot is in the base: every ground reading <= the threshold."""
-        return np.all(self.ground(idx) <= self.spec.ground.threshold, axis=1)
+        self.ground(idx)
+        return _ground.in_base(idx, self.body, self.kernel_world, self.ground_sensors, self.noise)
 
     def rab(self, receivers: np.ndarray, channel: int, max_range: float | None = None) -> Links:
         """Messages with a non-zero value on ``channel`` received by ``receivers``.
@@ -231,7 +215,7 @@ class Sensors:
         if self._expired:
             self.begin_tick()
         rng = self.reach(max_range)
-        emitters = self._sent(channel)
+        emitters = self.broadcast[:, channel].nonzero()[0]
         if receivers.size == 0 or emitters.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return Links(empty, empty, np.zeros(0), np.zeros(0), receivers, self.heading)
@@ -242,7 +226,7 @@ class Sensors:
     def rab_count(
         self, receivers: np.ndarray, channel: int, max_range: float | None = None
     ) -> np.ndarray:
-        """Number of messages each receiver got on ``channel`` (cached for the tick)."""
+        """Number of messages each receiver got on ``channel``."""
         return self._rab_summary(receivers, channel, max_range)[:, 0]
 
     def rab_nearest(
@@ -256,40 +240,10 @@ class Sensors:
     ) -> np.ndarray:
         if self._expired:
             self.begin_tick()
-        cache = self._summaries.get((channel, max_range))
-        if cache is None:
-            cache = self._summaries[(channel, max_range)] = _Cache(self.positions.shape[0], 2)
-
-        def summarise(missing: np.ndarray, values: np.ndarray) -> None:
-            line_of_sight_summary(
-                missing, self._sent(channel), self.reach(max_range), self.positions,
-                self.radius, self.discs, self.world.segs, self.noise, values,
-            )  # fmt: skip
-
-        return cache.get(receivers, summarise)
+        summary = heard(receivers, channel, self.reach(max_range), self.body, self.kernel_world,
+                        self.broadcast, self.noise)  # fmt: skip
+        return summary[receivers]
 
     def reach(self, max_range: float | None) -> float:
         """A reader's range, at most the RAB range."""
         return self.spec.rab.range if max_range is None else min(max_range, self.spec.rab.range)
-
-    def _sent(self, channel: int) -> np.ndarray:
-        """Bodies that sent on ``channel`` last tick (fixed during this tick)."""
-        emitters = self._emitters[channel]
-        if emitters is None:
-            emitters = self._emitters[channel] = self.broadcast[:, channel].nonzero()[0]
-        return emitters
-
-    # -- kernels -----------------------------------------------------------------
-
-    def _compute_ground(self, idx: np.ndarray, out: np.ndarray) -> None:
-        if self.base_ellipse is not None:
-            ground_ellipse(idx, self.positions, self.heading, self.ground_sensors[0],
-                           *self.base_ellipse, out)  # fmt: skip
-        else:
-            h = self.heading[idx]
-            c, s = np.cos(h)[:, None], np.sin(h)[:, None]
-            ox, oy = self.ground_sensors[0][:, 0], self.ground_sensors[0][:, 1]
-            px = self.positions[idx, 0][:, None] + c * ox - s * oy
-            py = self.positions[idx, 1][:, None] + s * ox + c * oy
-            out[idx] = np.where(shapely.contains_xy(self.base, px, py), 0.0, 1.0)
-        perturb(out, idx, self.noise, GROUND)  # ARGoS's noise_level, when set
