@@ -2,45 +2,16 @@
 
 :func:`validate` is the whole command as a library function (the package root
 exports it: ``swarm_abm.validate("study")``); the functions below are its steps.
-
-A *reference file* is a CSV with one row per run of the reference simulator
-(for the study, ARGoS running the study's own controllers)::
+A *reference file* is a CSV with one row per run of the reference simulator::
 
     robots,cluster_size,obstacles,layout,seed,t1,t2,t3,t4
     30,1,0,side,1,86,127,180,749
 
-``obstacles`` is the number of boxes, ``layout`` a built-in arena (or an arena
-file), ``seed`` the reference's own seed and ``t1..tM`` the landmarks'
-exploration times in ticks, sorted or not (the horizon T means never
-explored). Columns named as noise settings, ``device.attribute`` with ARGoS's
-names (``proximity.noise_level``, ``range_and_bearing.packet_drop_prob``; see
-:mod:`swarm_abm.noise`), give each run's noise: the model runs a configuration
-with the same noise, so a study run in ARGoS with noise can be compared (an
-empty cell: that setting's no-noise value).
-Every configuration found in the file is run by the model with as
-many seeds as the file has runs of it (or ``seeds``). By default (``layouts=
-"reference"``) model run r of a configuration starts from the boxes and robots
-that ARGoS placed for the seed of reference run r mod n
-(:mod:`swarm_abm.arena.argos`), so both samples share their layouts; the
-model's own seeds drive everything else. Per configuration the two samples are
-compared: mean goodness, mean
-sorted exploration times, the difference of the means with a 95 % bootstrap
-interval, and a two-sided Mann–Whitney U test of goodness. A configuration is
-*flagged* when the test rejects at ``alpha``. :func:`noise_floor` tells how
-large the differences would be for a model matching the reference exactly, with
-the same numbers of runs, so that a table can be read against sampling noise.
-
-An optional *states file* (same configurations, one row per run, columns
-``frac_<state>`` and transition counts such as ``departures``) compares where
-the robots' time goes: the share of robot-time per state and the mean number
-of each transition per run, and the give-up rate per exploring tick with its
-binomial interval (:func:`give_up_rates`), each with its noise floor
-(:func:`share_floor`; ``identical_within``). :func:`homing` compares homing:
-mean returning bouts, and the time to reach the base from a distance in the
-reference's tracked runs; :func:`light_exposure` reads the light sensors at every
-tracked sample, the reference's and the model's, to tell how often a returning
-robot has the light hidden, and :func:`returning_contacts` what a returning robot
-touches meanwhile and how fast it goes home then.
+with, optionally, noise settings as columns ``device.attribute`` (ARGoS's names, see
+:mod:`swarm_abm.noise`; an empty cell: no noise). An optional *states file* holds the
+same runs' ``frac_<state>`` shares and transition counts. docs/model.md §10 describes
+the comparison, the noise floor and the homing measures (:func:`homing`,
+:func:`light_exposure`, :func:`returning_contacts`).
 """
 
 from __future__ import annotations
@@ -55,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from swarm_abm import sweep
+from swarm_abm.comparison import format_rows
 from swarm_abm.errors import InvalidFileError, LayoutError, SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, goodness_rows
 from swarm_abm.runner import RunConfig
@@ -110,11 +82,7 @@ class Reference:
 
     @property
     def columns(self) -> dict[str, str]:
-        """The columns that define a configuration, and the model's name for each.
-
-        :data:`CONFIG_COLUMNS`, and ``noise`` (the runs' noise label) when the file has
-        noise settings.
-        """
+        """:data:`CONFIG_COLUMNS`, and ``noise`` (the runs' noise label) if the file has any."""
         return {**CONFIG_COLUMNS, **({"noise": "noise"} if "noise" in self.frame else {})}
 
     def configurations(self) -> list[tuple]:
@@ -124,10 +92,16 @@ class Reference:
 
     def runs(self, configuration: tuple) -> pd.DataFrame:
         """The reference's runs of one configuration."""
-        mask = np.ones(len(self.frame), dtype=bool)
-        for key, value in zip(self.columns, configuration, strict=True):
-            mask &= (self.frame[key] == value).to_numpy()
-        return self.frame[mask]
+        return _rows_of(self.frame, self.columns, configuration)
+
+
+def _rows_of(frame: pd.DataFrame, columns: Sequence[str], configuration: tuple) -> pd.DataFrame:
+    """The rows of ``frame`` in ``configuration`` (on those of ``columns`` it has)."""
+    mask = np.ones(len(frame), dtype=bool)
+    for key, value in zip(columns, configuration, strict=True):
+        if key in frame:
+            mask &= (frame[key] == value).to_numpy()
+    return frame[mask]
 
 
 def _time_columns(columns: Sequence[str]) -> tuple[str, ...]:
@@ -150,9 +124,8 @@ def read_reference(path: str | Path) -> Reference:
     """Read a reference CSV; every problem names the file, the column and the row.
 
     Raises:
-        SwarmConfigError: if the file is missing or unreadable, a column is
-            missing, a count is not a whole number of the right sign, or a time
-            is not a whole number of ticks >= 0.
+        SwarmConfigError: if the file is missing or unreadable, a column is missing, or
+            a count or a time (ticks) is not a whole number in range.
 
     """
     source = str(path)
@@ -201,9 +174,8 @@ def _noise_of(row: Sequence, columns: Sequence[str], source: str) -> str:
     return Noise.of(values).label()
 
 
-#: How ``validate`` lays out the model's runs: ``reference`` starts run r of a
-#: configuration from the layout the reference simulator (ARGoS) placed for its run
-#: r mod n's seed; ``model`` draws every layout from the model run's own seed.
+#: How ``validate`` lays out the model's runs: ``reference``, run r of a configuration on
+#: ARGoS's layout for the seed of its reference run r mod n; ``model``, from its own seed.
 LAYOUTS = ("reference", "model")
 
 
@@ -211,10 +183,8 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
               arena: str | None = None, layouts: str = "reference") -> list[Job]:  # fmt: skip
     """The model's runs: per configuration, ``seeds`` runs (default: as many as the reference).
 
-    ``arena``, when given, replaces the reference's ``layout`` for every configuration.
-    With ``layouts="reference"`` the model's run r of a configuration starts from the
-    boxes and robots that ARGoS placed for the seed of the reference's run r mod n
-    (:mod:`swarm_abm.arena.argos`), so the two samples are paired on layouts.
+    ``arena``, when given, replaces the reference's ``layout`` for every configuration;
+    ``layouts`` is one of :data:`LAYOUTS`.
     """
     if layouts not in LAYOUTS:
         raise SwarmConfigError("unknown layouts", key="--layouts", value=layouts,
@@ -236,13 +206,9 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
 def place_layouts(reference: Reference, jobs: Sequence[Job]) -> tuple[list[Job], list[str]]:
     """Place every reference layout the jobs start from, before any run.
 
-    A reference seed that ARGoS's placement, as reproduced here, cannot place
-    (ARGoS itself placed every seed of a file it produced, so this means the
-    reproduction and ARGoS part ways, e.g. in another arena) does not stop the
-    comparison: the model runs of that seed draw their own layouts instead.
-
     Returns:
-        The jobs, those of unplaceable seeds without ``argos_seed``, and one line per
+        The jobs, those of seeds that ARGoS's placement as reproduced here cannot place
+        without ``argos_seed`` (their runs draw their own layouts), and one line per
         such seed (for a warning).
 
     """
@@ -252,26 +218,20 @@ def place_layouts(reference: Reference, jobs: Sequence[Job]) -> tuple[list[Job],
     def layout_of(cfg: RunConfig) -> tuple:
         return (cfg.arena, cfg.robots, cfg.boxes, cfg.argos_seed)
 
-    placed: dict[tuple, bool] = {}
-    problems = []
-    for job in jobs:
-        cfg = job.config
-        key = layout_of(cfg)
-        if cfg.argos_seed is None or key in placed:
-            continue
+    layouts = {layout_of(j.config): j.config for j in jobs if j.config.argos_seed is not None}
+    unplaced, problems = set(), []
+    for key, cfg in layouts.items():
         spec = load_arena(cfg.arena)
         boxes = spec.boxes if cfg.boxes is None else cfg.boxes
         try:
             argos_placement(spec, seed=cfg.argos_seed, n_robots=cfg.robots, n_boxes=boxes)
-            placed[key] = True
         except LayoutError as err:
-            placed[key] = False
+            unplaced.add(key)
             problems.append(f"{reference.path}: seed {cfg.argos_seed} (robots {cfg.robots}, "
                             f"boxes {boxes}): {err.problem}; its model runs draw their own "
                             "layouts")  # fmt: skip
-    out = [job if placed.get(layout_of(job.config), True)
-           else replace(job, config=replace(job.config, argos_seed=None))
-           for job in jobs]  # fmt: skip
+    out = [replace(job, config=replace(job.config, argos_seed=None))
+           if layout_of(job.config) in unplaced else job for job in jobs]  # fmt: skip
     return out, problems
 
 
@@ -286,11 +246,16 @@ def _mean_difference_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
     return float(lo), float(hi)
 
 
+def _pooled(ref: pd.DataFrame, mod: pd.DataFrame, rng: np.random.Generator, resamples: int):
+    """``resamples`` draws of each side's runs from the two sides pooled, with replacement."""
+    pool = np.vstack([ref.to_numpy(dtype=float), mod.to_numpy(dtype=float)])
+    ref_s = pool[rng.integers(0, len(pool), (resamples, len(ref)))]
+    return ref_s, pool[rng.integers(0, len(pool), (resamples, len(mod)))]
+
+
 def _mann_whitney(a: np.ndarray, b: np.ndarray) -> float:
     from scipy.stats import mannwhitneyu
 
-    if len(a) == 0 or len(b) == 0:
-        return math.nan
     if np.all(a == a[0]) and np.all(b == a[0]):
         return 1.0  # identical constant samples: no evidence of a difference
     return float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
@@ -309,8 +274,7 @@ def model_frame(result: SweepResult, times: Sequence[str]) -> pd.DataFrame:
                 f"{len(times)}", key="layout", value=job.config.arena,
                 allowed=f"an arena with {len(times)} landmarks",
             )  # fmt: skip
-        for name, t in zip(times, sorted_times, strict=True):
-            row[name] = t
+        row.update(zip(times, sorted_times, strict=True))
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -319,19 +283,16 @@ def compare(reference: Reference, model: pd.DataFrame, horizon: int, alpha: floa
             rng: np.random.Generator) -> pd.DataFrame:  # fmt: skip
     """One row per configuration: both samples' means, the difference, its interval, the test.
 
-    The difference's bootstrap draws come from ``rng``; the intervals of each mean
-    (``reference_lo/hi``, ``model_lo/hi``, for the figure) from a child of it, so
-    adding them leaves the difference's interval as it was.
+    The intervals of each mean (``reference_lo/hi``, ``model_lo/hi``, for the figure)
+    draw from a child of ``rng``, so the difference's interval is as without them.
     """
     rows = []
     times = list(reference.times)
     means_rng = rng.spawn(1)[0]
-    for c, configuration in enumerate(reference.configurations()):
-        ref_t = reference.runs(configuration)[times].to_numpy(dtype=float)
-        mod = model[model["cell"] == c]
-        if mod.empty:
-            continue
-        mod_t = mod[times].to_numpy(dtype=float)
+    for configuration, ref, mod in _paired_runs(
+        reference.frame, model, reference.configurations(), reference.columns
+    ):
+        ref_t, mod_t = ref[times].to_numpy(dtype=float), mod[times].to_numpy(dtype=float)
         g_ref, g_mod = goodness_rows(ref_t, horizon), goodness_rows(mod_t, horizon)
         lo, hi = _mean_difference_ci(g_mod, g_ref, rng)
         p = _mann_whitney(g_mod, g_ref)
@@ -362,10 +323,8 @@ def times_agree(model_means: np.ndarray, reference_means: np.ndarray) -> np.ndar
 class NoiseFloor:
     """What a model that matched the reference exactly would score, from resampling.
 
-    Under that hypothesis a configuration's reference runs and model runs come from
-    one distribution, estimated by pooling them. Each resample draws, per
-    configuration, as many runs as each side has from that pool (with replacement)
-    and scores them as :func:`compare` does.
+    Each resample draws, per configuration, as many runs as each side has from the
+    two sides' runs pooled (with replacement) and scores them as :func:`compare` does.
 
     Attributes:
         resamples: how many resamples.
@@ -395,14 +354,10 @@ def noise_floor(reference: Reference, model: pd.DataFrame, horizon: int,
     """
     times = list(reference.times)
     diffs, agree = [], []
-    for c, configuration in enumerate(reference.configurations()):
-        mod_t = model.loc[model["cell"] == c, times].to_numpy(dtype=float)
-        if len(mod_t) == 0:
-            continue
-        ref_t = reference.runs(configuration)[times].to_numpy(dtype=float)
-        pool = np.vstack([ref_t, mod_t])
-        ref_s = pool[rng.integers(0, len(pool), (resamples, len(ref_t)))]
-        mod_s = pool[rng.integers(0, len(pool), (resamples, len(mod_t)))]
+    for _, ref, mod in _paired_runs(
+        reference.frame, model, reference.configurations(), reference.columns
+    ):
+        ref_s, mod_s = _pooled(ref[times], mod[times], rng, resamples)
         g_ref, g_mod = goodness_rows(ref_s, horizon), goodness_rows(mod_s, horizon)
         diffs.append(np.abs(g_mod.mean(axis=1) - g_ref.mean(axis=1)))
         agree.append(times_agree(mod_s.mean(axis=1), ref_s.mean(axis=1)))
@@ -414,36 +369,26 @@ def noise_floor(reference: Reference, model: pd.DataFrame, horizon: int,
 
 def compare_states(states: pd.DataFrame, model: pd.DataFrame, configurations: Sequence[tuple],
                    columns: dict[str, str] = CONFIG_COLUMNS) -> pd.DataFrame:  # fmt: skip
-    """Per configuration and quantity: the reference's mean and the model's.
-
-    ``columns``: those of the configurations (:attr:`Reference.columns`).
-    """
+    """Per configuration (of ``columns``, :attr:`Reference.columns`) and quantity: both means."""
+    quantities = [
+        *((f"share {o}", f"frac_{t}", f"share_{o}") for t, o in STATE_NAMES.items()),
+        *((f"{u} -> {v}", t, f"n_{u}_to_{v}") for t, (u, v) in TRANSITIONS.items()),
+    ]
     rows = []
-    for configuration, ref, mod in _state_runs(states, model, configurations, columns):
+    for configuration, ref, mod in _paired_runs(states, model, configurations, columns):
         base = dict(zip(columns.values(), configuration, strict=True))
-        for theirs, ours in STATE_NAMES.items():
-            if f"frac_{theirs}" in ref and f"share_{ours}" in mod:
-                rows.append({**base, "quantity": f"share {ours}",
-                             "reference": float(ref[f"frac_{theirs}"].mean()),
-                             "model": float(mod[f"share_{ours}"].mean())})  # fmt: skip
-        for theirs, (u, v) in TRANSITIONS.items():
-            if theirs in ref and f"n_{u}_to_{v}" in mod:
-                rows.append({**base, "quantity": f"{u} -> {v}",
-                             "reference": float(ref[theirs].mean()),
-                             "model": float(mod[f"n_{u}_to_{v}"].mean())})  # fmt: skip
+        for quantity, theirs, ours in quantities:
+            if theirs in ref and ours in mod:
+                row = {"quantity": quantity, "reference": float(ref[theirs].mean())}
+                rows.append({**base, **row, "model": float(mod[ours].mean())})
     return pd.DataFrame(rows)
 
 
-def _state_runs(states: pd.DataFrame, model: pd.DataFrame, configurations: Sequence[tuple],
-                columns: dict[str, str]):  # fmt: skip
+def _paired_runs(states: pd.DataFrame, model: pd.DataFrame, configurations: Sequence[tuple],
+                 columns: dict[str, str]):  # fmt: skip
     """Per configuration both sides ran: ``(configuration, reference runs, model runs)``."""
-    keys = [k for k in columns if k in states.columns]
     for c, configuration in enumerate(configurations):
-        mask = np.ones(len(states), dtype=bool)
-        for key, value in zip(columns, configuration, strict=True):
-            if key in keys:
-                mask &= (states[key] == value).to_numpy()
-        ref, mod = states[mask], model[model["cell"] == c]
+        ref, mod = _rows_of(states, columns, configuration), model[model["cell"] == c]
         if not (ref.empty or mod.empty):
             yield configuration, ref, mod
 
@@ -453,21 +398,16 @@ def share_floor(states: pd.DataFrame, model: pd.DataFrame, configurations: Seque
                 resamples: int = 2000) -> np.ndarray:  # fmt: skip
     """Per resample, the configurations whose state shares all agree within the tolerance.
 
-    The resampling of :class:`NoiseFloor`, for :func:`share_line`'s count: under the
-    hypothesis that the model matches the reference, each configuration's per-run
-    shares of robot-time (every state both sides have) are pooled, and each side's
-    runs are drawn again from the pool.
+    :class:`NoiseFloor`'s resampling of the shares of robot-time, for :func:`share_line`.
     """
     both = [(t, o) for t, o in STATE_NAMES.items()
             if f"frac_{t}" in states and f"share_{o}" in model]  # fmt: skip
     ok = np.zeros(resamples, dtype=np.int64)
-    for _, ref, mod in _state_runs(states, model, configurations, columns):
-        r = ref[[f"frac_{t}" for t, _ in both]].to_numpy(dtype=float)
-        m = mod[[f"share_{o}" for _, o in both]].to_numpy(dtype=float)
-        pool = np.vstack([r, m])
-        r_s = pool[rng.integers(0, len(pool), (resamples, len(r)))].mean(axis=1)
-        m_s = pool[rng.integers(0, len(pool), (resamples, len(m)))].mean(axis=1)
-        ok += np.all(np.abs(m_s - r_s) <= SHARE_TOLERANCE + 1e-12, axis=1)
+    for _, ref, mod in _paired_runs(states, model, configurations, columns):
+        frac, share = [f"frac_{t}" for t, _ in both], [f"share_{o}" for _, o in both]
+        r_s, m_s = _pooled(ref[frac], mod[share], rng, resamples)
+        gap = np.abs(m_s.mean(axis=1) - r_s.mean(axis=1))
+        ok += np.all(gap <= SHARE_TOLERANCE + 1e-12, axis=1)
     return ok
 
 
@@ -488,8 +428,7 @@ def read_states(path: str | Path) -> pd.DataFrame:
 def share_line(states: pd.DataFrame, floor: np.ndarray | None = None) -> str:
     """How many configurations' shares of robot-time per state agree within SHARE_TOLERANCE.
 
-    With ``floor`` (:func:`share_floor`), also what a model matching the reference
-    exactly would count.
+    With ``floor`` (:func:`share_floor`), also what an exactly matching model would count.
     """
     shares = states[states["quantity"].str.startswith("share ")]
     gap = (shares["model"] - shares["reference"]).abs()
@@ -559,8 +498,6 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
             ("DIFFERS" if r["flagged"] else "") + ("" if r["times_ok"] else " times"),
             *([r["noise"]] if "noise" in table else []),
         ])  # fmt: skip
-    from swarm_abm.comparison import format_rows
-
     note = (
         f"DIFFERS: Mann-Whitney p < {alpha:g}; times: a mean exploration time off by more "
         f"than {TIME_TOLERANCE[0]:.0%} and {TIME_TOLERANCE[1]:.0f} ticks"
@@ -568,15 +505,17 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
     return format_rows(head, rows) + "\n" + note
 
 
+def _labels(frame: pd.DataFrame) -> list[str]:
+    """Each row's configuration, ``robots/cluster_size/boxes``."""
+    keys = ["robots", "cluster_size", "boxes"]
+    return ["/".join(map(str, row)) for row in frame[keys].itertuples(index=False)]
+
+
 def format_states(states: pd.DataFrame) -> str:
     """The states comparison as a text table, one column per configuration."""
     if states.empty:
         return ""
-    from swarm_abm.comparison import format_rows
-
-    states = states.assign(config=[f"{r}/{n}/{b}" for r, n, b in
-                                   zip(states["robots"], states["cluster_size"],
-                                       states["boxes"], strict=True)])  # fmt: skip
+    states = states.assign(config=_labels(states))
     configs = list(dict.fromkeys(states["config"]))
     head = ["quantity (reference / model)", *configs]
     rows = []
@@ -593,25 +532,19 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
     """Mean goodness per configuration, reference vs model, with 95 % bootstrap intervals."""
     from matplotlib.figure import Figure
 
-    labels = [
-        f"{r}/{n}/{b}"
-        for r, n, b in zip(table["robots"], table["cluster_size"], table["boxes"], strict=True)
-    ]
     x = np.arange(len(table))
     fig = Figure(figsize=(max(6.0, 0.75 * len(table) + 2), 4.0))
     ax = fig.subplots()
     width = 0.38
-    ref = table["goodness_reference"].to_numpy()
-    mod = table["goodness_model"].to_numpy()
-    ref_err = np.vstack([ref - table["reference_lo"], table["reference_hi"] - ref])
-    mod_err = np.vstack([mod - table["model_lo"], table["model_hi"] - mod])
-    ax.bar(x - width / 2, ref, width, yerr=ref_err, capsize=3, label="reference",
-           color="#7f7f7f")  # fmt: skip
-    ax.bar(x + width / 2, mod, width, yerr=mod_err, capsize=3, label="swarm-abm",
-           color="#1f77b4")  # fmt: skip
+    sides = (("reference", "reference", "#7f7f7f"), ("model", "swarm-abm", "#1f77b4"))
+    for k, (side, label, color) in enumerate(sides):
+        mean = table[f"goodness_{side}"].to_numpy()
+        err = np.vstack([mean - table[f"{side}_lo"], table[f"{side}_hi"] - mean])
+        ax.bar(x + (k - 0.5) * width, mean, width, yerr=err, capsize=3, label=label, color=color)
+    top = np.maximum(table["goodness_reference"], table["goodness_model"]).to_numpy()
     for i in np.flatnonzero(table["flagged"].to_numpy()):
-        ax.annotate("*", (x[i], max(ref[i], mod[i]) + 0.05), ha="center", fontsize=14)
-    ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
+        ax.annotate("*", (x[i], top[i] + 0.05), ha="center", fontsize=14)
+    ax.set_xticks(x, _labels(table), rotation=45, ha="right", fontsize=8)
     ax.set_xlabel("robots / cluster size / boxes")
     ax.set_ylabel("mean goodness (95% CI)")
     ax.set_ylim(0, 1.05)
@@ -622,12 +555,9 @@ def plot(table: pd.DataFrame, path: str | Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-#: The reference runs shipped with the package, by name (``--reference study``):
-#: ``study``, 20 runs per configuration, each run's controller stream seeded on its own
-#: (independent samples); ``study-unseeded``, 10 runs per configuration made as the study
-#: made its own, every run drawing the same controller stream (only the placement
-#: differs: not independent samples); ``tracks``, trajectories of 9 of the unseeded runs
-#: (:func:`homing`). See ``swarm_abm/data/README.md``.
+#: The reference runs shipped with the package, by name (``--reference study``): the
+#: seeded runs, the unseeded ones made as the study made its own, and the trajectories of
+#: 9 unseeded runs (:func:`homing`). See ``swarm_abm/data/README.md`` and docs/model.md §10.
 SHIPPED = {
     "study": {"reference": "argos_side_30robots_seeded.csv",
               "states": "argos_side_30robots_seeded_states.csv",
@@ -732,9 +662,6 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
         SwarmConfigError: on bad input, before anything runs.
 
     """
-    from swarm_abm.runner import RunConfig
-    from swarm_abm.sweep import run_jobs
-
     if not 0.0 < alpha < 1.0:
         raise SwarmConfigError("not a test level", key="--alpha", value=alpha,
                                allowed="a number in (0, 1)")  # fmt: skip
@@ -747,7 +674,7 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
         job.config.build(0)
     if on_start is not None:
         on_start(ref, jobs, unplaced)
-    result = run_jobs(jobs, processes, progress)
+    result = sweep.run_jobs(jobs, processes, progress)
     model = model_frame(result, ref.times)
     settings = {"root_seed": root_seed, "ticks": base.ticks, "alpha": alpha, "runs": len(jobs)}
     if not result.complete:
@@ -776,8 +703,8 @@ HOMING_BINS = (0.5, 1.0, 1.5, 2.0, 2.5)
 def mean_return_bout(model) -> float:
     """Mean length (ticks) of a finished model's returning bouts that ended in the base.
 
-    As the reference's ``mean_return_bout``: from entering returning to the tick of
-    the homecoming, over the bouts that ended before the horizon (nan when none did).
+    As the reference's ``mean_return_bout``: from entering returning to the homecoming's
+    tick, over the bouts that ended before the horizon (nan when none did).
     """
     returning = model.machine.code["returning"]
     homecomings = int(model.transitions[returning, model.machine.code["resting"]])
@@ -791,18 +718,15 @@ def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
                  by_origin: bool = False) -> pd.DataFrame:  # fmt: skip
     """Mean time to reach the base from a distance, per configuration and distance bin.
 
-    ``tracks`` has a row per robot and sample (columns of the reference's tracks file:
-    configuration, ``seed``, ``robot``, ``tick``, ``x``, ``y``, ``state``, the reference's
-    state names or the model's). A homing bout runs from the first sample in returning
-    to the first sample at rest after it; its distance is the robot's from the base's
-    centre at that first sample. Bouts still open at the last sample are left out.
+    ``tracks`` has the reference's tracks file's columns (either side's state names). A
+    bout runs from the first sample in returning to the first at rest after it (open
+    bouts are left out); its distance is from the base's centre at its first sample.
     With ``by_origin`` the bouts are also split by the state of the sample before the
     bout (``origin``: ``exploring`` after a give-up, ``reconnaissance``, ...).
     """
-    keys = SIZE_COLUMNS
     rows = []
-    frame = tracks.sort_values([*keys, "seed", "robot", "tick"])
-    for (*config, _, _), g in frame.groupby([*keys, "seed", "robot"], sort=False):
+    frame = tracks.sort_values([*SIZE_COLUMNS, "seed", "robot", "tick"])
+    for (*config, _, _), g in frame.groupby([*SIZE_COLUMNS, "seed", "robot"], sort=False):
         state = g["state"].map(MODEL_STATE).to_numpy()
         tick, x, y = g["tick"].to_numpy(), g["x"].to_numpy(), g["y"].to_numpy()
         start = None
@@ -815,9 +739,9 @@ def homing_times(tracks: pd.DataFrame, base_centre: tuple[float, float],
                     origin = state[start - 1] if start else "unknown"
                     rows.append((*config, d, origin, tick[k] - tick[start]))
                 start = None
-    bouts = pd.DataFrame(rows, columns=[*keys, "distance", "origin", "ticks"])
+    bouts = pd.DataFrame(rows, columns=[*SIZE_COLUMNS, "distance", "origin", "ticks"])
     bouts["bin"] = pd.cut(bouts["distance"], list(bins), right=False)
-    split = [*keys, "bin", *(["origin"] if by_origin else [])]
+    split = [*SIZE_COLUMNS, "bin", *(["origin"] if by_origin else [])]
     out = bouts.dropna(subset=["bin"]).groupby(split, observed=True)["ticks"]
     return out.agg(["mean", "sem", "count"]).reset_index()
 
@@ -826,16 +750,13 @@ def model_tracks(robots: int, cluster_size: int, boxes: int, argos_seed: int, se
                  every: int | None = 10, **run: Any) -> tuple[pd.DataFrame, float]:  # fmt: skip
     """One model run on ARGoS's layout of ``argos_seed``: its tracks and mean return bout.
 
-    The tracks are sampled every ``every`` ticks as the reference's are (none when
-    ``every`` is None).
+    The tracks are sampled every ``every`` ticks, as the reference's are (None: none).
     """
-    cfg = RunConfig(robots=robots, cluster_size=cluster_size, boxes=boxes,
-                    argos_seed=argos_seed, **run)  # fmt: skip
-    model = cfg.build(seed)
-    names = model.machine.names
-    parts = []
+    model = RunConfig(robots=robots, cluster_size=cluster_size, boxes=boxes,
+                      argos_seed=argos_seed, **run).build(seed)  # fmt: skip
     if not every:
         return pd.DataFrame(), mean_return_bout(model.run())
+    names, parts = model.machine.names, []
     while model.running:
         model.step()
         if model.steps % every == 0:
@@ -855,22 +776,18 @@ def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int
     """Homing, model against reference: mean return bout, and time to the base by distance.
 
     Per configuration of the states file, ``runs`` model runs on its reference's layouts
-    (their seeds in turn) give the mean ``mean_return_bout``; per configuration of the
-    tracks file, ``runs`` model runs on each tracked run's layout, sampled every 10 ticks,
-    give :func:`homing_times` (``by_origin`` passed on), as the tracks do. ``"study"``
-    names the shipped files.
-    Returns the two tables, with standard errors and the model's relative difference.
-    The tracked runs are unseeded ones (the same controller stream): homing draws no
-    random numbers, so they serve.
+    (their seeds in turn) give the mean :func:`mean_return_bout`; per tracked run, ``runs``
+    model runs on its layout, sampled as the tracks are, give :func:`homing_times`
+    (``by_origin`` passed on). Returns the two tables, with standard errors and the
+    model's relative difference (``"study"``: the shipped files; docs/model.md §10).
     """
     from swarm_abm.arena import load_arena
 
     ref_states = read_states(shipped(str(states), "states"))
     ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
     rng = np.random.default_rng(root_seed)
-    keys = SIZE_COLUMNS
     bouts = []
-    for config, g in ref_states.groupby(keys, sort=False):
+    for config, g in ref_states.groupby(SIZE_COLUMNS, sort=False):
         seeds = g["seed"].tolist()
         model = [model_tracks(*config, argos_seed=int(seeds[r % len(seeds)]),
                               seed=int(rng.integers(2**62)), every=None, **run)[1]
@@ -880,19 +797,18 @@ def homing(states: str | Path = "study", tracks: str | Path = "study", runs: int
         sem = float(model.std(ddof=1) / math.sqrt(len(model))) if len(model) > 1 else math.nan
         bouts.append((*config, float(g["mean_return_bout"].mean()), mean,
                       float(g["mean_return_bout"].sem()), sem))  # fmt: skip
-    bout_table = pd.DataFrame(bouts, columns=[*keys, "reference", "model", "sem_reference",
+    bout_table = pd.DataFrame(bouts, columns=[*SIZE_COLUMNS, "reference", "model", "sem_reference",
                                               "sem_model"])  # fmt: skip
     centre = load_arena("side").base_centre
     sampled = []
-    for (*config, seed), _ in ref_tracks.groupby([*keys, "seed"], sort=False):
+    for (*config, seed), _ in ref_tracks.groupby([*SIZE_COLUMNS, "seed"], sort=False):
         for _ in range(runs):
             frame, _ = model_tracks(*config, argos_seed=int(seed), seed=int(rng.integers(2**62)),
                                     **run)  # fmt: skip
             sampled.append(frame.assign(seed=f"{seed}/{len(sampled)}"))
-    split = {"by_origin": by_origin}
-    ref_times = homing_times(ref_tracks, centre, **split)
-    mod_times = homing_times(pd.concat(sampled, ignore_index=True), centre, **split)
-    on = [*keys, "bin", *(["origin"] if by_origin else [])]
+    ref_times = homing_times(ref_tracks, centre, by_origin=by_origin)
+    mod_times = homing_times(pd.concat(sampled, ignore_index=True), centre, by_origin=by_origin)
+    on = [*SIZE_COLUMNS, "bin", *(["origin"] if by_origin else [])]
     times = ref_times.merge(mod_times, on=on, suffixes=("_reference", "_model"))
     for table, (a, b) in ((bout_table, ("reference", "model")),
                           (times, ("mean_reference", "mean_model"))):  # fmt: skip
@@ -921,11 +837,9 @@ def _in_model_terms(tracks: pd.DataFrame) -> pd.DataFrame:
 def _exposure(frame: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int]:
     """One tracked run's returning samples, classed (:data:`EXPOSURE`), and its homecomings.
 
-    ``frame`` is the run's tracks in the model's terms (:func:`_in_model_terms`).
-    ``probe`` is a model on the run's layout: each sample's positions are put into
-    it and its light sensors read, so the occlusion rule is the model's own.
-    ``progress`` is the distance gained toward the light per tick until the robot's
-    next sample, ``every`` ticks later (none when that one is not returning).
+    ``frame``: the run's tracks (:func:`_in_model_terms`); ``probe``: a model on its layout,
+    into which each sample's positions go to read its light sensors. ``progress``: the
+    distance gained toward the light per tick until the next sample, if that is returning.
     """
     light = probe.layout.lights[0]
     (lx, ly), rise2 = light.position, (light.height - probe.robot.light.ring_height) ** 2
@@ -955,11 +869,9 @@ def _exposure(frame: pd.DataFrame, probe, every: int) -> tuple[pd.DataFrame, int
 def _tracked(tracks: str | Path, runs: int, root_seed: int, run: dict, detail=None):
     """The returning samples of a tracks file and of model runs on its layouts, classed.
 
-    Per tracked run, the reference's tracks and ``runs`` model runs on that run's layout
-    (:func:`model_tracks`, sampled as the tracks are) give their returning samples
-    (:func:`_exposure`), to which ``detail(frame, samples, probe, every)`` may add
-    columns. Yields ``(configuration, source, every, homecomings, samples)`` per
-    configuration and source (``reference``, ``model``), pooled over its tracked runs.
+    :func:`_exposure` of each tracked run and of ``runs`` model runs on its layout, with
+    the columns ``detail(frame, samples, probe, every)`` adds; yields ``(configuration,
+    source, every, homecomings, samples)``, pooled over a configuration's tracked runs.
     """
     ref_tracks = pd.read_csv(shipped(str(tracks), "tracks"))
     rng = np.random.default_rng(root_seed)
@@ -985,25 +897,19 @@ def light_exposure(tracks: str | Path = "study", runs: int = 4, root_seed: int =
                    **run: Any) -> pd.DataFrame:  # fmt: skip
     """How returning robots see the light, model against reference, on the tracked layouts.
 
-    Every returning sample of the reference's tracks, and of ``runs`` model runs on
-    each tracked run's layout (sampled as the tracks are), is classed ``lit``,
-    ``hidden`` (within the light's range, yet no reading: a body cuts the ray) or
-    ``out of range``, by putting the sample's robots into a model on that layout and
-    reading its light sensors. One row per configuration and source (``reference``,
-    ``model``): the homecomings; per homecoming, the returning ticks in each class (a
-    sample stands for the ticks to the next one); the hidden share of the returning
-    samples; the mean progress toward the light (mm per tick) while lit and while
-    hidden. The tracked runs are unseeded ones; homing draws no random numbers, so
-    they serve, as in :func:`homing`.
+    Every returning sample of the tracks, and of ``runs`` model runs on each tracked
+    layout, is classed by the model's own light sensors (:data:`EXPOSURE`; docs/model.md
+    §10). One row per configuration and source: the homecomings; per homecoming, the
+    returning ticks in each class; the hidden share of the returning samples; the mean
+    progress toward the light (mm per tick) while lit and while hidden.
     """
-    keys = SIZE_COLUMNS
     rows = []
     for config, source, every, homes, samples in _tracked(tracks, runs, root_seed, run):
         count = samples["cls"].value_counts()
         per = {f"ticks {c}": every * int(count.get(c, 0)) / homes if homes else math.nan
                for c in EXPOSURE}  # fmt: skip
         progress = samples.groupby("cls")["progress"].mean() * 1000.0
-        rows.append({**dict(zip(keys, config, strict=True)), "source": source,
+        rows.append({**dict(zip(SIZE_COLUMNS, config, strict=True)), "source": source,
                      "homecomings": homes, **per,
                      "hidden share": float(count.get("hidden", 0)) / len(samples),
                      "progress lit": float(progress.get("lit", math.nan)),
@@ -1017,12 +923,10 @@ TOUCH_GAP = {"robot": 0.005, "static": 0.002}
 
 
 def _touching(frame: pd.DataFrame, samples: pd.DataFrame, layout, radius: float) -> np.ndarray:
-    """What each returning sample touches (robot or landmark, box, wall, or nothing).
+    """What each of :func:`_exposure`'s ``samples`` touches, within :data:`TOUCH_GAP`.
 
-    ``robot:<the nearest body's state>`` (``landmark`` for a landmark), ``box``, ``wall``
-    or ``free``, within :data:`TOUCH_GAP`; a robot or landmark counts before a box, a box
-    before a wall. ``frame`` holds every robot's samples (model state names, integer ``robot``),
-    ``samples`` the returning ones (:func:`_exposure`'s rows).
+    ``robot:<the nearest body's state>`` (``landmark`` for a landmark) before ``box``,
+    before ``wall``, else ``free``; ``frame`` holds every robot's samples.
     """
     import shapely
 
@@ -1033,10 +937,9 @@ def _touching(frame: pd.DataFrame, samples: pd.DataFrame, layout, radius: float)
     out = np.empty(len(samples), dtype=object)
     for tick, rows in samples.groupby("tick", sort=False):
         g = by_tick[tick]
-        robot = g["robot"].to_numpy()
         bodies = np.vstack([g[["x", "y"]].to_numpy(), marks])
         states = np.concatenate([g["state"].to_numpy(dtype=object), ["landmark"] * len(marks)])
-        row_of = {r: k for k, r in enumerate(robot)}
+        row_of = {r: k for k, r in enumerate(g["robot"].to_numpy())}
         at = np.array([row_of[r] for r in rows["robot"]])
         xy = bodies[at]
         gap = np.linalg.norm(xy[:, None, :] - bodies[None, :, :], axis=2)
@@ -1057,17 +960,12 @@ def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: i
                        **run: Any) -> pd.DataFrame:  # fmt: skip
     """What returning robots touch, and how fast they go home meanwhile, model against reference.
 
-    Every returning sample of the reference's tracks, and of ``runs`` model runs on each
-    tracked run's layout (sampled as the tracks are), is classed by what the robot
-    touches (:func:`_touching`: another robot, by that robot's state, or a landmark; a
-    box; a wall; nothing) and by its light (:data:`EXPOSURE`, as :func:`light_exposure`).
-    One row per configuration, source, contact and light class: ``samples``, ``share`` of
-    the returning samples, ``ticks per homecoming``, and, over the samples whose next one
-    is returning too, ``progress`` toward the light and ``speed`` (mm per tick, over the
-    ``every`` ticks to the next sample) and ``still`` (the share moving less than
-    0.2 mm per tick).
+    The samples of :func:`light_exposure`, classed also by what they touch
+    (:func:`_touching`). One row per configuration, source, contact and light class:
+    ``samples``, ``share``, ``ticks per homecoming``, and, over the samples whose next one
+    is returning too, ``progress`` toward the light, ``speed`` (mm per tick) and
+    ``still`` (the share moving less than 0.2 mm per tick).
     """
-    keys = SIZE_COLUMNS
 
     def contacts(frame, samples, probe, every):
         samples = samples.reset_index(drop=True)
@@ -1085,7 +983,7 @@ def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: i
                                                           contacts):  # fmt: skip
         for (touching, cls), s in samples.groupby(["touching", "cls"], sort=True):
             moved = s.dropna(subset=["progress"])
-            rows.append({**dict(zip(keys, config, strict=True)), "source": source,
+            rows.append({**dict(zip(SIZE_COLUMNS, config, strict=True)), "source": source,
                          "touching": touching, "light": cls, "samples": len(s),
                          "share": len(s) / len(samples),
                          "ticks per homecoming": every * len(s) / homes if homes else math.nan,
@@ -1098,14 +996,12 @@ def returning_contacts(tracks: str | Path = "study", runs: int = 4, root_seed: i
 def give_up_rates(states: pd.DataFrame, model: pd.DataFrame, ticks: int,
                   rng: np.random.Generator | None = None,
                   resamples: int = 2000) -> dict:  # fmt: skip
-    """Give-ups per exploring tick, pooled over every run, with binomial 95 % intervals.
+    """Give-ups per exploring tick, pooled over every run, with Wilson 95 % intervals.
 
-    The reference's exploring ticks are ``frac_exploring`` x robots x ``ticks`` per run,
-    the model's ``share_exploring`` likewise; intervals are Wilson's. With ``rng``,
-    ``"identical_within"`` is the noise floor of ``"within"``: the share of ``resamples``
-    pairs of binomial draws at the pooled rate (a model that gives up exactly as the
-    reference does, over the same exploring ticks) where the model's rate lands inside
-    the reference's interval.
+    A run's exploring ticks: ``frac_exploring`` (model: ``share_exploring``) x robots x
+    ``ticks``. With ``rng``, ``"identical_within"`` is the noise floor of ``"within"``: in
+    how many of ``resamples`` binomial draws of both sides at the pooled rate the model's
+    rate lands inside the reference's interval.
     """
     events = (float(states["give_ups"].sum()), float(model["n_exploring_to_returning"].sum()))
     trials = (float((states["frac_exploring"] * states["robots"]).sum() * ticks),
