@@ -939,8 +939,7 @@ def _touching(frame: pd.DataFrame, samples: pd.DataFrame, layout, radius: float)
         g = by_tick[tick]
         bodies = np.vstack([g[["x", "y"]].to_numpy(), marks])
         states = np.concatenate([g["state"].to_numpy(dtype=object), ["landmark"] * len(marks)])
-        row_of = {r: k for k, r in enumerate(g["robot"].to_numpy())}
-        at = np.array([row_of[r] for r in rows["robot"]])
+        at = pd.Index(g["robot"]).get_indexer(rows["robot"])
         xy = bodies[at]
         gap = np.linalg.norm(xy[:, None, :] - bodies[None, :, :], axis=2)
         gap[np.arange(len(at)), at] = np.inf
