@@ -193,7 +193,7 @@ def make_jobs(reference: Reference, seeds: int | None, root: int, base: RunConfi
     cells = []
     for configuration in configurations:
         values = dict(zip(reference.columns.values(), configuration, strict=True))
-        cells.append({"model": replace(base, **values, **({"arena": arena} if arena else {}))})
+        cells.append({"model": replace(base, **(values | ({"arena": arena} if arena else {})))})
     counts = [seeds or len(reference.runs(c)) for c in configurations]
     jobs = sweep.make_jobs(cells, counts, root)
     if layouts == "model":

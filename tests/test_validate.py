@@ -366,6 +366,15 @@ def test_a_reference_whose_rows_carry_noise_settings_is_run_with_the_same_noise(
     )
 
 
+def test_an_arena_given_to_validate_replaces_the_reference_s_layout(tmp_path):
+    path = tmp_path / "ref.csv"
+    path.write_text(HEADER + "4,1,0,side,1,100,200,300,300\n4,1,0,side,2,150,300,300,300\n")
+    ref = val.read_reference(path)
+    jobs = val.make_jobs(ref, 1, 1, val.RunConfig(ticks=300), arena="corners")
+    assert [j.config.arena for j in jobs] == ["corners"]
+    assert [j.config.arena for j in val.make_jobs(ref, 1, 1, val.RunConfig())] == ["side"]
+
+
 def test_returning_contacts_classes_what_a_homing_robot_touches_and_how_fast_it_goes(tmp_path):
     # robot 0 homes along y = 0.5 touching robot 1, an explorer 1 mm away beside it; robot 2
     # homes alone from the other side; robot 3 homes against the bottom wall (centre
