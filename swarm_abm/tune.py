@@ -1,39 +1,13 @@
 """``swarm-abm tune``: automatic tuning of the controller's numbers by racing (Optuna).
 
-A *configuration* is a value for each tuned parameter: a number of the state
-machine (a field of :class:`~swarm_abm.controller.ControllerParams`, named as in
-experiment files, e.g. ``p_return``) or a behaviour's parameter
-(``STATE.BEHAVIOUR.PARAM``, e.g. ``returning.tangential_avoidance.gain``). An
-*instance* is one run's problem: a cell of the experiment's grid (arena layout,
-swarm size, ...) and one of its seeds, numbered as in a sweep
-(:meth:`~swarm_abm.experiment.Experiment.jobs`), so instance ``c, r`` of every
-configuration meets the same arena, boxes and start poses.
-
-Each *trial* of an Optuna study is one configuration racing over the instances
-in its own shuffled order; after every round of runs (one per worker) it reports
-each run's objective with the instance as the step, and Optuna's
-:class:`~optuna.pruners.WilcoxonPruner` stops it as soon as a paired Wilcoxon
-signed-rank test says it is worse than the best configuration so far (racing, as
-irace does). The sampler is TPE, seeded per trial from ``seed`` and the trial's
-number, so a trial's configuration depends on the trials before it and the seed
-alone, never on timing: a run with one worker and a given seed is repeated
-exactly, and a resumed run proposes what an uninterrupted one would.
-
-The runs are jobs of the sweep machinery (:mod:`swarm_abm.sweep`): the same
-worker function on local processes or a Dask cluster, each run written to a
-:class:`~swarm_abm.store.ResultsStore` as its round ends, tagged with its trial
-(``trial``, ``variant = "trial-N"``). The tuner's own state is Optuna's journal
-(``OUT/tune.journal``, beside the store). ``kill -9`` and the same command
-again: the journal has every trial told and every value reported, the store every
-run of a finished round; the trial that was running is taken up again, its stored
-runs read instead of rerun, so at most the runs in flight are lost.
-
-At the end, :func:`tune` writes to ``OUT``: ``best.toml`` (a controller file),
-``trials.csv``, ``convergence.png`` (best objective against runs spent),
-``importances.csv`` (Optuna's fANOVA, or PED-ANOVA without scikit-learn),
-``test.csv`` (the held-out test: best against the starting controller on fresh
-seeds of every test arena, paired, with a 95 % bootstrap interval of the mean
-difference and a Wilcoxon signed-rank test), ``report.md`` and ``tune.json``.
+A *configuration* is a value for each tuned parameter: a state-machine number
+(``p_return``) or a behaviour's ``STATE.BEHAVIOUR.PARAM``. An *instance* is a cell of
+the experiment's grid and one of its seeds, numbered as in a sweep. Each Optuna trial
+races one configuration over the instances in its own shuffled order until the
+:class:`~optuna.pruners.WilcoxonPruner` stops it; the runs are sweep jobs written to a
+:class:`~swarm_abm.store.ResultsStore`, and Optuna's journal beside it keeps the
+tuner's state, so the same command resumes. docs/tune.md says what racing does, what
+is deterministic and what :func:`tune` writes.
 """
 
 from __future__ import annotations
@@ -55,8 +29,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from swarm_abm import __version__
+from swarm_abm import __version__, registry
+from swarm_abm.arena import load_arena
+from swarm_abm.composition import load_composition
 from swarm_abm.console import Progress
+from swarm_abm.controller import ControllerParams
 from swarm_abm.errors import (
     InvalidFileError,
     Problems,
@@ -64,11 +41,16 @@ from swarm_abm.errors import (
     SwarmWarning,
     did_you_mean,
 )
-from swarm_abm.schema import whole
+from swarm_abm.experiment import experiment_from_dict, grid_parameters
+from swarm_abm.metrics import bootstrap_ci
+from swarm_abm.outputs import make_output_dir
+from swarm_abm.runner import run_one
+from swarm_abm.schema import _plain, whole
+from swarm_abm.store import ResultsStore, _alive, _write_atomic, run_key
+from swarm_abm.sweep import RunsFailedError, Workers, run_sweep, stored_row
 
-#: The study's tuning space (``--param`` syntax): P1's shift and patience (which shape
-#: f(t), hence P1, P2 and P4), P3, the P4 constants, the reconnaissance and biased
-#: exploration times. Each range holds the study's value.
+#: The study's tuning space (``--param`` syntax, docs/tune.md): P1's shift and patience, P3,
+#: the P4 constants, the reconnaissance and biased times; each range holds the study's value.
 STUDY_SPACE = (
     "shift=0:2000",
     "patience=20:2000:log",
@@ -84,8 +66,7 @@ FIRST_TEST = 5
 PRUNE_P = 0.1
 #: Runs a tuning may spend when ``--budget`` is not given.
 BUDGET = 1000
-#: Instance seeds per grid cell, and held-out seeds per test arena, by default.
-SEEDS = 10
+#: Held-out seeds per test arena by default (instance seeds: the experiment's default).
 TEST_SEEDS = 30
 #: Keys of an experiment file's ``[tune]`` table.
 TUNE_KEYS = ("params", "budget", "objective", "direction", "seed", "test_arena",
@@ -125,14 +106,13 @@ class Dimension:
 
     def range(self) -> str:
         """``LOW:HIGH[:log]`` or ``A,B,...``."""
-        return self.spec().split("=", 1)[1]
+        if self.choices is not None:
+            return ",".join(str(c) for c in self.choices)
+        return f"{self.low:g}:{self.high:g}" + (":log" if self.log else "")
 
     def spec(self) -> str:
         """The ``--param`` text of this dimension."""
-        if self.choices is not None:
-            return f"{self.name}={','.join(str(c) for c in self.choices)}"
-        log = ":log" if self.log else ""
-        return f"{self.name}={self.low:g}:{self.high:g}{log}"
+        return f"{self.name}={self.range()}"
 
     @property
     def behaviour(self) -> bool:
@@ -142,15 +122,11 @@ class Dimension:
 
 def _state_machine_names() -> dict[str, type]:
     """The state machine's numbers an experiment takes (experiment.PARAMETERS), with their type."""
-    from swarm_abm.experiment import PARAMETERS
-
-    return {p.name: p.kind for p in PARAMETERS.values() if p.state_machine}
+    return {p.name: p.kind for p in grid_parameters().values() if p.state_machine}
 
 
 def _behaviour_params(composition) -> dict[str, Any]:
     """``STATE.BEHAVIOUR.PARAM`` -> its :class:`~swarm_abm.behaviour.Param`, for a controller."""
-    from swarm_abm import registry
-
     out = {}
     for state, schema in composition.schemas.items():
         for use in schema.behaviours:
@@ -205,13 +181,8 @@ def check_dimension(name: str, value: Any, *, key: str, source: str | None = Non
                     composition=None) -> Dimension:  # fmt: skip
     """A dimension from a name and ``(low, high, log)`` or a list of choices, checked.
 
-    The parameter's kind (whole number or not) and what values it allows come from
-    its declaration (:class:`~swarm_abm.controller.ControllerParams`, or the
-    behaviour's :class:`~swarm_abm.behaviour.Param`).
+    Against the parameter's declaration: its field of ControllerParams or behaviour's Param.
     """
-    from swarm_abm.composition import load_composition
-    from swarm_abm.controller import ControllerParams
-
     composition = composition or load_composition(None)
     machine = _state_machine_names()
     behaviours = _behaviour_params(composition)
@@ -257,11 +228,10 @@ def check_dimension(name: str, value: Any, *, key: str, source: str | None = Non
         raise SwarmConfigError("a log range must stay above 0", source=source, key=where,
                                value=f"{low:g}:{high:g}:log",
                                allowed="LOW > 0, or no :log")  # fmt: skip
+    low, high = (int(low), int(high)) if kind is int else (float(low), float(high))
     for v in (low, high):
-        allowed(int(v) if kind is int else v)
-    if kind is int:
-        return Dimension(name, int(low), int(high), log, integer=True)
-    return Dimension(name, float(low), float(high), log)
+        allowed(v)
+    return Dimension(name, low, high, log, integer=kind is int)
 
 
 def _space_entry(name: str, value: Any, source: str, composition) -> Dimension:
@@ -336,21 +306,6 @@ class TuneSpec:
                 "instances": self.experiment.manifest()}  # fmt: skip
 
 
-def _tune_table(data: Mapping, source: str) -> dict:
-    """The ``[tune]`` table of a file, its keys checked (the values are checked by their users)."""
-    table = data.get("tune", {})
-    if not isinstance(table, Mapping):
-        raise InvalidFileError("expected a table [tune]", source=source, key="tune", value=table)
-    problems = Problems()
-    for key in table:
-        if key not in TUNE_KEYS:
-            problems.add(InvalidFileError(f"unknown key{did_you_mean(key, TUNE_KEYS)}",
-                                          source=source, key=f"tune.{key}",
-                                          allowed=", ".join(TUNE_KEYS)))  # fmt: skip
-    problems.raise_any()
-    return dict(table)
-
-
 def make_spec(
     params: Sequence[str] | None = None,
     *,
@@ -367,30 +322,14 @@ def make_spec(
 ) -> TuneSpec:
     """The tuning asked for: a file's ``[tune]``, ``[fixed]`` and ``[grid]``, then arguments.
 
-    Args:
-        params: ``NAME=LOW:HIGH[:log]`` or ``NAME=A,B,...``, over the file's
-            ``[tune.params]``; with neither, :data:`STUDY_SPACE`.
-        experiment: an experiment file with a ``[tune]`` table (its ``[grid]`` and
-            ``[fixed]`` are the instances).
-        budget: simulation runs the tuning may spend (over the file's, as the next five).
-        objective: the store's column optimised.
-        direction: ``"maximize"`` or ``"minimize"``.
-        seed: the sampler's seed.
-        test_arena: held-out test arenas besides the tuning's.
-        test_seeds: held-out seeds per test arena.
-        seeds: instance seeds per cell.
-        root_seed: their root.
-        **axes: instance axes replacing the file's (``arena``, ``robots``,
-            ``cluster_size``, ``boxes``, ``ticks``, ``controller``), as ``sweep``'s flags.
+    The arguments are :func:`tune`'s of the same names; each given one replaces the
+    file's (``params`` the file's ``[tune.params]``; with neither, :data:`STUDY_SPACE`).
 
     Raises:
         SwarmConfigError: on any bad input, naming the file or flag, the key, the value
             and what is allowed.
 
     """
-    from swarm_abm.composition import load_composition
-    from swarm_abm.experiment import experiment_from_dict
-
     if experiment is not None:
         path = Path(experiment)
         try:
@@ -402,13 +341,20 @@ def make_spec(
             raise InvalidFileError(f"not valid TOML: {err}", source=str(path)) from None
         source, folder = str(path), path.parent
     else:
-        data = {"name": "tune", "seeds": SEEDS, "grid": {"arena": ["side"]}}
+        data = {"name": "tune", "grid": {"arena": ["side"]}}
         source, folder = "<flags>", None
-    table = _tune_table(data, source)
+    table = data.get("tune", {})
+    if not isinstance(table, Mapping):
+        raise InvalidFileError("expected a table [tune]", source=source, key="tune", value=table)
+    problems = Problems()
+    for key in table:
+        if key not in TUNE_KEYS:
+            problems.add(InvalidFileError(f"unknown key{did_you_mean(key, TUNE_KEYS)}",
+                                          source=source, key=f"tune.{key}",
+                                          allowed=", ".join(TUNE_KEYS)))  # fmt: skip
+    problems.raise_any()
     rest = {k: v for k, v in data.items() if k != "tune"}
-    base = experiment_from_dict(rest, source=source, folder=folder)
-    given = {k: v for k, v in axes.items() if v is not None}
-    grid = base.with_values(**given) if given else base
+    grid = experiment_from_dict(rest, source=source, folder=folder).with_values(**axes)
     if seeds is not None:
         grid = dataclasses.replace(grid, seeds=whole(seeds, "--seeds", 1))
     if root_seed is not None:
@@ -475,16 +421,13 @@ def make_spec(
     extra, key, where = pick("test_arena", test_arena, [])
     if isinstance(extra, str) or not all(isinstance(a, str) for a in extra):
         raise SwarmConfigError("expected a list of arenas", source=where, key=key, value=extra)
-    tuning_arenas = tuple(grid.values.get("arena", ("side",)))
     for arena in extra:
-        from swarm_abm.arena import load_arena
-
         try:
             load_arena(arena)
         except SwarmConfigError as err:
             raise SwarmConfigError(err.problem, source=where, key=key, value=arena,
                                    allowed=err.allowed) from None  # fmt: skip
-    arenas = tuple(dict.fromkeys([*tuning_arenas, *extra]))
+    arenas = tuple(dict.fromkeys([*grid.values.get("arena", ("side",)), *extra]))
     spec = TuneSpec(tuple(space.values()), grid, budget, objective, direction, seed, arenas,
                     test_seeds, source)  # fmt: skip
     if budget < spec.instances:
@@ -525,14 +468,11 @@ def controller_toml(composition, parameters: Mapping[str, Any],
         lines += ["", f"[states.{state}]", f"gain = {_toml_value(float(schema.gain))}",
                   "behaviours = ["]  # fmt: skip
         for use in schema.behaviours:
-            params = dict(use.params)
-            for name, value in behaviour.items():
-                s, b, p = name.split(".")
-                if (s, b) == (state, use.name):
-                    params[p] = value
+            at = f"{state}.{use.name}."
+            ours = {k[len(at) :]: v for k, v in behaviour.items() if k.startswith(at)}
             entry = {"name": use.name, "weight": float(use.weight)}
-            if params:
-                entry["params"] = params
+            if use.params or ours:
+                entry["params"] = {**use.params, **ours}
             lines.append(f"    {_toml_value(entry)},")
         lines.append("]")
     lines += ["", "[parameters]"]
@@ -544,8 +484,6 @@ class _Configurations:
     """Turns a configuration (tuned values) into the instances' jobs."""
 
     def __init__(self, spec: TuneSpec, folder: Path) -> None:
-        from swarm_abm.composition import load_composition
-
         self.spec = spec
         self.folder = folder
         self.controller = spec.experiment.values.get("controller", (None,))[0]
@@ -560,8 +498,7 @@ class _Configurations:
         for dim in self.spec.space:
             if dim.behaviour:
                 state, name, pname = dim.name.split(".")
-                uses = self.composition.schemas[state].behaviours
-                use = next(u for u in uses if u.name == name)
+                use = next(u for u in self.composition.schemas[state].behaviours if u.name == name)
                 out[dim.name] = use.params.get(pname, behaviours[dim.name].default)
             else:
                 out[dim.name] = getattr(params, dim.name)
@@ -574,18 +511,14 @@ class _Configurations:
 
     def run_level(self) -> dict[str, Any]:
         """The cluster size and join rule of the instances, where all have the same."""
-        out = {}
-        for name in ("cluster_size", "join"):
-            values = {getattr(j.config, name) for j in self.base_jobs}
-            if len(values) == 1:
-                out[name] = values.pop()
-        return out
+        names = ("cluster_size", "join")
+        values = {n: {getattr(j.config, n) for j in self.base_jobs} for n in names}
+        return {n: v.pop() for n, v in values.items() if len(v) == 1}
 
     def controller_for(self, values: Mapping[str, Any]) -> str | None:
         """The controller file a configuration runs: the base one, or a copy with its values.
 
-        A copy holds the configuration's behaviour parameters; it is written once under
-        ``controllers/``, named by its content (so a run's key names its controller).
+        Copies go under ``controllers/``, named by content (so a run's key names its controller).
         """
         behaviour = {k: v for k, v in values.items() if "." in k}
         if not behaviour:
@@ -596,9 +529,7 @@ class _Configurations:
         path = self.folder / "controllers" / f"{digest}.toml"
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(text)
-            os.replace(tmp, path)
+            _write_atomic(text, path.parent, path.name)
         return str(path)
 
     def jobs(self, values: Mapping[str, Any], variant: str, base=None) -> list:
@@ -617,46 +548,35 @@ class _Configurations:
 
 
 class _Runner:
-    """Runs rounds of jobs on one persistent pool (or Dask client), into the store.
+    """Runs rounds of jobs on one persistent :class:`~swarm_abm.sweep.Workers` pool.
 
-    The sweep's own worker function (:func:`swarm_abm.sweep._run`) runs each job;
-    each outcome is written with :func:`~swarm_abm.sweep.stored_row` and the trial
-    it belongs to, and the store is flushed once a round is back, so a kill loses
-    only the runs in flight.
+    Each run is stored with its trial, and the store is flushed once a round is back,
+    so a kill loses only the runs in flight.
     """
 
     def __init__(self, store, root_seed: int, objective: str, processes: int | None = None,
                  scheduler=None) -> None:  # fmt: skip
-        from swarm_abm.sweep import Workers
-
         self.store = store
         self.root_seed = root_seed
         self.objective = objective
         self.pool = Workers(processes, scheduler, batch=1)
         self.workers = self.pool.count
-        self.rounds = 0
-        self.simulated = 0
-        self.values: dict[str, float] = {}
-        self._load()
-
-    def _load(self) -> None:
+        self.rounds = self.simulated = 0
+        self.values: dict[str, float] = {}  # run key -> objective, of the stored runs
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SwarmWarning)
-            frame = self.store.read(["error", self.objective])
-        if frame.empty or self.objective not in frame.columns:
-            return
-        ok = frame[frame["error"].isna()] if "error" in frame.columns else frame
-        self.values = dict(zip(ok["run_key"], ok[self.objective].astype(float), strict=True))
+            frame = store.read(["error", objective])
+        if not frame.empty and objective in frame.columns:
+            ok = frame[frame["error"].isna()] if "error" in frame.columns else frame
+            self.values = dict(zip(ok["run_key"], ok[objective].astype(float), strict=True))
 
     def run(self, jobs: Sequence, trial: int) -> list[tuple[float | None, str | None]]:
         """Each job's objective (from the store if it ran before) or its error."""
-        from swarm_abm.store import run_key
-        from swarm_abm.sweep import stored_row
-
         keys = [run_key(j.config, j.seed) for j in jobs]
         todo = [i for i, k in enumerate(keys) if k not in self.values]
         errors: dict[int, str] = {}
-        for position, record, error in self._execute([(i, jobs[i]) for i in todo]):
+        outcomes = list(self.pool.outcomes([(i, jobs[i]) for i in todo]))  # the whole round
+        for position, record, error in outcomes:
             row = stored_row(jobs[position], record, error, self.root_seed)
             row["trial"] = trial
             self.store.append(row)
@@ -672,9 +592,6 @@ class _Runner:
             self.store.compact()
         return [(None, errors[i]) if i in errors else (self.values[k], None)
                 for i, k in enumerate(keys)]  # fmt: skip
-
-    def _execute(self, items: list) -> list:
-        return list(self.pool.outcomes(items))
 
     def close(self, abort: bool = False) -> None:
         """End the pool (at once on ``abort``) and flush and compact the store."""
@@ -752,9 +669,7 @@ class Tuning:
 
 
 def _fmt(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 # ---------------------------------------------------------------- the library function
@@ -762,12 +677,9 @@ def _fmt(value: Any) -> str:
 
 def _check_objective(spec: TuneSpec, configs: _Configurations) -> None:
     """The objective is a numeric column of the store's rows (a one-tick probe run says)."""
-    from swarm_abm.runner import run_one
-
     job = configs.base_jobs[0]
     record, _ = run_one(dataclasses.replace(job.config, ticks=1), job.seed)
-    row = record.row()
-    numeric = [k for k, v in row.items()
+    numeric = [k for k, v in record.row().items()
                if isinstance(v, int | float) and not isinstance(v, bool)
                and k not in ("seed", "ticks", "agent_every")]  # fmt: skip
     if spec.objective not in numeric:
@@ -780,29 +692,26 @@ def _check_objective(spec: TuneSpec, configs: _Configurations) -> None:
 def _check_settings(folder: Path, spec: TuneSpec) -> int | None:
     """The round size of the folder's tuning (None: a new one); raise if it is another tuning."""
     path = folder / SETTINGS
-    wanted = spec.settings()
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise InvalidFileError(f"not a tuning's settings ({err})", source=str(path),
-                                   allowed="the tune.json swarm-abm tune writes, or "
-                                           "another --out") from None  # fmt: skip
-        for key, value in wanted.items():
-            if old.get(key) != value:
-                raise SwarmConfigError(
-                    f"the folder holds another tuning ({key} {old.get(key)} there, {value} here)",
-                    key="--out",
-                    value=str(folder),
-                    allowed="the same tuning (a larger --budget extends it) or a new folder",
-                )
-        return int(old["round"])
-    return None
+    if not path.exists():
+        return None
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise InvalidFileError(f"not a tuning's settings ({err})", source=str(path),
+                               allowed="the tune.json swarm-abm tune writes, or "
+                                       "another --out") from None  # fmt: skip
+    for key, value in spec.settings().items():
+        if old.get(key) != value:
+            raise SwarmConfigError(
+                f"the folder holds another tuning ({key} {old.get(key)} there, {value} here)",
+                key="--out",
+                value=str(folder),
+                allowed="the same tuning (a larger --budget extends it) or a new folder",
+            )
+    return int(old["round"])
 
 
 def _write_settings(folder: Path, spec: TuneSpec, rounds: int) -> None:
-    from swarm_abm.store import _write_atomic
-
     text = json.dumps({**spec.settings(), "round": rounds, "version": __version__}, indent=2)
     _write_atomic(text + "\n", folder, SETTINGS)
 
@@ -814,19 +723,14 @@ OWNER = ".tune.pid"
 def _take_folder(folder: Path) -> None:
     """Claim the folder for this process; clear what a killed one left of the journal.
 
-    A writer killed while appending may leave the journal's lock file (Optuna would wait
-    30 s before breaking it) and a last line cut short (the next line would be appended
-    to it): both are cleared, since the writer that left them is dead.
+    That is its lock file (Optuna would wait 30 s to break it) and a last line cut short.
 
     Raises:
         SwarmConfigError: another running process tunes into the folder.
 
     """
-    from swarm_abm.store import _alive, _write_atomic
-
-    owner = folder / OWNER
     try:
-        pid = int(owner.read_text().strip())
+        pid = int((folder / OWNER).read_text().strip())
     except (OSError, ValueError):
         pid = None
     if pid is not None and pid != os.getpid() and _alive(pid):
@@ -837,21 +741,18 @@ def _take_folder(folder: Path) -> None:
     journal = folder / JOURNAL
     for stale in folder.glob(JOURNAL + ".lock*"):
         stale.unlink(missing_ok=True)
-    if journal.exists():
-        data = journal.read_bytes()
-        if data and not data.endswith(b"\n"):  # a write cut by the kill: drop its piece
-            with open(journal, "r+b") as handle:
-                handle.truncate(data.rfind(b"\n") + 1)
+    data = journal.read_bytes() if journal.exists() else b""
+    if data and not data.endswith(b"\n"):  # a write cut by the kill: drop its piece
+        os.truncate(journal, data.rfind(b"\n") + 1)
 
 
 def _study(folder: Path, spec: TuneSpec):
     import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     _take_folder(folder)
-    storage = JournalStorage(JournalFileBackend(str(folder / JOURNAL)))
+    backend = optuna.storages.journal.JournalFileBackend(str(folder / JOURNAL))
+    storage = optuna.storages.JournalStorage(backend)
     with warnings.catch_warnings():  # experimental since Optuna 3.6, and stable in use
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         pruner = optuna.pruners.WilcoxonPruner(p_threshold=PRUNE_P, n_startup_steps=FIRST_TEST)
@@ -878,7 +779,7 @@ def _order(seed: int, number: int, n: int) -> list[int]:
 
 
 def _race(trial, spec: TuneSpec, configs: _Configurations, runner: _Runner, rounds: int,
-          room: int) -> str:  # fmt: skip
+          room: int) -> None:  # fmt: skip
     """Race one trial over the instances (at most ``room`` runs) and tell the study its end."""
     import optuna
 
@@ -890,7 +791,7 @@ def _race(trial, spec: TuneSpec, configs: _Configurations, runner: _Runner, roun
     order = _order(spec.seed, trial.number, len(jobs))
     outcome = "complete"
     owed = bool(seen)  # resumed: the check after the last round reported may be owed
-    results: list = []
+    errors: list = []
     for start in range(0, len(order), rounds):
         todo = [i for i in order[start : start + rounds] if i not in seen]
         if not todo:  # reported before the kill
@@ -920,15 +821,13 @@ def _race(trial, spec: TuneSpec, configs: _Configurations, runner: _Runner, roun
         if len(seen) < len(jobs) and trial.should_prune():
             outcome = "pruned"
             break
-    failed = sum(e is not None for _, e in results) if outcome == "failed" else 0
     trial.set_user_attr("race", outcome)
-    trial.set_user_attr("runs", len(seen) + failed)  # what the budget counts
+    trial.set_user_attr("runs", len(seen) + len(errors))  # what the budget counts
     if outcome in ("cut", "failed"):
         state = optuna.trial.TrialState.PRUNED if outcome == "cut" else optuna.trial.TrialState.FAIL
         trial.study.tell(trial, state=state)
     else:  # a pruned trial is told its mean so far (Optuna's advice for WilcoxonPruner)
         trial.study.tell(trial, float(np.mean(list(seen.values()))))
-    return outcome
 
 
 def runs_spent(study) -> int:
@@ -957,8 +856,7 @@ def _best(frame: pd.DataFrame, spec: TuneSpec) -> pd.Series | None:
     if complete.empty:
         return None
     values = complete["value"]
-    index = values.idxmax() if spec.direction == "maximize" else values.idxmin()
-    return complete.loc[index]
+    return complete.loc[values.idxmax() if spec.direction == "maximize" else values.idxmin()]
 
 
 def _importances(study, spec: TuneSpec) -> tuple[dict[str, float], str]:
@@ -971,8 +869,7 @@ def _importances(study, spec: TuneSpec) -> tuple[dict[str, float], str]:
         evaluator, name = optuna.importance.FanovaImportanceEvaluator(seed=spec.seed), "fANOVA"
     except ImportError:
         evaluator, name = optuna.importance.PedAnovaImportanceEvaluator(), "PED-ANOVA"
-    complete = [t for t in study.get_trials(deepcopy=False)
-                if t.state == optuna.trial.TrialState.COMPLETE]  # fmt: skip
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     if len(complete) < 2 or len(spec.space) < 2:
         return {}, name
     try:
@@ -989,10 +886,6 @@ def _held_out(spec: TuneSpec, configs: _Configurations, best_controller: str,
     """Best (``best.toml``) against the start on fresh seeds of each test arena, paired."""
     from scipy.stats import wilcoxon
 
-    from swarm_abm.metrics import bootstrap_ci
-    from swarm_abm.store import run_key
-    from swarm_abm.sweep import run_sweep
-
     seeds = spec.experiment.seeds
     grid = dataclasses.replace(spec.experiment.with_values(arena=list(spec.test_arenas)),
                                seeds=seeds + spec.test_seeds)  # fmt: skip
@@ -1007,19 +900,18 @@ def _held_out(spec: TuneSpec, configs: _Configurations, best_controller: str,
     if outcome.interrupted and not outcome.failed:
         raise KeyboardInterrupt  # the finished test runs are in the store: the same call resumes
     if outcome.failed:
-        from swarm_abm.sweep import RunsFailedError
-
         raise RunsFailedError(outcome, None, "; the held-out test's runs are in the store "
                               "(the same command resumes)")  # fmt: skip
-    stored = store.read(["arena", "error", spec.objective]).set_index("run_key")
+    stored = store.read([spec.objective]).set_index("run_key")[spec.objective]
+
+    def values(jobs: list, arena: str) -> np.ndarray:  # start's and best's, paired in order
+        keys = [run_key(j.config, j.seed) for j in jobs if j.config.arena == arena]
+        return stored.loc[keys].to_numpy(dtype=float)
+
     rows = []
     rng = np.random.default_rng(spec.seed)
     for arena in spec.test_arenas:
-        pairs = [(a, b) for a, b in zip(start, best, strict=True) if a.config.arena == arena]
-        a = np.array([stored.loc[run_key(j.config, j.seed), spec.objective] for j, _ in pairs],
-                     dtype=float)  # fmt: skip
-        b = np.array([stored.loc[run_key(j.config, j.seed), spec.objective] for _, j in pairs],
-                     dtype=float)  # fmt: skip
+        a, b = values(start, arena), values(best, arena)
         d = b - a
         low, high = bootstrap_ci(d, rng) if len(d) > 1 else (math.nan, math.nan)
         p = 1.0 if np.all(d == 0) else float(wilcoxon(b, a).pvalue)
@@ -1146,9 +1038,6 @@ def tune(
 
     An interrupted call (Ctrl-C) keeps everything done so far; the same call resumes.
     """
-    from swarm_abm.outputs import make_output_dir
-    from swarm_abm.store import ResultsStore
-
     started = time.perf_counter()
     spec = make_spec(params, experiment=experiment, budget=budget, objective=objective,
                      direction=direction, seed=seed, test_arena=test_arena,
@@ -1160,7 +1049,8 @@ def tune(
     folder = make_output_dir(Path(out), key="--out")
     configs = _Configurations(spec, folder)
     _check_objective(spec, configs)
-    for job in {j.config: j for j in configs.jobs(configs.start(), "start")}.values():
+    start = configs.start()
+    for job in {j.config: j for j in configs.jobs(start, "start")}.values():
         job.config.build(0)  # every instance can be placed before anything runs
     rounds = _check_settings(folder, spec)
     results = ResultsStore(store if store is not None else folder / "store")
@@ -1171,7 +1061,6 @@ def tune(
     study = _study(folder, spec)
     import optuna
 
-    start = configs.start()
     if not study.get_trials(deepcopy=False) and all(d.contains(start[d.name]) for d in spec.space):
         study.enqueue_trial(start)  # the starting controller races first: the incumbent
     spent = runs_spent(study)
@@ -1193,10 +1082,8 @@ def tune(
             running = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
             number = running[0].number if running else len(study.get_trials(deepcopy=False))
             study.sampler = _sampler(spec.seed, number)
-            if running:  # the trial a kill interrupted: take it up again
-                trial = optuna.trial.Trial(study, running[0]._trial_id)
-            else:
-                trial = study.ask()
+            # the trial a kill interrupted is taken up again
+            trial = optuna.trial.Trial(study, running[0]._trial_id) if running else study.ask()
             _race(trial, spec, configs, runner, rounds, spec.budget - spent)
             used, spent = runs_spent(study) - spent, runs_spent(study)
             frame = trials_frame(study)
@@ -1211,17 +1098,16 @@ def tune(
         runner.close(abort=interrupted)
     frame = trials_frame(study)
     best_row = _best(frame, spec)
-    if interrupted or best_row is None:
-        result = Tuning(spec, {}, math.nan, start, frame, pd.DataFrame(), runs_spent=spent,
-                        runs_simulated=runner.simulated, out=folder,
-                        wall_seconds=time.perf_counter() - started,
-                        interrupted=interrupted)  # fmt: skip
-        if best_row is None and not interrupted:
-            raise SwarmConfigError("no configuration finished a race within the budget "
-                                   "(every trial failed or was cut)", key="--budget",
-                                   value=spec.budget, allowed="a larger budget")  # fmt: skip
+    if best_row is None and not interrupted:
+        raise SwarmConfigError("no configuration finished a race within the budget "
+                               "(every trial failed or was cut)", key="--budget",
+                               value=spec.budget, allowed="a larger budget")  # fmt: skip
+    if interrupted:
         (folder / OWNER).unlink(missing_ok=True)
-        return result
+        return Tuning(spec, {}, math.nan, start, frame, pd.DataFrame(), runs_spent=spent,
+                      runs_simulated=runner.simulated, out=folder,
+                      wall_seconds=time.perf_counter() - started,
+                      interrupted=interrupted)  # fmt: skip
     best = {d.name: int(best_row[d.name]) if d.integer else _plain(best_row[d.name])
             for d in spec.space}  # fmt: skip
     best_file = folder / "best.toml"
@@ -1233,9 +1119,6 @@ def tune(
                **{k: v for k, v in best.items() if "." not in k}}  # fmt: skip
     text = controller_toml(configs.composition, machine,
                            {k: v for k, v in best.items() if "." in k}, header)  # fmt: skip
-    from swarm_abm.composition import load_composition
-    from swarm_abm.store import _write_atomic
-
     _write_atomic(text, folder, "best.toml")
     load_composition(best_file)  # what run --controller, sweep and validate accept
     importances, method = _importances(study, spec)
@@ -1260,26 +1143,13 @@ def tune(
 
 
 class _CallableModule(type(sys)):
-    """This module, callable: ``swarm_abm.tune(...)`` is :func:`tune` however it was imported.
-
-    Importing the submodule makes ``swarm_abm.tune`` the module itself, so the module
-    calls the function.
-    """
+    """This module, callable: ``swarm_abm.tune(...)`` is :func:`tune` however it was imported."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Tuning:
         return tune(*args, **kwargs)
 
 
 sys.modules[__name__].__class__ = _CallableModule
-
-
-def _plain(value: Any) -> Any:
-    """A NumPy scalar as a Python one (whole floats of an int parameter as int)."""
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    return value
 
 
 __all__ = ["STUDY_SPACE", "Dimension", "TuneSpec", "Tuning", "make_spec", "parse_dimension",
