@@ -5,54 +5,42 @@ Layout of a store folder::
     results/
         _experiment.json                               the grid that wrote the store
         part-01760000000000000000-4242-0001.parquet   a batch of finished runs
-        part-01760000000123456789-4242-0002.parquet
         .part-...-4242-0003.parquet.tmp                a batch being written (ignored)
         _quarantine/                                   files moved aside (never read)
 
-Every row is one run: every field of :class:`~swarm_abm.runner.RunConfig`,
-the seed, the package version, the exploration times ``t1..tM`` (per landmark,
-in the arena's order; T = never explored), goodness, coverage, the share of
-robot-time per state (``share_<state>``), transition counts (``n_<a>_to_<b>``),
-the wall time, the sweep's labels (``variant``, ``cell``, ``replicate``,
-``root_seed``), ``run_key`` and ``error`` (null for a run that finished, the
-error as one line of text for a run that raised; its metrics are then null).
+A row is one run: every field of :class:`~swarm_abm.runner.RunConfig`, the seed, the
+package version, the exploration times ``t1..tM`` (per landmark, in the arena's order;
+T = never explored), goodness, coverage, ``share_<state>`` (robot-time per state),
+``n_<a>_to_<b>`` (transitions), the wall time, the sweep's labels (``variant``, ``cell``,
+``replicate``, ``root_seed``), ``run_key`` and ``error`` (null for a run that finished,
+else the error as one line of text, and the metrics null).
 
-Each batch is written to a hidden temporary file, flushed to disk and renamed
-into place with :func:`os.replace`, which is atomic: killing the writer at any
-moment (SIGKILL included) loses at most the batch it was writing and never
-leaves a half-written part. Readers ignore the hidden ``.tmp`` files (Arrow
-skips names that start with ``.`` or ``_``) and :class:`ResultsStore` removes
-those a dead writer left behind.
+Each batch is written to a hidden temporary file, flushed to disk and renamed into place
+(:func:`os.replace`, atomic): killing the writer at any moment (SIGKILL included) loses
+at most the batch it was writing, never leaves half a part. Readers skip the hidden files
+(Arrow skips names that start with ``.`` or ``_``); :class:`ResultsStore` removes those a
+dead writer left.
 
-``run_key`` is a hash of the configuration and the seed: a run whose key is
-already in the store with no error is finished, and a sweep skips it. A run
-written again (``--force``, or a failed run retried) supersedes the earlier
-row; :meth:`ResultsStore.compact` merges the parts into one, newest row per
-key, which every sweep does when it ends.
+``run_key`` hashes the configuration and the seed: a run whose key is stored with no
+error is finished, and a sweep skips it. A run written again (``--force``, a failed run
+retried) supersedes the earlier row; :meth:`ResultsStore.compact`, which every sweep does
+at its end, merges the parts into one, newest row per key.
 
-A part file that cannot be read (truncated, overwritten) is skipped with one
-warning naming it: its runs are missing from what is read, and the next sweep
-runs them again. Files that are not the store's (no part-file name) are never
-read. :func:`check_store` lists both, and runs stored twice; its ``fix`` moves
-the bad files into ``_quarantine/`` (Arrow skips it too) and compacts.
+A part file that cannot be read is skipped with one warning naming it (the next sweep
+runs its runs again); files without a part-file name are never read. :func:`check_store`
+lists both, and runs stored twice; its ``fix`` moves the bad files into ``_quarantine/``
+and compacts. The manifest (:data:`MANIFEST`) records the grid that wrote the store (its
+parameters' values, root seed and the seeds run so far), so a sweep of another grid does
+not pile into it; a store from before manifests gets one at the next sweep of its grid.
 
-The manifest ``_experiment.json`` (:data:`MANIFEST`) records the grid of the
-experiment that wrote the store (its parameters' values and root seed, and the
-seeds run so far), so a sweep of another grid does not pile into it. A store
-written before manifests existed has none; the next sweep of its grid writes it.
-
-Reading a store::
-
-    from swarm_abm import read_results
-    frame = read_results("results")          # newest row per run key; right in the middle
-                                             # of a sweep, after a crash, past a bad file
-    import pandas as pd
-    frame = pd.read_parquet("results")       # the same once a sweep has ended, if
-                                             # check_store finds no problem
+Reading a store: ``swarm_abm.read_results("results")`` gives the newest row per run key
+(in the middle of a sweep, after a crash, past a bad file); ``pandas.read_parquet`` of
+the folder gives the same once a sweep has ended, if :func:`check_store` finds no problem.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -76,12 +64,7 @@ from swarm_abm.runner import RunConfig
 _TEXT = (*(n for n, p in PARAMETERS.items() if p.kind is str), "version", "error", "run_key",
          "variant")  # fmt: skip
 _WHOLE = (
-    "argos_seed",
-    "robots",
-    "cluster_size",
-    "boxes",
-    "ticks",
-    "agent_every",
+    *(n for n, p in PARAMETERS.items() if p.kind is int),
     "seed",
     "collisions",
     "boxes_placed",
@@ -164,16 +147,12 @@ def _write_atomic(content: pd.DataFrame | str, folder: Path, name: str) -> Path:
     with open(tmp, "rb") as handle:
         os.fsync(handle.fileno())
     os.replace(tmp, final)
-    try:  # make the rename itself durable (not possible on every OS)
+    with contextlib.suppress(OSError):  # make the rename itself durable (not on every OS)
         fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return final
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
     return final
 
 
@@ -206,9 +185,7 @@ def grid_difference(stored: Mapping, wanted: Mapping) -> str | None:
     old, new = a["values"] or {}, b["values"] or {}
     for key in dict.fromkeys([*old, *new]):
         if old.get(key) != new.get(key):
-            there = old.get(key, "not set")
-            here = new.get(key, "not set")
-            return f"{key} {there} there, {here} here"
+            return f"{key} {old.get(key, 'not set')} there, {new.get(key, 'not set')} here"
     return None
 
 
@@ -225,6 +202,14 @@ def _newest_per_key(frame: pd.DataFrame) -> pd.DataFrame:
     return frame.drop_duplicates("run_key", keep="last").reset_index(drop=True)
 
 
+def _rows(parts: list[tuple[Path, pd.DataFrame]], columns: list | None = None) -> pd.DataFrame:
+    """The rows of the parts read, in one frame (empty: with ``columns``)."""
+    frames = [f for _, f in parts if not f.empty]
+    if not frames:
+        return pd.DataFrame(columns=columns or ["run_key"])
+    return pd.concat(frames, ignore_index=True)
+
+
 def read_results(path: str | os.PathLike) -> pd.DataFrame:
     """Every run in a store, newest row per run key (a store folder or one Parquet/CSV file).
 
@@ -235,10 +220,9 @@ def read_results(path: str | os.PathLike) -> pd.DataFrame:
     path = Path(path)
     if path.is_dir():
         return ResultsStore(path, clean=False).read()
-    if path.suffix == ".parquet" and path.is_file():
-        return _newest_per_key(pd.read_parquet(path))
-    if path.suffix == ".csv" and path.is_file():
-        return _newest_per_key(pd.read_csv(path))
+    readers = {".parquet": pd.read_parquet, ".csv": pd.read_csv}
+    if path.suffix in readers and path.is_file():
+        return _newest_per_key(readers[path.suffix](path))
     raise SwarmConfigError(
         "no results there",
         key="RESULTS",
@@ -306,15 +290,10 @@ class ResultsStore:
     def read(self, columns: Iterable[str] | None = None) -> pd.DataFrame:
         """Every run written so far, the newest row per run key, oldest first.
 
-        A part file that cannot be read is skipped with one warning naming it
-        (:attr:`unreadable`): its runs are missing, and a sweep runs them again.
+        A part file that cannot be read is skipped with one warning (:attr:`unreadable`).
         """
         wanted = None if columns is None else list(dict.fromkeys([*columns, "run_key"]))
-        frames = [f for _, f in self._readable_parts(wanted)]
-        frames = [f for f in frames if not f.empty]
-        if not frames:
-            return pd.DataFrame(columns=wanted or ["run_key"])
-        return _newest_per_key(pd.concat(frames, ignore_index=True))
+        return _newest_per_key(_rows(self._readable_parts(wanted), wanted))
 
     def _readable_parts(self, columns: list[str] | None = None) -> list[tuple[Path, pd.DataFrame]]:
         """Each part file that can be read, with its rows (``columns`` of them, if given)."""
@@ -338,8 +317,7 @@ class ResultsStore:
         warnings.warn(
             f"{part}: unreadable part file, skipped ({self.unreadable[part]}); the runs in it "
             f"are not read, and a sweep of this store runs again those it lacks ('swarm-abm "
-            f"store check {self.path} "
-            f"--fix' moves it aside)",
+            f"store check {self.path} --fix' moves it aside)",
             SwarmWarning,
             stacklevel=2,
         )
@@ -393,8 +371,7 @@ class ResultsStore:
         readable = self._readable_parts()
         if len(readable) < 2:  # an unreadable part is left where it is (see check_store)
             return readable[0][0] if readable else None
-        frames = [f for _, f in readable if not f.empty]
-        merged = _newest_per_key(pd.concat(frames, ignore_index=True))
+        merged = _newest_per_key(_rows(readable))
         written = _write_atomic(_typed(merged), self.path, self._new_name())
         for part, _ in readable:
             part.unlink(missing_ok=True)
@@ -522,8 +499,7 @@ class StoreCheck:
                 target = self.path / QUARANTINE / f"{path.name}.{n}"
             os.replace(path, target)
             moved.append((path, target))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SwarmWarning)
+        with warnings.catch_warnings(action="ignore", category=SwarmWarning):
             ResultsStore(self.path).compact()
         return moved
 
@@ -545,10 +521,8 @@ def check_store(path: str | os.PathLike) -> StoreCheck:
             allowed="a folder written by swarm-abm sweep",
         )
     store = ResultsStore(path, clean=False)
-    with warnings.catch_warnings():  # listed below instead
-        warnings.simplefilter("ignore", SwarmWarning)
-        frames = [f for _, f in store._readable_parts(["run_key", "error"])]
-    rows = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["run_key"])
+    with warnings.catch_warnings(action="ignore", category=SwarmWarning):  # listed below
+        rows = _rows(store._readable_parts(["run_key", "error"]))
     newest = _newest_per_key(rows)
     failed = int(newest["error"].notna().sum()) if "error" in newest.columns else 0
     try:

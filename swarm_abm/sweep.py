@@ -6,37 +6,43 @@ so every variant compared in a cell (e.g. every walk) runs on the same seeds,
 hence the same arenas, boxes and start poses, and adding a cell or a
 replicate never changes the seeds of the others.
 
-A run that raises is recorded with its error (``SweepResult.failures``) and
-the sweep goes on; if the user interrupts, the runs already finished are
-returned (with ``interrupted=True``), so nothing computed is lost either way.
-
-Executors: :class:`Workers` runs jobs in this process, on local worker
-processes, or on a Dask distributed cluster (runs batched into tasks, lost
-tasks retried), the same function on each job, so a run's result does not
-depend on where it ran; :func:`run_jobs` runs a list of jobs there.
-:func:`run_sweep` writes each outcome to a
-:class:`~swarm_abm.store.ResultsStore` as it arrives and skips the runs the
-store has finished already (``swarm-abm sweep``); :func:`sweep_store` picks the
-store of an experiment's grid (and refuses one that holds another grid).
+A run that raises is recorded with its error (``SweepResult.failures``) and the sweep
+goes on; Ctrl-C returns the runs already finished (``interrupted=True``), so nothing
+computed is lost either way. :class:`Workers` runs jobs in this process, on local worker
+processes or on a Dask cluster, the same function on each job, so a run's result does
+not depend on where it ran; :func:`run_jobs` runs a list of jobs there; :func:`run_sweep`
+writes each outcome to a :class:`~swarm_abm.store.ResultsStore` as it arrives and skips
+the runs finished there already; :func:`sweep_store` picks the store of an experiment's
+grid (and refuses one that holds another grid).
 """
 
 from __future__ import annotations
 
 import ast
+import math
 import multiprocessing as mp
 import os
 import signal
 import sys
+import threading
+import uuid
 import warnings
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from swarm_abm import __version__, registry
 from swarm_abm.console import FIRST_RUNS, Progress
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
 from swarm_abm.parameters import resolve
 from swarm_abm.runner import RunConfig, RunRecord, run_one
+from swarm_abm.store import ResultsStore, grid_difference, grid_hash, run_key
 
 
 def paired_seeds(root: int, cells: int, replicates: int) -> np.ndarray:
@@ -100,60 +106,41 @@ class SweepResult:
 
     def summary(self, total: int) -> str:
         """What failed first, then what finished: :meth:`SweepOutcome.summary`'s words."""
-        outcome = SweepOutcome(total, 0, len(self.records), len(self.failures),
-                               self.interrupted, resumable=False)  # fmt: skip
-        for job, _ in [*self.records, *self.failures]:
-            outcome.runs_by[job.variant] = outcome.runs_by.get(job.variant, 0) + 1
+        runs_by = Counter(job.variant for job, _ in [*self.records, *self.failures])
+        outcome = SweepOutcome(total, 0, len(self.records), interrupted=self.interrupted,
+                               runs_by=dict(runs_by), resumable=False)  # fmt: skip
         for job, error in self.failures:
-            outcome.failed_by[job.variant] = outcome.failed_by.get(job.variant, 0) + 1
-            outcome.first_error = outcome.first_error or f"seed {job.seed}, {job.variant}: {error}"
+            outcome.count_failure(job, error)
         return outcome.summary()
 
 
-#: Runs of the first wave (one per worker) that a time estimate leaves out: they include
-#: each worker's start and, after an install, its kernel compilation.
-WARM_UP_WAVES = 1
 #: Runs after the first wave, at the fewest (and one per worker), that a time estimate
 #: is measured on: fewer are one or two runs' luck.
 ESTIMATE_AFTER = 3
 
-#: The calling process's behaviour registrations, as received by this worker, or the
-#: error that receiving them raised (each job of this worker then fails with it).
+#: The error that receiving the calling process's behaviour registrations raised in
+#: this worker (each job of this worker then fails with it).
 _worker_setup_error: str | None = None
 
 
 def _start_worker(shipment: bytes, started) -> None:
     """Worker initialiser: ignore Ctrl-C, register the calling process's behaviours.
 
-    Ctrl-C is the parent's to handle (it keeps the finished runs); the behaviours are
-    those the calling process registered (a notebook's, a script's). It must not
-    raise: a pool whose initialiser fails cannot run anything, and the error would
-    not reach the user. A failure is kept and each job reports it. ``started`` counts
-    the workers that got this far (past importing the main script), so that a pool
-    that breaks can say whether its workers died starting or running.
+    Ctrl-C is the parent's to handle (it keeps the finished runs). It must not raise:
+    a pool whose initialiser fails runs nothing and the error would not reach the
+    user, so a failure is kept and each job reports it. ``started`` counts the workers
+    that got this far (past importing the main script), so that a pool that breaks
+    can say whether its workers died starting or running.
     """
     global _worker_setup_error
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     with started.get_lock():
         started.value += 1
     try:
-        from swarm_abm.registry import REGISTRY
-
-        REGISTRY.receive(shipment)
+        registry.REGISTRY.receive(shipment)
     except Exception as err:  # noqa: BLE001 - reported by every job of this worker
         _worker_setup_error = ("could not register the calling process's behaviours in a "
                                f"worker process: {type(err).__name__}: {err}")  # fmt: skip
-
-
-def _is_main_test(test: ast.expr) -> bool:
-    """``__name__ == "__main__"`` (either way round)."""
-    if not (isinstance(test, ast.Compare) and len(test.ops) == 1
-            and isinstance(test.ops[0], ast.Eq)):  # fmt: skip
-        return False
-    sides = [test.left, test.comparators[0]]
-    names = [s.id for s in sides if isinstance(s, ast.Name)]
-    consts = [s.value for s in sides if isinstance(s, ast.Constant)]
-    return names == ["__name__"] and consts == ["__main__"]
 
 
 def unguarded_main_call() -> str | None:
@@ -181,20 +168,12 @@ def unguarded_main_call() -> str | None:
             tree = ast.parse(f.read(), path)
     except (OSError, SyntaxError, ValueError):
         return None
+    guards = ("__name__ == '__main__'", "'__main__' == __name__")  # either way round
     for node in ast.walk(tree):
-        if isinstance(node, ast.If) and _is_main_test(node.test):
+        if isinstance(node, ast.If) and ast.unparse(node.test) in guards:
             if node.body[0].lineno <= line <= (node.body[-1].end_lineno or line):
                 return None
     return f"{path}, line {line}"
-
-
-def _guard_error(where: str) -> SwarmConfigError:
-    return SwarmConfigError(
-        f"{where} starts worker processes at the script's top level; each worker imports "
-        "the script again and would start workers of its own", key="main guard",
-        allowed='put the call under  if __name__ == "__main__":  or run in one process '
-        "(jobs=1, --jobs 1)",
-    )  # fmt: skip
 
 
 def check_can_start_workers() -> None:
@@ -205,46 +184,15 @@ def check_can_start_workers() -> None:
             :func:`unguarded_main_call`), or this is a worker still importing it.
 
     """
-    if getattr(mp.current_process(), "_inheriting", False):  # a spawned worker, starting
-        raise _guard_error("the main script")
-    where = unguarded_main_call()
+    starting = getattr(mp.current_process(), "_inheriting", False)  # a spawned worker
+    where = "the main script" if starting else unguarded_main_call()
     if where is not None:
-        raise _guard_error(where)
-
-
-def _executor(processes: int):
-    """A pool of spawned workers that never see Ctrl-C, not even while they start.
-
-    SIGINT goes to the whole process group: a worker still importing would die with a
-    traceback. A signal ignored at spawn stays ignored in the child from its first
-    instruction, so the parent ignores it while the workers start (at the first
-    submit), then takes it back. Each worker receives this process's behaviour
-    registrations (:meth:`~swarm_abm.registry.Registry.shipment`).
-    """
-    from concurrent.futures import ProcessPoolExecutor
-
-    from swarm_abm.registry import REGISTRY
-
-    context = mp.get_context("spawn")
-    started = context.Value("i", 0)
-    executor = ProcessPoolExecutor(processes, mp_context=context, initializer=_start_worker,
-                                   initargs=(REGISTRY.shipment(), started))  # fmt: skip
-    return executor, started
-
-
-class _NoInterrupts:
-    """Ignore SIGINT in the block (in the main thread; elsewhere signals are not ours)."""
-
-    def __enter__(self) -> None:
-        import threading
-
-        self.previous = None
-        if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    def __exit__(self, *exc) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
+        raise SwarmConfigError(
+            f"{where} starts worker processes at the script's top level; each worker imports "
+            "the script again and would start workers of its own", key="main guard",
+            allowed='put the call under  if __name__ == "__main__":  or run in one process '
+            "(jobs=1, --jobs 1)",
+        )  # fmt: skip
 
 
 def _stop(executor) -> None:
@@ -269,10 +217,11 @@ def _run(item: tuple[int, Job]) -> tuple[int, RunRecord | None, str | None]:
 def run_progress(total: int, enabled: bool, workers: int = 1) -> Progress:
     """The progress display of ``total`` runs on ``workers``: no time left before it is trusted.
 
-    The first wave (:data:`WARM_UP_WAVES` runs per worker) is left out of the rate, and
-    the rate is measured on at least :data:`ESTIMATE_AFTER` runs and one per worker.
+    The first wave (one run per worker: each worker's start and, after an install, its
+    kernel compilation) is left out of the rate, and the rate is measured on at least
+    :data:`ESTIMATE_AFTER` runs and one per worker.
     """
-    return Progress(total, "run", enabled=enabled, warm=max(1, workers) * WARM_UP_WAVES,
+    return Progress(total, "run", enabled=enabled, warm=max(1, workers),
                     measured=max(ESTIMATE_AFTER, workers), notice=FIRST_RUNS)  # fmt: skip
 
 
@@ -288,14 +237,13 @@ class Workers:
     """Where runs execute: this process, spawned local worker processes, or a Dask cluster.
 
     One object serves any number of rounds (``swarm-abm tune`` runs hundreds on one
-    pool); the pool starts at the first round, and every round runs there (a round
-    of one run too: this process never compiles the kernels beside its workers). Each round's
-    outcomes ``(position, record or None, error)`` come as they finish. A run that
-    raises is an outcome with its error; a local worker that dies (killed, out of
-    memory) fails the runs of the round not yet done, with its exit code and whether
-    the workers died starting (importing the main script) or running, and the next
-    round gets a new pool; a Dask task whose worker dies is retried
-    (:data:`DASK_RETRIES`), then its runs fail.
+    pool); the pool starts at the first round, and every round runs there (a round of
+    one run too: this process never compiles the kernels beside its workers). Each
+    round's outcomes ``(position, record or None, error)`` come as they finish. A local
+    worker that dies (killed, out of memory) fails the runs of the round not yet done,
+    with its exit code and whether the workers died starting (importing the main script)
+    or running, and the next round gets a new pool; a Dask task whose worker dies is
+    retried (:data:`DASK_RETRIES`), then its runs fail.
 
     Args:
         processes: local worker processes (default: all cores).
@@ -334,14 +282,25 @@ class Workers:
             yield from self._on_pool(items)
 
     def _on_pool(self, items):
-        from concurrent.futures import as_completed
-        from concurrent.futures.process import BrokenProcessPool
-
-        if self.executor is None:
+        if self.executor is None:  # spawned workers, given this process's behaviours
             check_can_start_workers()
-            self.executor, self.started = _executor(self.count)
-        with _NoInterrupts():  # the workers start at the first submit
+            context = mp.get_context("spawn")
+            self.started = context.Value("i", 0)
+            self.executor = ProcessPoolExecutor(self.count, mp_context=context,
+                                                initializer=_start_worker,
+                                                initargs=(registry.REGISTRY.shipment(),
+                                                          self.started))  # fmt: skip
+        # SIGINT goes to the whole process group: a worker still importing would die with a
+        # traceback. A signal ignored at spawn stays ignored in the child from its first
+        # instruction, so this process ignores it while the workers start (at the first
+        # submit), then takes it back (in the main thread; elsewhere signals are not ours).
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
             futures = {self.executor.submit(_run, item): item[0] for item in items}
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
         left = set(futures.values())
         try:
             for future in as_completed(futures):
@@ -381,14 +340,9 @@ class Workers:
                 "them")  # fmt: skip
 
     def _on_dask(self, items):
-        import math
-        import uuid
-
         from distributed import as_completed
 
-        from swarm_abm.registry import REGISTRY
-
-        shipment, self.futures = REGISTRY.shipment(), []
+        shipment, self.futures = registry.REGISTRY.shipment(), []
         size = self.batch or max(1, min(16, math.ceil(len(items) / (4 * self.count))))
         chunks, token = {}, uuid.uuid4().hex[:8]
         for start in range(0, len(items), size):
@@ -434,18 +388,16 @@ def run_jobs(
 ) -> SweepResult:
     """Run every job, in parallel on ``processes`` cores (default: all) or a Dask cluster.
 
-    The result lists records in the order of ``jobs`` whatever order they
-    finished in. A run that raises anything is recorded in ``failures`` and the
-    others go on, and so are the runs a dead worker process leaves (see
-    :class:`Workers`); KeyboardInterrupt stops the sweep and keeps the finished
-    runs. ``on_result`` sees each outcome as soon as it arrives (a store writes it).
-    A run's result depends on its configuration and seed alone, wherever it ran.
+    The result lists records in the order of ``jobs`` whatever order they finished in.
+    A run that raises anything is recorded in ``failures`` and the others go on, and so
+    are the runs a dead worker process leaves (see :class:`Workers`); KeyboardInterrupt
+    stops the sweep and keeps the finished runs.
 
     Args:
         jobs: the runs.
         processes: local worker processes (default: all cores, at most one per job).
         progress: show progress.
-        on_result: sees each outcome as it arrives.
+        on_result: sees each outcome as soon as it arrives (a store writes it).
         scheduler: a Dask scheduler address (``tcp://host:8786``) or a
             ``distributed.Client``: run there instead.
         batch: runs per Dask task (default: about four tasks per worker thread, at
@@ -458,46 +410,28 @@ def run_jobs(
     workers = Workers(processes, scheduler, batch)
     if scheduler is None:
         workers.count = max(1, min(workers.count, len(jobs)))
-    collected = _Collected(jobs, progress, on_result, workers.count)
+    done: dict[int, RunRecord] = {}
+    failed: dict[int, str] = {}
+    bar = run_progress(len(jobs), progress, workers.count)
     interrupted = False
     try:
-        for outcome in workers.outcomes(list(enumerate(jobs))):
-            collected.keep(*outcome)
+        for position, record, error in workers.outcomes(list(enumerate(jobs))):
+            if position in done or position in failed:
+                continue  # a batch that ran twice (a worker lost after it finished): once is enough
+            if record is None:
+                failed[position] = error or "failed"
+            else:
+                done[position] = record
+            if on_result is not None:
+                on_result(jobs[position], record, failed.get(position))
+            bar.update(record is not None)
     except KeyboardInterrupt:
-        collected.interrupted = interrupted = True
+        interrupted = True
     finally:
         workers.close(abort=interrupted)
-        collected.bar.close()
-    return collected.result()
-
-
-class _Collected:
-    """The outcomes of a sweep as they arrive, whichever executor runs it."""
-
-    def __init__(self, jobs: Sequence[Job], progress: bool, on_result: OnResult | None,
-                 workers: int = 1) -> None:  # fmt: skip
-        self.jobs = jobs
-        self.done: dict[int, RunRecord] = {}
-        self.failed: dict[int, str] = {}
-        self.interrupted = False
-        self.on_result = on_result
-        self.bar = run_progress(len(jobs), progress, workers)
-
-    def keep(self, position: int, record: RunRecord | None, error: str | None) -> None:
-        if position in self.done or position in self.failed:
-            return  # a batch that ran twice (a worker lost after it finished): once is enough
-        if record is None:
-            self.failed[position] = error or "failed"
-        else:
-            self.done[position] = record
-        if self.on_result is not None:
-            self.on_result(self.jobs[position], record, self.failed.get(position))
-        self.bar.update(record is not None)
-
-    def result(self) -> SweepResult:
-        records = [(self.jobs[i], self.done[i]) for i in sorted(self.done)]
-        failures = [(self.jobs[i], self.failed[i]) for i in sorted(self.failed)]
-        return SweepResult(records, failures, self.interrupted)
+        bar.close()
+    records = [(jobs[i], done[i]) for i in sorted(done)]
+    return SweepResult(records, [(jobs[i], failed[i]) for i in sorted(failed)], interrupted)
 
 
 #: The shipments this process has registered already (a Dask worker runs many batches).
@@ -507,13 +441,10 @@ _received: set[int] = set()
 def _run_batch(items: list[tuple[int, Job]], shipment: bytes = b"") -> list[tuple]:
     """Several jobs in one task (a Dask task costs far more than a run of the same size).
 
-    ``shipment`` carries the calling process's behaviour registrations, received once
-    per worker process.
+    ``shipment``: the calling process's behaviour registrations, received once per worker.
     """
     if shipment and hash(shipment) not in _received:
-        from swarm_abm.registry import REGISTRY
-
-        REGISTRY.receive(shipment)
+        registry.REGISTRY.receive(shipment)
         _received.add(hash(shipment))
     return [_run(item) for item in items]
 
@@ -568,6 +499,12 @@ class SweepOutcome:
     failed_by: dict[str, int] = field(default_factory=dict)
     resumable: bool = True
 
+    def count_failure(self, job: Job, error: str) -> None:
+        """Count one run of ``job`` that raised ``error``."""
+        self.failed += 1
+        self.failed_by[job.variant] = self.failed_by.get(job.variant, 0) + 1
+        self.first_error = self.first_error or f"seed {job.seed}, {job.variant}: {error}"
+
     def summary(self) -> str:
         """What failed first, with which variants' runs; then what succeeded and was there."""
         parts = []
@@ -613,9 +550,6 @@ def stored_row(job: Job, record: RunRecord | None, error: str | None,
 
     A run that failed has its configuration, seed, version and error, no metrics.
     """
-    from swarm_abm import __version__
-    from swarm_abm.store import run_key
-
     if record is not None:
         row = record.row()
     else:
@@ -628,16 +562,11 @@ def stored_row(job: Job, record: RunRecord | None, error: str | None,
 
 def pending_jobs(jobs: Sequence[Job], store, force: bool = False) -> list[Job]:
     """The jobs whose run is not finished in ``store`` (all with ``force``), each run once."""
-    from swarm_abm.store import run_key
-
     finished = set() if force else store.finished()
-    out, seen = [], set()
+    first: dict[str, Job] = {}  # run key -> the first job of that run
     for job in jobs:
-        key = run_key(job.config, job.seed)
-        if key not in finished and key not in seen:
-            seen.add(key)
-            out.append(job)
-    return out
+        first.setdefault(run_key(job.config, job.seed), job)
+    return [job for key, job in first.items() if key not in finished]
 
 
 def _holds(path, experiment) -> tuple[str, str | None]:
@@ -646,13 +575,6 @@ def _holds(path, experiment) -> tuple[str, str | None]:
     ``"new"`` (nothing yet), ``"same"`` (this grid's manifest), ``"legacy"`` (no manifest,
     and every run in it is one of this grid's), or ``"other"`` with the difference.
     """
-    import dataclasses
-    from pathlib import Path
-
-    import pandas as pd
-
-    from swarm_abm.store import ResultsStore, grid_difference, run_key
-
     path = Path(path)
     if not path.exists():
         return "new", None
@@ -664,15 +586,13 @@ def _holds(path, experiment) -> tuple[str, str | None]:
     if not store.parts():  # hidden names and _quarantine/ are nobody's results
         others = [p for p in path.iterdir() if not p.name.startswith((".", "_"))]
         return ("other", "other files, no results store") if others else ("new", None)
-    with warnings.catch_warnings():  # the sweep's own store warns about a bad part
-        warnings.simplefilter("ignore", SwarmWarning)
+    with warnings.catch_warnings(action="ignore", category=SwarmWarning):  # the sweep's warns
         stored = store.read(["replicate"])
     if stored.empty:
         return "legacy", None
     replicates = stored["replicate"].max() if "replicate" in stored.columns else None
     seeds = max(experiment.seeds, int(replicates) + 1 if pd.notna(replicates) else 0)
-    grid = dataclasses.replace(experiment, seeds=seeds)
-    keys = {run_key(j.config, j.seed) for j in grid.jobs()}
+    keys = {run_key(j.config, j.seed) for j in replace(experiment, seeds=seeds).jobs()}
     if set(stored["run_key"]) <= keys:
         return "legacy", None
     return "other", "runs of another grid, stored before stores recorded their grid"
@@ -698,40 +618,32 @@ def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
         SwarmConfigError: if ``store`` holds another grid's runs or other files.
 
     """
-    from pathlib import Path
-
-    from swarm_abm.store import ResultsStore, grid_hash
-
     wanted = experiment.manifest()
     hashed = Path(root) / f"{experiment.name}-{grid_hash(wanted)}"
     why = {"new": "a new store", "same": "resuming the store of this grid",
            "legacy": "adopting a store written before stores recorded their grid (every run "
                      "in it is this grid's)"}  # fmt: skip
-    if store is not None:
-        path = Path(store)
+    own = Path(root) / experiment.name
+    path = Path(store) if store is not None else hashed if adhoc else own
+    state, difference = _holds(path, experiment)
+    note = ""
+    if store is None and adhoc:
+        note = f" (the flags change {experiment.name}'s grid, so not {own})"
+    elif store is None and state == "other":  # the study's own store holds another grid
+        note = f" ({own} holds {difference})"
+        path = hashed
         state, difference = _holds(path, experiment)
-        note = ""
-        allowed = (f"a store of this sweep's grid (more --seeds extend it), a new folder, or "
-                   f"no --store (this grid's store is then {hashed})")  # fmt: skip
-    else:
-        own = Path(root) / experiment.name
-        path = hashed if adhoc else own
-        state, difference = _holds(path, experiment)
-        note = f" (the flags change {experiment.name}'s grid, so not {own})" if adhoc else ""
-        if state == "other" and not adhoc:
-            note = f" ({own} holds {difference})"
-            path = hashed
-            state, difference = _holds(path, experiment)
-        allowed = "give a --store folder for this sweep"
     if state == "other":
+        allowed = ("give a --store folder for this sweep" if store is None else
+                   f"a store of this sweep's grid (more --seeds extend it), a new folder, or "
+                   f"no --store (this grid's store is then {hashed})")  # fmt: skip
         raise SwarmConfigError(f"the folder holds {difference}", key="--store", value=str(path),
                                allowed=allowed)  # fmt: skip
-    line = why[state] + note
     opened = ResultsStore(path)
     old = opened.manifest()
     seeds = max(experiment.seeds, old.get("seeds", 0) if old else 0)
     opened.write_manifest({**wanted, "seeds": seeds})
-    return opened, f"store {path}: {line}"
+    return opened, f"store {path}: {why[state]}{note}"
 
 
 def run_sweep(
@@ -760,24 +672,17 @@ def run_sweep(
     A run that raises is stored with its error and the sweep goes on (a later sweep
     retries it); Ctrl-C keeps every finished run. The store is compacted at the end.
     """
-    from swarm_abm.store import ResultsStore
-
     if not isinstance(store, ResultsStore):
         store = ResultsStore(store)
     unique = {(j.config, j.seed) for j in jobs}
     todo = pending_jobs(jobs, store, force)
-    outcome = SweepOutcome(total=len(unique), skipped=len(unique) - len(todo))
-
-    for job in todo:
-        outcome.runs_by[job.variant] = outcome.runs_by.get(job.variant, 0) + 1
+    runs_by = dict(Counter(job.variant for job in todo))
+    outcome = SweepOutcome(total=len(unique), skipped=len(unique) - len(todo), runs_by=runs_by)
 
     def write(job: Job, record: RunRecord | None, error: str | None) -> None:
         store.append(stored_row(job, record, error, root_seed))
         if record is None:
-            outcome.failed += 1
-            outcome.failed_by[job.variant] = outcome.failed_by.get(job.variant, 0) + 1
-            if outcome.first_error is None:
-                outcome.first_error = f"seed {job.seed}, {job.variant}: {error}"
+            outcome.count_failure(job, error)
         else:
             outcome.succeeded += 1
 
