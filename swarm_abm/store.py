@@ -325,10 +325,9 @@ class ResultsStore:
     def finished(self) -> set[str]:
         """Run keys of the runs that finished without an error."""
         frame = self.read(["error"])
-        if frame.empty:
-            return set()
-        ok = frame["error"].isna() if "error" in frame.columns else True
-        return set(frame.loc[ok, "run_key"])
+        if "error" not in frame.columns:  # parts without the column: no run failed
+            return set(frame["run_key"]) if not frame.empty else set()
+        return set(frame.loc[frame["error"].isna(), "run_key"])
 
     def failed(self) -> set[str]:
         """Run keys of the runs whose last attempt raised."""

@@ -126,6 +126,13 @@ def test_a_part_without_run_keys_is_not_a_part_of_the_store(tmp_path):
         assert sorted(read_results(tmp_path)["run_key"]) == ["a", "b", "c"]
 
 
+def test_runs_of_parts_without_an_error_column_count_as_finished(tmp_path):
+    part = tmp_path / "part-00000000000000000001-1-0001.parquet"
+    pd.DataFrame({"run_key": ["a", "b"], "goodness": [0.5, 0.7]}).to_parquet(part)
+    store = ResultsStore(tmp_path)
+    assert store.finished() == {"a", "b"} and store.failed() == set()
+
+
 def test_store_check_lists_unreadable_parts_foreign_files_and_runs_stored_twice(tmp_path):
     first, second = two_parts(tmp_path)
     os.truncate(second, 20000)
