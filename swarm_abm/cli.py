@@ -15,7 +15,7 @@ from swarm_abm import __version__
 from swarm_abm.console import COMPILING, NoticeIfSlow, Progress
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.outputs import check_output_file, make_output_dir
-from swarm_abm.parameters import PARAMETERS, axes, fresh_seed, values_of
+from swarm_abm.parameters import PARAMETERS, Parameter, axes, fresh_seed, run_config, values_of
 
 EPILOG_RUN = """\
 examples:
@@ -43,18 +43,8 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def _whole_at_least(minimum: int):
-    """An argparse type: a whole number >= ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
-        return value
-
-    return parse
+    """An argparse type: a whole number >= ``minimum``, parsed as a run parameter's flag is."""
+    return Parameter("value", int, "", minimum=minimum).parse
 
 
 _non_negative = _whole_at_least(0)
@@ -67,37 +57,47 @@ def _whole_in(minimum: int, maximum: int, meaning: str = ""):
 
     def parse(text: str) -> int:
         try:
-            value = int(text)
+            if minimum <= (value := int(text)) <= maximum:
+                return value
         except ValueError:
-            value = None
-        if value is None or not minimum <= value <= maximum:
-            raise argparse.ArgumentTypeError(f"expected {allowed}, got {text!r}")
-        return value
+            pass
+        raise argparse.ArgumentTypeError(f"expected {allowed}, got {text!r}")
 
     return parse
 
 
-#: Flags other than the run parameters, wherever they appear; each command adds its help.
+#: Flags other than the run parameters that several commands have; each command adds its help.
 _FLAGS: dict[str, dict] = {
-    "--seeds": {"metavar": "K"},
+    "--seed": {"type": _non_negative},
+    "--seeds": {"type": _positive, "metavar": "K"},
     "--root-seed": {"type": _non_negative, "metavar": "S"},
     "--jobs": {"type": _positive, "metavar": "N"},
+    "--out": {"type": Path, "metavar": "FILE"},
+    "--store": {"type": Path, "metavar": "DIR"},
+    "--scheduler": {"metavar": "ADDRESS"},
+    "--force": {"action": "store_true"},
+    "--quiet": {"action": "store_true"},
 }
 
 
-def _flag(p: argparse.ArgumentParser, name: str, **kwargs) -> None:
-    """Add flag ``name`` to ``p``: its shared spec (``_FLAGS``) with ``kwargs`` over it."""
-    p.add_argument(name, **{**_FLAGS[name], **kwargs})
+def _flag(p: argparse.ArgumentParser, name: str, text: str, **kwargs) -> None:
+    """Add flag ``name`` with help ``text``: its ``_FLAGS`` spec with ``kwargs`` over it."""
+    p.add_argument(name, help=text, **{**_FLAGS.get(name, {}), **kwargs})
+
+
+def _out_dir(p: argparse.ArgumentParser, default: str, what: str, flag: str = "--out-dir") -> None:
+    """Add the flag of the folder where ``what`` (the outputs) go: ./``default`` if not given."""
+    text = f"where {what} go (default: ./{default})"
+    p.add_argument(flag, type=Path, default=Path(default), metavar="DIR", help=text)
 
 
 def _run_flags(p: argparse.ArgumentParser, names, *, many: bool = False, default=None,
                helps: dict | None = None, required=()) -> None:  # fmt: skip
     """A flag per run parameter of ``names``, as swarm_abm.parameters declares it.
 
-    Every flag's value is None when not given (:func:`swarm_abm.parameters.resolve`
-    fills it in); ``many``: it takes several values (an axis); ``default``: the
-    default in words for all of them; ``helps``: a command's own help of some;
-    ``required``: those that must be given.
+    None when not given (:func:`swarm_abm.parameters.resolve` fills it in). ``many``: it
+    takes several values; ``default``: the default in words of all; ``helps``: a
+    command's own help of some; ``required``: those that must be given.
     """
     for name in names:
         param = PARAMETERS[name]
@@ -108,27 +108,24 @@ def _run_flags(p: argparse.ArgumentParser, names, *, many: bool = False, default
                        help=f"{text} (default: {default or param.describe_default()})")  # fmt: skip
 
 
-def _add_seed(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--seed",
-        type=_non_negative,
-        default=None,
-        help="seed of the run (default: a fresh one, printed)",
-    )
-
-
-def _one_run_parser(sub, name: str, **texts) -> argparse.ArgumentParser:
-    """A subcommand that shows one run: the grid's run flags and ``--seed``."""
+def _command(sub, name: str, runs=(), **texts) -> argparse.ArgumentParser:
+    """A subcommand whose texts print as written; ``runs``: the flags of one run and ``--seed``."""
     p = sub.add_parser(name, formatter_class=argparse.RawDescriptionHelpFormatter, **texts)
-    _run_flags(p, axes())
-    _add_seed(p)
+    if runs:
+        _run_flags(p, runs)
+        _flag(p, "--seed", "seed of the run (default: a fresh one, printed)")
     return p
+
+
+def _note(text: str) -> None:
+    """Say ``text`` on stderr at once: what a command does, a warning, an error."""
+    print(text, file=sys.stderr, flush=True)
 
 
 def _add_picture_parsers(sub) -> None:
     """The ``viz``, ``animate`` and ``nfa`` subcommands."""
-    viz = _one_run_parser(
-        sub, "viz", help="watch a run in the browser (a Mesa app served by solara)",
+    viz = _command(
+        sub, "viz", axes(), help="watch a run in the browser (a Mesa app served by solara)",
         description="Serve the browser app on HOST:PORT: the arena to scale with robots "
                     "coloured by state, live plots of E(t) and of the robots per state, the "
                     "goodness so far; step, play and reset it, change the run's parameters. "
@@ -142,8 +139,8 @@ def _add_picture_parsers(sub) -> None:
     viz.add_argument("--port", type=_whole_in(0, 65535, " (0: any free port)"), default=8765,
                      help="port to listen on; 0 picks a free one (default: 8765)")  # fmt: skip
 
-    anim = _one_run_parser(
-        sub, "animate", help="record a run as an animated GIF or MP4",
+    anim = _command(
+        sub, "animate", axes(), help="record a run as an animated GIF or MP4",
         description="Run one simulation and draw every K-th tick (the app's picture, with the "
                     "tick, landmarks explored and goodness so far) into a GIF (Pillow) or an "
                     "MP4 (needs the video extra: pip install 'swarm-abm[video]'). Frames are "
@@ -153,39 +150,30 @@ def _add_picture_parsers(sub) -> None:
     )  # fmt: skip
     anim.add_argument("--every", type=_positive, default=10, metavar="K",
                       help="draw every K-th tick (default: 10)")  # fmt: skip
-    anim.add_argument("--out", type=Path, required=True, metavar="FILE",
-                      help="the animation: FILE.gif or FILE.mp4")  # fmt: skip
+    _flag(anim, "--out", "the animation: FILE.gif or FILE.mp4", required=True)
     anim.add_argument("--fps", type=_positive, default=20, metavar="N",
                       help="frames per second of the animation (default: 20)")  # fmt: skip
-    anim.add_argument("--size", type=_whole_at_least(160), default=480, metavar="PIXELS",
-                      help="frame height in pixels (default: 480; the legend adds width)",
-                      )  # fmt: skip
-    anim.add_argument("--ranges", action="store_true",
-                      help="also draw each robot's proximity and range-and-bearing ranges",
-                      )  # fmt: skip
-    anim.add_argument("--quiet", action="store_true", help="no progress bar")
+    _flag(anim, "--size", "frame height in pixels (default: 480; the legend adds width)",
+          type=_whole_at_least(160), default=480, metavar="PIXELS")  # fmt: skip
+    _flag(anim, "--ranges", "also draw each robot's proximity and range-and-bearing ranges",
+          action="store_true")  # fmt: skip
+    _flag(anim, "--quiet", "no progress bar")
 
-    nfa = sub.add_parser(
-        "nfa", help="draw the controller's state machine (PNG or SVG)",
+    nfa = _command(
+        sub, "nfa", help="draw the controller's state machine (PNG or SVG)",
         description="Draw the state machine the robots execute, from the controller's own "
                     "graph: every state in its LED colour, every transition labelled with its "
                     "rule (P1 to P4, t1, t2 and the conditions).",
         epilog="examples:\n  swarm-abm nfa --out nfa.svg\n"
                "  swarm-abm nfa --controller my_controller.toml --join always --out nfa.png",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    nfa.add_argument(
-        "--out", type=Path, required=True, metavar="FILE", help="the diagram: FILE.png or FILE.svg"
-    )
-    _run_flags(
-        nfa,
-        ("controller", "join", "cluster_size"),
-        helps={
-            "controller": "controller file (TOML) whose state machine to draw",
-            "join": "join rule to draw",
-            "cluster_size": "cluster size N to draw",
-        },
-    )
+    _flag(nfa, "--out", "the diagram: FILE.png or FILE.svg", required=True)
+    helps = {
+        "controller": "controller file (TOML) whose state machine to draw",
+        "join": "join rule to draw",
+        "cluster_size": "cluster size N to draw",
+    }
+    _run_flags(nfa, helps, helps=helps)
 
 
 EPILOG_SWEEP = """\
@@ -214,7 +202,8 @@ lists what is wrong in it.
 
 def _add_sweep_parsers(sub) -> None:
     """The ``sweep`` subcommand."""
-    sweep = sub.add_parser(
+    sweep = _command(
+        sub,
         "sweep",
         help="run a grid of configurations into a durable results store",
         description="Run every configuration of a grid with paired seeds from one root, on "
@@ -223,30 +212,26 @@ def _add_sweep_parsers(sub) -> None:
         "configurations (robots 20/30/40 x cluster size 1/3/5 x boxes 0/10/20, side "
         "layout, 3000 ticks) with 10 seeds each.",
         epilog=EPILOG_SWEEP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sweep.add_argument("--experiment", default=None, metavar="NAME|FILE",
-                       help="experiment file (TOML: grid, fixed parameters, seeds, root seed) "
-                       "or a shipped one: study (the default), random_layouts, arena_6x6, noise",
-                       )  # fmt: skip
+    sweep.add_argument("--experiment", metavar="NAME|FILE", help="experiment file (TOML: grid, "
+                       "fixed parameters, seeds, root seed) or a shipped one: study (the "
+                       "default), random_layouts, arena_6x6, noise")  # fmt: skip
     _run_flags(sweep, axes(), many=True, default="the experiment's")
-    _flag(sweep, "--seeds", type=_positive, default=None,
-          help="runs per configuration (default: the experiment's, 10)")  # fmt: skip
-    _flag(sweep, "--root-seed", default=None,
-          help="root of every seed (default: the experiment's, 1)")  # fmt: skip
+    _flag(sweep, "--seeds", "runs per configuration (default: the experiment's, 10)")
+    _flag(sweep, "--root-seed", "root of every seed (default: the experiment's, 1)")
     _add_store_arguments(sweep, default_store="results/EXPERIMENT_NAME, or "
                          "results/EXPERIMENT_NAME-HASH for a grid the flags changed; a store "
                          "of another grid is refused")  # fmt: skip
-    _flag(sweep, "--jobs", default=None, help="local worker processes (default: all cores)")
-    sweep.add_argument("--batch", type=_positive, default=None, metavar="N",
-                       help="runs per Dask task (default: about 4 tasks per worker thread, at "
-                       "most 16 runs)")  # fmt: skip
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    _flag(sweep, "--jobs", "local worker processes (default: all cores)")
+    sweep.add_argument("--batch", type=_positive, metavar="N", help="runs per Dask task "
+                       "(default: about 4 tasks per worker thread, at most 16 runs)")  # fmt: skip
+    _flag(sweep, "--quiet", "no progress bar")
 
 
 def _add_report_parser(sub) -> None:
     """The ``report`` subcommand."""
-    report = sub.add_parser(
+    report = _command(
+        sub,
         "report",
         help="the study's results table and figures from a results store",
         description="Read a results store (or a .parquet / .csv results file) and print "
@@ -259,25 +244,17 @@ def _add_report_parser(sub) -> None:
         "boxes per cluster size.",
         epilog="examples:\n  swarm-abm report results/study\n"
         "  swarm-abm report results/walks --by walk --out-dir report-walks",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     report.add_argument(
         "results", type=Path, metavar="RESULTS", help="results store folder or file"
     )
     report.add_argument(
         "--by",
-        default=None,
         metavar="AXIS",
         help="group by this column too and compare its values in the figures, e.g. walk "
         "(default: the figures compare swarm sizes)",
     )
-    report.add_argument(
-        "--out-dir",
-        type=Path,
-        default=Path("report"),
-        metavar="DIR",
-        help="where results.md, results.csv and the figures go (default: ./report)",
-    )
+    _out_dir(report, "report", "results.md, results.csv and the figures")
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -307,14 +284,15 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _add_store_parser(sub) -> None:
     """The ``store`` subcommand (``store check``)."""
-    store = sub.add_parser(
+    store = _command(
+        sub,
         "store",
         help="check a results store: unreadable part files, foreign files, runs stored twice",
         description="Look after a results store folder.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     actions = store.add_subparsers(dest="action", metavar="ACTION", required=True)
-    check = actions.add_parser(
+    check = _command(
+        actions,
         "check",
         help="list what is wrong in a store; --fix moves bad files aside",
         description="List the problems of a results store: part files that cannot be read "
@@ -325,7 +303,6 @@ def _add_store_parser(sub) -> None:
         "nothing is deleted) and compacts the store.",
         epilog="examples:\n  swarm-abm store check results/study\n"
         "  swarm-abm store check results/study --fix",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     check.add_argument("store", type=Path, metavar="DIR", help="results store folder")
     check.add_argument(
@@ -369,24 +346,11 @@ def _cmd_store(args: argparse.Namespace) -> int:
 
 def _add_store_arguments(p: argparse.ArgumentParser, default_store: str) -> None:
     """The flags of commands that write runs to a results store (sweep, compare)."""
-    p.add_argument(
-        "--store",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help=f"results store folder; finished runs in it are not run again "
-        f"(default: {default_store})",
-    )
-    p.add_argument(
-        "--force", action="store_true", help="run again the runs already finished in the store"
-    )
-    p.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run on this Dask scheduler instead of local processes (needs pip "
-        "install 'swarm-abm[dask]'; swarm-abm installed on the workers)",
-    )
+    kept = f"finished runs in it are not run again (default: {default_store})"
+    _flag(p, "--store", f"results store folder; {kept}")
+    _flag(p, "--force", "run again the runs already finished in the store")
+    dask = "(needs pip install 'swarm-abm[dask]'; swarm-abm installed on the workers)"
+    _flag(p, "--scheduler", f"run on this Dask scheduler instead of local processes {dask}")
 
 
 def _count(n: int, noun: str) -> str:
@@ -409,35 +373,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             allowed="--jobs or --scheduler, not both",
         )
     base = load_experiment(args.experiment or "study")
-    experiment = base.with_values(**{n: getattr(args, n, None) for n in PARAMETERS})
-    if args.seeds is not None:
-        experiment = dataclasses.replace(experiment, seeds=args.seeds)
-    if args.root_seed is not None:
-        experiment = dataclasses.replace(experiment, root_seed=args.root_seed)
+    given = {"seeds": args.seeds, "root_seed": args.root_seed}
+    given = {k: v for k, v in given.items() if v is not None}
+    experiment = dataclasses.replace(base.with_values(**values_of(args, PARAMETERS)), **given)
     jobs = experiment.jobs()
     for job in {j.config: j for j in jobs}.values():  # every configuration builds before any runs
         job.config.build(0)
     adhoc = grid_of(experiment.manifest()) != grid_of(base.manifest())
     store, which = sweep_store(experiment, args.store, adhoc=adhoc)
-    print(f"swarm-abm sweep: {which}", file=sys.stderr, flush=True)
+    _note(f"swarm-abm sweep: {which}")
     where = (
         f"the Dask cluster at {args.scheduler}"
         if args.scheduler is not None
         else _count(min(args.jobs or os.cpu_count() or 1, len(jobs)), "local process")
     )
-    print(
+    _note(
         f"swarm-abm sweep: {experiment.name} ({experiment.describe()}): "
         f"{_count(len(experiment.cells()), 'configuration')} x "
         f"{_count(len(experiment.walks()), 'walk')} x "
         f"{experiment.seeds} seeds = {len(jobs)} runs, root seed {experiment.root_seed}, "
-        f"on {where}",
-        file=sys.stderr,
-        flush=True,
+        f"on {where}"
     )
     todo = len(pending_jobs(jobs, store, args.force))
     if todo < len(jobs) or store.unreadable:  # after a warning: how many run again
-        print(f"swarm-abm sweep: {len(jobs) - todo} runs already in the store, {todo} to run",
-              file=sys.stderr, flush=True)  # fmt: skip
+        _note(f"swarm-abm sweep: {len(jobs) - todo} runs already in the store, {todo} to run")
     outcome = run_sweep(
         jobs,
         store,
@@ -453,9 +412,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         f"results in {store.path} (swarm_abm.read_results('{store.path}'); "
         f"swarm-abm report {store.path})"
     )
-    if outcome.interrupted:
-        return 130
-    return 1 if outcome.failed else 0
+    return 130 if outcome.interrupted else 1 if outcome.failed else 0
 
 
 EPILOG_TUNE = """\
@@ -486,7 +443,8 @@ TUNE_AXES = ("arena", "robots", "cluster_size", "boxes", "ticks", "noise")
 
 def _add_tune_parser(sub) -> None:
     """The ``tune`` subcommand."""
-    tune = sub.add_parser(
+    tune = _command(
+        sub,
         "tune",
         help="tune the controller's numbers by racing (Optuna), with a held-out test",
         description="Tune numeric parameters of the controller over ranges, spending at "
@@ -495,12 +453,10 @@ def _add_tune_parser(sub) -> None:
         "Wilcoxon test against the best so far. Then the best runs against the starting "
         "controller on fresh seeds (a held-out test). Needs pip install 'swarm-abm[tune]'.",
         epilog=EPILOG_TUNE,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     tune.add_argument(
         "--param",
         nargs="+",
-        default=None,
         metavar="NAME=RANGE",
         help="tuned parameters: NAME=LOW:HIGH, NAME=LOW:HIGH:log, or NAME=A,B,... for "
         "categorical values; whole-number parameters get whole numbers (default: the "
@@ -508,44 +464,34 @@ def _add_tune_parser(sub) -> None:
     )
     tune.add_argument(
         "--experiment",
-        default=None,
         metavar="FILE",
         help="a TOML file: [tune] (params, budget, objective, direction, seed, test_arena, "
         "test_seeds) beside [fixed] and [grid] (the instances), seeds, root_seed",
     )
-    tune.add_argument("--budget", type=_positive, default=None, metavar="N",
-                      help="simulation runs the tuning may spend, at least one race "
-                      "(default: 1000)")  # fmt: skip
-    tune.add_argument("--out", type=Path, default=Path("tune-results"), metavar="DIR",
-                      help="where the results go (default: ./tune-results)")  # fmt: skip
-    tune.add_argument("--store", type=Path, default=None, metavar="DIR",
-                      help="results store of the runs (default: OUT/store)")  # fmt: skip
-    tune.add_argument("--objective", default=None, metavar="COLUMN",
-                      help="a metric column of the results store, averaged over the "
-                      "instances (default: goodness)")  # fmt: skip
+    tune.add_argument("--budget", type=_positive, metavar="N", help="simulation runs the "
+                      "tuning may spend, at least one race (default: 1000)")  # fmt: skip
+    _out_dir(tune, "tune-results", "the results", flag="--out")
+    _flag(tune, "--store", "results store of the runs (default: OUT/store)")
+    tune.add_argument("--objective", metavar="COLUMN", help="a metric column of the results "
+                      "store, averaged over the instances (default: goodness)")  # fmt: skip
     tune.add_argument("--minimize", action="store_const", const="minimize", dest="direction",
                       default=None, help="minimise the objective (default: maximise)")  # fmt: skip
     _run_flags(tune, TUNE_AXES, many=True, default="the file's, else the study's",
                helps={"arena": "arenas (landmark layouts) of the instances"})  # fmt: skip
-    tune.add_argument("--controller", nargs=1, default=None, metavar="FILE",
-                      help="the controller tuned; its values are the start "
-                      "(default: the study's)")  # fmt: skip
-    _flag(tune, "--seeds", type=_positive, default=None,
-          help="instance seeds per cell (default: the file's, else 10)")  # fmt: skip
-    _flag(tune, "--root-seed", default=None,
-          help="root of the instance seeds (default: the file's, else 1)")  # fmt: skip
-    tune.add_argument("--seed", type=_non_negative, default=None, metavar="S",
-                      help="seed of the sampler and of each trial's order of instances "
-                      "(default: 1)")  # fmt: skip
-    tune.add_argument("--test-arena", nargs="+", default=None, metavar="NAME|FILE",
+    tune.add_argument("--controller", nargs=1, metavar="FILE", help="the controller tuned; "
+                      "its values are the start (default: the study's)")  # fmt: skip
+    _flag(tune, "--seeds", "instance seeds per cell (default: the file's, else 10)")
+    _flag(tune, "--root-seed", "root of the instance seeds (default: the file's, else 1)")
+    _flag(tune, "--seed", "seed of the sampler and of each trial's order of instances "
+          "(default: 1)", metavar="S")  # fmt: skip
+    tune.add_argument("--test-arena", nargs="+", metavar="NAME|FILE",
                       help="more arenas for the held-out test (it always runs the tuning "
                       "arenas on fresh seeds)")  # fmt: skip
-    tune.add_argument("--test-seeds", type=_positive, default=None, metavar="K",
+    tune.add_argument("--test-seeds", type=_positive, metavar="K",
                       help="held-out seeds per test arena (default: 30)")  # fmt: skip
-    _flag(tune, "--jobs", default=None, help="local worker processes (default: all cores)")
-    tune.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                      help="run on this Dask scheduler instead of local processes")  # fmt: skip
-    tune.add_argument("--quiet", action="store_true", help="no progress display")
+    _flag(tune, "--jobs", "local worker processes (default: all cores)")
+    _flag(tune, "--scheduler", "run on this Dask scheduler instead of local processes")
+    _flag(tune, "--quiet", "no progress display")
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
@@ -570,11 +516,10 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             scheduler=args.scheduler, progress=not args.quiet, **axes,
         )  # fmt: skip
     except RunsFailedError as err:
-        print(f"swarm-abm: error: {err}", file=sys.stderr)
+        _note(f"swarm-abm: error: {err}")
         return 1
     if result.interrupted:
-        print(f"swarm-abm: interrupted after {result.runs_spent} runs: the same command "
-              "resumes", file=sys.stderr)  # fmt: skip
+        _note(f"swarm-abm: interrupted after {result.runs_spent} runs: the same command resumes")
         return 130
     print(f"swarm-abm {__version__} tune  {result.spec.describe()}  budget "
           f"{result.spec.budget}  seed {result.spec.seed}")  # fmt: skip
@@ -593,22 +538,16 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"swarm-abm {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
 
-    run = sub.add_parser("run", help="run one simulation and print its results",
-                         description="Run one simulation; print the landmarks' exploration "
-                                     "times, the goodness and the wall time.",
-                         epilog=EPILOG_RUN,
-                         formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    _run_flags(run, PARAMETERS)
-    _add_seed(run)
-    run.add_argument(
+    run = _command(sub, "run", PARAMETERS, help="run one simulation and print its results",
+                   description="Run one simulation; print the landmarks' exploration "
+                               "times, the goodness and the wall time.",
+                   epilog=EPILOG_RUN)  # fmt: skip
+    _flag(
+        run,
         "--out",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="write the collected data to FILE (.parquet or .csv) and the run "
-        "record (seed, parameters, metrics) to FILE.json; with "
-        "--agent-every the agent data goes to FILE with '.agents' before "
-        "the suffix",
+        "write the collected data to FILE (.parquet or .csv) and the run record (seed, "
+        "parameters, metrics) to FILE.json; with --agent-every the agent data goes to FILE "
+        "with '.agents' before the suffix",
     )
     run.add_argument(
         "--tick",
@@ -620,7 +559,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "compiled: refuse a run with a behaviour that has none; python: every behaviour's "
         "Python forces (to check a compiled form against its Python one)",
     )
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    _flag(run, "--quiet", "no progress bar")
 
     from swarm_abm.bench import SCENARIOS
 
@@ -628,27 +567,15 @@ def _build_parser() -> argparse.ArgumentParser:
                            description="Time standard scenarios, each in a fresh process "
                                        "after a warm-up, and print ticks per second, "
                                        "milliseconds per tick and peak memory.")  # fmt: skip
-    bench.add_argument(
-        "--only",
-        nargs="+",
-        metavar="NAME",
-        default=None,
-        help=f"run only these scenarios ({', '.join(s.name for s in SCENARIOS)})",
+    only = f"run only these scenarios ({', '.join(s.name for s in SCENARIOS)})"
+    bench.add_argument("--only", nargs="+", metavar="NAME", help=only)
+    repeats = ", ".join(f"{s.repeats} for {s.name}" for s in SCENARIOS)
+    _flag(
+        bench, "--repeats", f"runs per scenario (default: {repeats})", type=_positive, metavar="N"
     )
+    bench.add_argument("--json", type=Path, metavar="FILE", help="also write the results as JSON")
     bench.add_argument(
-        "--repeats",
-        type=_positive,
-        default=None,
-        metavar="N",
-        help="runs per scenario (default: "
-        + ", ".join(f"{s.repeats} for {s.name}" for s in SCENARIOS)
-        + ")",
-    )
-    bench.add_argument(
-        "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
-    )
-    bench.add_argument(
-        "--compare", type=Path, default=None, metavar="REF",
+        "--compare", type=Path, metavar="REF",
         help="an earlier bench JSON (another commit, another machine): print the speed-up of "
         "each scenario, also divided by the two machines' reference-workload times",
     )  # fmt: skip
@@ -657,8 +584,8 @@ def _build_parser() -> argparse.ArgumentParser:
         "arenas", help="list the built-in arenas", description="List the built-in arena files."
     )
 
-    compare = sub.add_parser(
-        "compare", help="compare exploration walks on paired seeds",
+    compare = _command(
+        sub, "compare", help="compare exploration walks on paired seeds",
         description=(
             "Run every walk on the same seeds (hence the same arenas, boxes and start\n"
             "poses) over a grid of configurations, on all cores. Prints per walk the mean\n"
@@ -670,35 +597,18 @@ def _build_parser() -> argparse.ArgumentParser:
         epilog="example:\n  swarm-abm compare --walk levy ballistic\n"
                "  swarm-abm compare --walk ballistic levy:alpha=1.2 brownian --robots 20 40 "
                "--seeds 10",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     _run_flags(compare, ("walk", "arena", "robots", "cluster_size", "boxes"), many=True,
                helps={"walk": "two or more walks (see 'swarm-abm plugins')"},
                required=("walk",))  # fmt: skip
-    compare.add_argument(
-        "--seeds",
-        type=_positive,
-        default=20,
-        metavar="N",
-        help="paired seeds per grid cell (default: 20)",
-    )
-    _flag(
-        compare,
-        "--root-seed",
-        default=None,
-        help="root of all seeds (default: a fresh one, printed and saved)",
-    )
+    _flag(compare, "--seeds", "paired seeds per grid cell (default: 20)", default=20, metavar="N")
+    _flag(compare, "--root-seed", "root of all seeds (default: a fresh one, printed and saved)")
     _run_flags(compare, ("ticks", "join", "noise"))
     _run_flags(compare, ("controller",), helps={"controller": "controller file whose walk is "
                                                               "replaced"})  # fmt: skip
-    _flag(compare, "--jobs", default=None, help="worker processes (default: all cores)")
-    compare.add_argument(
-        "--out-dir",
-        type=Path,
-        default=Path("compare-results"),
-        metavar="DIR",
-        help="where results.csv, summary.csv, tests.csv, et.png and "
-        "compare.json go (default: ./compare-results)",
+    _flag(compare, "--jobs", "worker processes (default: all cores)")
+    _out_dir(
+        compare, "compare-results", "results.csv, summary.csv, tests.csv, et.png and compare.json"
     )
     compare.add_argument(
         "--format",
@@ -708,8 +618,8 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     _add_store_arguments(compare, default_store="OUT_DIR/runs")
 
-    validate = sub.add_parser(
-        "validate", help="compare the model with runs of a reference simulator",
+    validate = _command(
+        sub, "validate", help="compare the model with runs of a reference simulator",
         description=(
             "Run every configuration found in a reference CSV (columns robots,\n"
             "cluster_size, obstacles, layout, seed, t1..tM: one row per run of the\n"
@@ -735,7 +645,6 @@ def _build_parser() -> argparse.ArgumentParser:
                "--states argos_states.csv\n\n"
                "The package ships the study's calibration runs (30 robots, side layout, ARGoS):\n"
                "  swarm-abm validate --reference study",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     validate.add_argument(
         "--reference",
@@ -748,23 +657,18 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument(
         "--states",
-        default=None,
         metavar="FILE|study|study-unseeded",
         help="optional per-run state shares and transition counts of the "
         "reference ('study', 'study-unseeded': the shipped file of that name)",
     )
     _flag(
-        validate,
-        "--seeds",
-        type=_positive,
-        default=None,
-        help="model runs per configuration (default: as many as the reference has)",
+        validate, "--seeds", "model runs per configuration (default: as many as the reference has)"
     )
     _flag(
         validate,
         "--root-seed",
+        "root of the model's seeds (default: 1, so the table is reproducible)",
         default=1,
-        help="root of the model's seeds (default: 1, so the table is reproducible)",
     )
     validate.add_argument(
         "--alpha", type=float, default=0.01, help="level of the Mann-Whitney test (default: 0.01)"
@@ -785,14 +689,8 @@ def _build_parser() -> argparse.ArgumentParser:
     _run_flags(validate, ("arena",), default="the reference's layout column",
                helps={"arena": "arena for every configuration instead of the reference's "
                                "layout (e.g. a variant of the basic arena)"})  # fmt: skip
-    _flag(validate, "--jobs", default=None, help="worker processes (default: all cores)")
-    validate.add_argument(
-        "--out-dir",
-        type=Path,
-        default=Path("validation"),
-        metavar="DIR",
-        help="where the tables and the figure go (default: ./validation)",
-    )
+    _flag(validate, "--jobs", "worker processes (default: all cores)")
+    _out_dir(validate, "validation", "the tables and the figure")
 
     _add_picture_parsers(sub)
     _add_sweep_parsers(sub)
@@ -811,8 +709,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     schema.add_argument("kind", choices=("arena", "controller", "experiment"),
                         help="which file format: arena, controller or experiment")  # fmt: skip
-    schema.add_argument("--out", type=Path, metavar="FILE",
-                        help="write the schema to FILE instead of printing it")  # fmt: skip
+    _flag(schema, "--out", "write the schema to FILE instead of printing it")
 
     sub.add_parser(
         "plugins",
@@ -835,7 +732,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import time
 
     from swarm_abm.model import warm_up
-    from swarm_abm.parameters import run_config
     from swarm_abm.runner import record
 
     if args.out is not None:
@@ -867,10 +763,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         progress.close()
     rec = record(model, config, time.perf_counter() - start)
     if interrupted:
-        print(f"swarm-abm: interrupted at tick {model.steps} of {config.ticks} (seed {seed}); "
+        _note(f"swarm-abm: interrupted at tick {model.steps} of {config.ticks} (seed {seed}); "
               f"goodness {rec.goodness:.3f} over the {rec.ticks_run} ticks run, "
-              f"{sum(rec.explored)} of {len(rec.explored)} landmarks explored",
-              file=sys.stderr)  # fmt: skip
+              f"{sum(rec.explored)} of {len(rec.explored)} landmarks explored")  # fmt: skip
         if args.out is not None:
             _save_run(model, rec, args.out)
         return 130
@@ -899,9 +794,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"           (plus {compile_seconds:.0f} s compiling the kernels once after this "
             "install; they are cached on disk now)"
         )
-    if args.out is not None:
-        return _save_run(model, rec, args.out)
-    return 0
+    return _save_run(model, rec, args.out) if args.out is not None else 0
 
 
 def _save_run(model, rec, out: Path) -> int:
@@ -924,10 +817,9 @@ def _save_run(model, rec, out: Path) -> int:
         rescue = Path(tempfile.gettempdir()) / f"swarm-abm-run-{rec.seed}{out.suffix}"
         written = _write_all([(rescue.with_name(p.name.replace(out.stem, rescue.stem, 1)), f)
                               for p, f in frames], rescue, record_text)  # fmt: skip
-        print(
+        _note(
             f"swarm-abm: error: could not write {out}: {err.strerror or err}; saved the run "
-            f"to {', '.join(str(p) for p in written)} instead",
-            file=sys.stderr,
+            f"to {', '.join(str(p) for p in written)} instead"
         )
         return 1
     print("wrote      " + ", ".join(str(p) for p in written))
@@ -943,16 +835,9 @@ def _write_all(frames, out: Path, record_text: str) -> list[Path]:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from swarm_abm.bench import (
-        SCENARIOS,
-        format_comparison,
-        format_table,
-        machine_speed,
-        read_results,
-        run_scenario,
-    )
+    from swarm_abm import bench
 
-    known = {s.name: s for s in SCENARIOS}
+    known = {s.name: s for s in bench.SCENARIOS}
     chosen = args.only or list(known)
     for name in chosen:
         if name not in known:
@@ -965,18 +850,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             value=str(args.json.parent),
             allowed="an existing folder",
         )
-    reference = read_results(args.compare) if args.compare is not None else None
-    machine = machine_speed()
+    reference = bench.read_results(args.compare) if args.compare is not None else None
+    machine = bench.machine_speed()
     rows = []
     for name in chosen:
-        print(f"running {name}: {known[name].note} ...", file=sys.stderr, flush=True)
-        rows.append(run_scenario(known[name], args.repeats))
-    print(format_table(rows))
+        _note(f"running {name}: {known[name].note} ...")
+        rows.append(bench.run_scenario(known[name], args.repeats))
+    print(bench.format_table(rows))
     print(f"machine speed: reference workload {machine['reference_ms']:.1f} ms "
           f"(spread {machine['spread_ms']:.1f} ms); lower is a faster machine")  # fmt: skip
     if reference is not None:
         print(f"\ncompared with {args.compare}:")
-        print(format_comparison(rows, machine, reference))
+        print(bench.format_comparison(rows, machine, reference))
     if args.json is not None:
         args.json.write_text(json.dumps({"version": __version__, "machine": machine,
                                          "scenarios": rows}, indent=2))  # fmt: skip
@@ -1010,17 +895,14 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
             doc = f"  {p.doc}" if p.doc else ""
             print(f"    {key} = {p.default:g}  in {p.allowed()}{doc}")
     for message in failures:
-        print(f"swarm-abm: warning: {message}", file=sys.stderr)
+        _note(f"swarm-abm: warning: {message}")
     for name, origins in registry.REGISTRY.conflicts().items():
-        print(f"swarm-abm: warning: behaviour {name!r} is claimed by several packages "
-              f"({', '.join(origins)}) and cannot be used; uninstall all but one",
-              file=sys.stderr)  # fmt: skip
+        _note(f"swarm-abm: warning: behaviour {name!r} is claimed by several packages "
+              f"({', '.join(origins)}) and cannot be used; uninstall all but one")  # fmt: skip
     return 0
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
-    import json
-
     if args.kind == "arena":
         from swarm_abm.arena.fileformat import arena_json_schema as make
     elif args.kind == "experiment":
@@ -1050,11 +932,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     n_cells = math.prod(len(v) for v in grid.values())
     runs = len(args.walk) * n_cells * args.seeds
     root = args.root_seed if args.root_seed is not None else fresh_seed()
-    print(
+    _note(
         f"swarm-abm compare: {len(args.walk)} walks x {n_cells} cell(s) x {args.seeds} seeds "
-        f"= {runs} runs, root seed {root}, store {store}",
-        file=sys.stderr,
-        flush=True,
+        f"= {runs} runs, root seed {root}, store {store}"
     )
     from swarm_abm.sweep import RunsFailedError
 
@@ -1069,9 +949,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     written = result.write(args.out_dir, args.format)
     results_path = args.out_dir / f"results.{args.format}"
     if not result.complete:
-        print(f"swarm-abm: error: {result.outcome.summary()}; the finished runs are in "
-              f"{results_path} and {store} (--root-seed {root} resumes)",
-              file=sys.stderr)  # fmt: skip
+        _note(f"swarm-abm: error: {result.outcome.summary()}; the finished runs are in "
+              f"{results_path} and {store} (--root-seed {root} resumes)")  # fmt: skip
         return 130 if result.outcome.interrupted and not result.outcome.failed else 1
     settings = result.settings
     print(f"swarm-abm {__version__} compare  root seed {root}  ticks {settings['ticks']}  "
@@ -1088,10 +967,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     def say(reference, jobs, unplaced) -> None:
         for line in unplaced:
-            print(f"swarm-abm: warning: {line}", file=sys.stderr)
-        print(f"swarm-abm validate: {len(reference.configurations())} configurations, "
+            _note(f"swarm-abm: warning: {line}")
+        _note(f"swarm-abm validate: {len(reference.configurations())} configurations, "
               f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "
-              f"root seed {args.root_seed}", file=sys.stderr, flush=True)  # fmt: skip
+              f"root seed {args.root_seed}")  # fmt: skip
 
     found = validate(args.reference, states=args.states, seeds=args.seeds,
                      root_seed=args.root_seed, alpha=args.alpha, layouts=args.layouts,
@@ -1100,8 +979,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                      )  # fmt: skip
     written = found.write(args.out_dir)
     if not found.result.complete:
-        print(f"swarm-abm: error: {found.result.summary(found.settings['runs'])}; the finished "
-              f"runs are in {args.out_dir / 'model_runs.csv'}", file=sys.stderr)  # fmt: skip
+        _note(f"swarm-abm: error: {found.result.summary(found.settings['runs'])}; the finished "
+              f"runs are in {args.out_dir / 'model_runs.csv'}")  # fmt: skip
         return 130 if found.result.interrupted else 1
     print(
         f"swarm-abm {__version__} validate  reference {found.reference.path}  root seed "
@@ -1137,8 +1016,8 @@ def _cmd_animate(args: argparse.Namespace) -> int:
                          ranges=args.ranges,
                          progress=lambda tick: progress.update())  # fmt: skip
     except KeyboardInterrupt:
-        print(f"swarm-abm: interrupted at tick {model.steps} of {ticks}; the frames so "
-              f"far are in {args.out}", file=sys.stderr)  # fmt: skip
+        _note(f"swarm-abm: interrupted at tick {model.steps} of {ticks}; the frames so far are "
+              f"in {args.out}")  # fmt: skip
         return 130
     finally:
         progress.close()
@@ -1187,7 +1066,6 @@ def _cmd_viz(args: argparse.Namespace) -> int:
         )  # fmt: skip
     from swarm_abm.composition import load_composition, parse_walk
     from swarm_abm.drawing import CONTROLS_ENV
-    from swarm_abm.parameters import run_config
 
     # the app starts from the run that 'run' would make of these flags (the files' values
     # spelled out); bad input fails here, in one line, before the server starts
@@ -1237,7 +1115,7 @@ def main(argv: list[str] | None = None) -> int:
     import warnings
 
     def one_line(message, category, filename, lineno, file=None, line=None):
-        print(f"swarm-abm: warning: {message}", file=sys.stderr)
+        _note(f"swarm-abm: warning: {message}")
 
     warnings.showwarning = one_line
     parser = _build_parser()
@@ -1249,10 +1127,10 @@ def main(argv: list[str] | None = None) -> int:
         return COMMANDS[args.command](args)
     except SwarmConfigError as err:
         for problem in err.problems:  # a file with several mistakes: one line each
-            print(f"swarm-abm: error: {problem}", file=sys.stderr)
+            _note(f"swarm-abm: error: {problem}")
         return 2
     except KeyboardInterrupt:
-        print("swarm-abm: interrupted", file=sys.stderr)
+        _note("swarm-abm: interrupted")
         return 130
 
 
