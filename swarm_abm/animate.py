@@ -5,10 +5,9 @@ tick, the landmarks explored and the goodness so far on every frame. One figure
 is reused for the whole run and each frame is written to the file as soon as it
 is drawn, so memory does not grow with the number of frames:
 
-* **GIF** through Pillow: a frame is quantised to its own 256-colour palette
-  (local colour table) and appended to the open file with Pillow's GIF frame
-  encoder, instead of Pillow's ``save_all``, which keeps every frame until the
-  end;
+* **GIF** through Pillow: every frame mapped to one palette and appended to the
+  open file (:class:`GifWriter`), not Pillow's ``save_all``, which keeps every
+  frame until the end;
 * **MP4** (H.264) through the ``ffmpeg`` binary that ``imageio-ffmpeg`` ships
   (the ``video`` extra), fed one raw frame at a time.
 """
@@ -37,8 +36,7 @@ def check_out(out: Path) -> None:
         _ffmpeg_writer()  # fails early, before any simulation, when the extra is missing
     existed = out.exists()
     try:
-        with open(out, "ab"):
-            pass
+        open(out, "ab").close()
         if not existed:
             out.unlink()
     except OSError as err:
@@ -74,7 +72,7 @@ class GifWriter:
     def _make_palette(self, image):
         from PIL import Image
 
-        width, height = image.size
+        width = image.size[0]
         swatch = np.zeros((40, width, 3), dtype=np.uint8)
         if self.colours:
             cells = np.array_split(np.arange(width), len(self.colours))
@@ -91,13 +89,6 @@ class GifWriter:
         palette.putpalette(table + [255, 0, 255])
         return palette
 
-    def _header(self, width: int, height: int, palette: bytes) -> bytes:
-        # Logical screen with a 256-colour global table, then the NETSCAPE
-        # application extension: loop forever.
-        screen = b"GIF89a" + struct.pack("<HHBBB", width, height, 0xF7, 0, 0)
-        loop = b"!\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", 0) + b"\x00"
-        return screen + palette + loop
-
     def write(self, rgb: np.ndarray) -> None:
         """Append one ``(height, width, 3)`` uint8 frame."""
         from PIL import GifImagePlugin, Image
@@ -106,19 +97,20 @@ class GifWriter:
         if self._palette is None:
             self._palette = self._make_palette(image)
             table = bytes(self._palette.getpalette("RGB")[: 3 * 256]).ljust(768, b"\0")
-            self._fp.write(self._header(*image.size, table))
+            # logical screen with a 256-colour global table, then the NETSCAPE
+            # application extension: loop forever
+            screen = b"GIF89a" + struct.pack("<HHBBB", *image.size, 0xF7, 0, 0)
+            loop = b"!\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", 0) + b"\x00"
+            self._fp.write(screen + table + loop)
         frame = image.quantize(palette=self._palette, dither=Image.Dither.NONE)
         pixels = np.asarray(frame)
         if self._previous is not None:
             # pixels unchanged since the previous frame become transparent: long runs of
             # one index, which LZW packs into a few bytes (most of the arena is still)
-            same = pixels == self._previous
-            self._previous = pixels
-            pixels = np.where(same, TRANSPARENT, pixels).astype(np.uint8)
-            frame = Image.fromarray(pixels, "P")
+            changed = np.where(pixels == self._previous, TRANSPARENT, pixels)
+            frame = Image.fromarray(changed.astype(np.uint8), "P")
             frame.putpalette(self._palette.getpalette("RGB"))
-        else:
-            self._previous = pixels
+        self._previous = pixels
         for chunk in GifImagePlugin.getdata(frame, duration=self.delay_ms,
                                             transparency=TRANSPARENT, disposal=1):  # fmt: skip
             self._fp.write(chunk)

@@ -37,24 +37,20 @@ class Scenario:
         return RunConfig(**self.settings)
 
 
+#: The study's heaviest run; the plugin-walk scenario is the same with a Python walk.
+_HEAVIEST = dict(arena="side", robots=40, cluster_size=3, boxes=20, ticks=3000)
+
 SCENARIOS = (
     Scenario(
         "study-heaviest",
-        dict(arena="side", robots=40, cluster_size=3, boxes=20, ticks=3000),
+        _HEAVIEST,
         repeats=5,
         target_seconds=1.5,
         note="the study's heaviest run: side layout, 40 robots, N=3, 20 boxes, 3000 ticks",
     ),
     Scenario(
         "plugin-walk",
-        dict(
-            arena="side",
-            robots=40,
-            cluster_size=3,
-            boxes=20,
-            ticks=3000,
-            walk="bench_outward_spiral",
-        ),  # fmt: skip
+        {**_HEAVIEST, "walk": "bench_outward_spiral"},
         repeats=3,
         note="study-heaviest with the README's outward_spiral, a Python plugin walk: the "
         "compiled tick, with the plugin's forces called back in Python",
@@ -68,13 +64,11 @@ SCENARIOS = (
     Scenario(
         "swarm-1000",
         dict(arena="open_20x20", robots=1000, cluster_size=3, boxes=200, ticks=300),
-        repeats=1,
         note="1000 robots, 20 x 20 m, 200 boxes",
     ),
     Scenario(
         "swarm-10000",
         dict(arena="open_60x60", robots=10000, cluster_size=3, boxes=2000, ticks=300),
-        repeats=1,
         target_seconds=6.0,
         note="10,000 robots, 60 x 60 m, 2000 boxes (target: 50 ticks/s)",
     ),
@@ -102,8 +96,7 @@ def _register_plugin() -> None:
 
         def forces(self, view):
             angle = self.values["tightness"] / (1.0 + 0.01 * view.t)
-            near = view.near_obstacle
-            angle = np.where(near, view.rng.uniform(-np.pi, np.pi, view.size), angle)
+            angle = np.where(view.near_obstacle, view.rng.uniform(-np.pi, np.pi, view.size), angle)
             return polar(0.10, angle)
 
 
@@ -130,24 +123,22 @@ def _measure(config, seeds: list[int]) -> dict:
 def run_scenario(scenario: Scenario, repeats: int | None = None) -> dict:
     """Time one scenario in a fresh process and summarise it."""
     n = repeats or scenario.repeats
-    ctx = mp.get_context("spawn")
     config = scenario.config
-    with ctx.Pool(1) as pool:
+    with mp.get_context("spawn").Pool(1) as pool:
         raw = pool.apply(_measure, (config, list(range(n))))
     wall = statistics.median(raw["wall"])
-    ticks = config.ticks
     return {
         "scenario": scenario.name,
         "robots": config.robots,
         "boxes": config.boxes,
         "arena": config.arena,
-        "ticks": ticks,
+        "ticks": config.ticks,
         "runs": n,
         "median_s": wall,
         "min_s": min(raw["wall"]),
         "max_s": max(raw["wall"]),
-        "ticks_per_s": ticks / wall,
-        "ms_per_tick": 1000.0 * wall / ticks,
+        "ticks_per_s": config.ticks / wall,
+        "ms_per_tick": 1000.0 * wall / config.ticks,
         "build_ms": 1000.0 * statistics.median(raw["build"]),
         "peak_mib": raw["peak_mib"],
         "target_s": scenario.target_seconds,
@@ -215,6 +206,8 @@ def format_comparison(rows: list[dict], machine: dict, reference: dict) -> str:
 
 def format_table(rows: list[dict]) -> str:
     """The bench results as an aligned text table."""
+    from swarm_abm.comparison import format_rows
+
     head = ("scenario", "robots", "boxes", "ticks", "runs", "median s", "spread", "ticks/s",
             "ms/tick", "build ms", "peak MiB", "target")  # fmt: skip
     lines = []
@@ -228,7 +221,4 @@ def format_table(rows: list[dict]) -> str:
                       f"{r['min_s']:.2f}-{r['max_s']:.2f}", f"{r['ticks_per_s']:.0f}",
                       f"{r['ms_per_tick']:.3f}", f"{r['build_ms']:.0f}", f"{r['peak_mib']:.0f}",
                       target))  # fmt: skip
-    widths = [max(len(h), *(len(row[i]) for row in lines)) for i, h in enumerate(head)]
-    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
-    return "\n".join([fmt.format(*head), fmt.format(*("-" * w for w in widths))]
-                     + [fmt.format(*row) for row in lines])  # fmt: skip
+    return format_rows(head, lines)

@@ -50,8 +50,8 @@ def _scene(seed: int) -> SwarmModel:
     spec = arena_from_dict({"landmarks": {"layout": "explicit", "positions": [[1.5, 1.5]]}},
                            source="<conformance scene>", name="conformance")  # fmt: skip
     model = SwarmModel(arena=spec, robots=len(SCENE), boxes=0, rng=seed)
-    xy = np.array([(x, y) for x, y, _ in SCENE])
-    model.place(xy, np.array([h for _, _, h in SCENE]), ["exploring"] * len(SCENE))
+    scene = np.array(SCENE)
+    model.place(scene[:, :2], scene[:, 2], ["exploring"] * len(SCENE))
     model.sensors.begin_tick()
     return model
 
@@ -66,6 +66,17 @@ def _forces(behaviour: Behaviour, model: SwarmModel, seed: int, ticks: int) -> l
         view.rng = view_rng
         out.append(np.array(behaviour.forces(view), dtype=float, copy=True))
     return out
+
+
+def _fresh(factory, n: int) -> Behaviour:
+    behaviour = factory()
+    behaviour.bind(n)
+    behaviour.reset(np.arange(n))
+    return behaviour
+
+
+def _same(first: list[np.ndarray], second: list[np.ndarray]) -> bool:
+    return all(np.array_equal(x, y) for x, y in zip(first, second, strict=True))
 
 
 def check_behaviour(behaviour: str | type[Behaviour], *, ticks: int = 30, seed: int = 0) -> None:
@@ -91,13 +102,9 @@ def check_behaviour(behaviour: str | type[Behaviour], *, ticks: int = 30, seed: 
     model = _scene(seed)
     n = model.n_robots
     state = np.random.get_state()
-    a, b = factory(), factory()
-    for inst in (a, b):
-        inst.bind(n)
-        inst.reset(np.arange(n))
+    a, b = _fresh(factory, n), _fresh(factory, n)
     first = _forces(a, model, seed, ticks)
-    second = _forces(b, model, seed, ticks)
-    if not all(np.array_equal(x, y) for x, y in zip(first, second, strict=True)):
+    if not _same(first, _forces(b, model, seed, ticks)):
         problems.append("two instances given the same readings and generator state differ "
                         "(hidden state or a generator other than view.rng?)")  # fmt: skip
     for t, f in enumerate(first):
@@ -110,12 +117,8 @@ def check_behaviour(behaviour: str | type[Behaviour], *, ticks: int = 30, seed: 
             break
     # memory reset: a used instance, reset, behaves as a fresh one
     a.reset(np.arange(n))
-    fresh = factory()
-    fresh.bind(n)
-    fresh.reset(np.arange(n))
-    after_reset = _forces(a, model, seed + 1, ticks)
-    reference = _forces(fresh, model, seed + 1, ticks)
-    if not all(np.array_equal(x, y) for x, y in zip(after_reset, reference, strict=True)):
+    fresh = _fresh(factory, n)
+    if not _same(_forces(a, model, seed + 1, ticks), _forces(fresh, model, seed + 1, ticks)):
         problems.append("after reset() of every robot it does not behave as a fresh instance")
     # a subset of robots: forces keep the subset's shape
     sub = RobotView(model, np.array([0, 2]))

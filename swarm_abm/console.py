@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 
 #: What a slow start says: the kernels are compiled once after an install.
 COMPILING = ("compiling the simulation kernels (once after an install: about half a minute "
@@ -24,9 +25,9 @@ class NoticeIfSlow:
     def __init__(self, message: str, after: float = 3.0, quiet: bool = False) -> None:
         import threading
 
-        self._timer = None if quiet else threading.Timer(after, self._say, (message,))
-        if self._timer is not None:
-            self._timer.daemon = True
+        self.quiet = quiet
+        self._timer = threading.Timer(after, self._say, (message,))
+        self._timer.daemon = True
 
     @staticmethod
     def _say(message: str) -> None:
@@ -34,14 +35,13 @@ class NoticeIfSlow:
 
     def start(self) -> NoticeIfSlow:
         """Start the clock."""
-        if self._timer is not None:
+        if not self.quiet:
             self._timer.start()
         return self
 
     def cancel(self) -> None:
         """The work is done (or under way): say nothing."""
-        if self._timer is not None:
-            self._timer.cancel()
+        self._timer.cancel()
 
     def __enter__(self) -> NoticeIfSlow:
         return self.start()
@@ -68,8 +68,6 @@ class Progress:
     def __init__(self, total: int, unit: str = "run", desc: str = "simulating",
                  enabled: bool = True, warm: int = 0, measured: int = 1,
                  notice: str | None = None, initial: int = 0) -> None:  # fmt: skip
-        import time
-
         self.total, self.unit, self.measured = total, unit, measured
         self.warm = warm + initial
         self.done, self.failed = initial, 0
@@ -98,8 +96,6 @@ class Progress:
 
     def update(self, ok: bool = True, units: int = 1, note: str | None = None) -> None:
         """``units`` more done (``ok``: not failed); ``note``: what to show with the count."""
-        import time
-
         self.notice.cancel()
         before, self.done = self.done, self.done + units
         self.failed += 0 if ok else units

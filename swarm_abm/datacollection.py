@@ -1,11 +1,9 @@
 """Mesa data collection: named, picklable reporters.
 
-Model-level data is collected every tick: landmarks explored, the number of
-robots in each state, and arena coverage. Agent-level data (state, x, y,
-heading) is costly (a Python call per agent), so it is off by default and,
-when on, collected every ``agent_every`` ticks. Every reporter is a module
-function or a ``functools.partial`` of one, so collectors pickle and a model
-can be sent to another process.
+Model variables are collected every tick; agent variables (a Python call per
+agent) are off by default and, when on, collected every ``agent_every`` ticks.
+Every reporter is a module function or a ``functools.partial`` of one, so
+collectors pickle and a model can be sent to another process.
 """
 
 from __future__ import annotations
@@ -52,13 +50,11 @@ def model_variable(model: SwarmModel, column: int):
 class SwarmDataCollector(DataCollector):
     """A Mesa DataCollector with fast built-in model reporters and agent data every k ticks.
 
-    The built-in model variables (``builtin``, one reporter per column of
-    :func:`model_row`) are recorded every tick from one call of :func:`model_row`,
-    each value appended to its column of ``model_vars`` (what Mesa's own
-    ``collect`` does, without its per-value ``deepcopy``: each is a fresh value). A
-    user's extra model reporters, in any form Mesa takes, go through Mesa's
-    ``collect`` every tick; agent reporters (built-in and the user's) every
-    ``agent_every`` ticks.
+    The built-in model variables (``builtin``, a reporter per column of
+    :func:`model_row`) are appended every tick from one call of :func:`model_row`
+    (Mesa's own ``collect`` without its per-value ``deepcopy``: each is a fresh
+    value). A user's ``extra`` model reporters, in any form Mesa takes, go through
+    Mesa's ``collect`` every tick; agent reporters every ``agent_every`` ticks.
     """
 
     def __init__(self, builtin, extra, agent_reporters, agent_every: int) -> None:
@@ -97,8 +93,7 @@ class SwarmDataCollector(DataCollector):
             return
         model_reporters, agent_reporters = self.model_reporters, self.agent_reporters
         self.model_reporters = self._extra
-        if not agents_due:
-            self.agent_reporters = {}
+        self.agent_reporters = agent_reporters if agents_due else {}
         stamped = len(stamps) if stamps is not None else 0
         try:
             super().collect(model)

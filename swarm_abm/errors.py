@@ -1,14 +1,11 @@
 """The one exception family for bad input, and how it is worded.
 
 Every problem a user can cause (a malformed arena file, an unknown behaviour name,
-an impossible layout, a negative count) is raised as :class:`SwarmConfigError`
-with a message that names where the problem is (file, key), the value found and
-what is allowed. The CLI prints the message alone and exits with status 2.
-A file with several mistakes raises them together (:class:`Problems`): one
-error whose ``problems`` are every mistake, one line each.
-Subclasses let a caller catch one kind: :class:`UnknownNameError`,
-:class:`InvalidFileError`, :class:`LayoutError`. ``SwarmConfigError`` is a
-``ValueError``, so code that catches ``ValueError`` catches it too.
+an impossible layout, a negative count) is raised as :class:`SwarmConfigError` (a
+``ValueError``) with a message that names where the problem is (file, key), the
+value found and what is allowed; the CLI prints it alone and exits with status 2.
+A file with several mistakes raises them together (:class:`Problems`), one line
+each. A subclass per kind (:class:`UnknownNameError`, ...) lets a caller catch one.
 """
 
 from __future__ import annotations
@@ -37,16 +34,13 @@ class SwarmConfigError(ValueError):
         self.allowed = allowed
         #: every mistake this error stands for, one line each (itself unless raised together)
         self.problems: tuple[SwarmConfigError, ...] = (self,)
-        super().__init__(self._format())
-
-    def _format(self) -> str:
-        where = ": ".join(p for p in (self.source, self.key) if p)
-        text = f"{where}: {self.problem}" if where else self.problem
-        if self.value is not None:
-            text += f" (got {self.value!r})"
-        if self.allowed:
-            text += f"; allowed: {self.allowed}"
-        return text
+        where = ": ".join(p for p in (source, key) if p)
+        text = f"{where}: {problem}" if where else problem
+        if value is not None:
+            text += f" (got {value!r})"
+        if allowed:
+            text += f"; allowed: {allowed}"
+        super().__init__(text)
 
 
 def together(errors: Sequence[SwarmConfigError]) -> SwarmConfigError:

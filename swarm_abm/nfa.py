@@ -65,8 +65,7 @@ def draw_state_machine(graph: nx.DiGraph, out: Path | None = None, *,
                        title: str | None = None) -> Figure:  # fmt: skip
     """Draw ``graph`` (nodes with ``led``, edges with ``rule``); save it to ``out`` if given."""
     pos = layout(graph)
-    xs = np.array([p[0] for p in pos.values()])
-    ys = np.array([p[1] for p in pos.values()])
+    xs, ys = np.array(list(pos.values())).T
     pad = 1.6
     width, height = np.ptp(xs) + 2 * pad, np.ptp(ys) + 2 * pad
     fig = Figure(figsize=(max(6.0, width * 0.85), max(4.0, height * 0.85)), dpi=150)
@@ -97,10 +96,7 @@ def draw_state_machine(graph: nx.DiGraph, out: Path | None = None, *,
 def _edge(ax, pos, u: str, v: str, label: str, *, curved: bool, order: int) -> None:
     if u == v:  # a self-loop: a small arc above the state, label on top
         c = pos[u]
-        start, end = (
-            c + NODE_RADIUS * np.array([-0.5, 0.87]),
-            c + NODE_RADIUS * np.array([0.5, 0.87]),
-        )
+        start, end = c + NODE_RADIUS * np.array([[-0.5, 0.87], [0.5, 0.87]])
         ax.add_patch(FancyArrowPatch(start, end, connectionstyle="arc3,rad=-1.6",
                                      arrowstyle="-|>", mutation_scale=14, color=OUTLINE,
                                      lw=1.2, zorder=2))  # fmt: skip

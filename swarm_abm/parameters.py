@@ -19,7 +19,7 @@ import secrets
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
+from typing import Annotated, Any
 
 from swarm_abm import defaults
 
@@ -97,8 +97,6 @@ class Parameter:
             return schema.integer(ge=self.minimum or 0)
         if self.kind is float:
             return schema.Finite
-        from typing import Annotated
-
         return Annotated[schema.Text, Field(min_length=1)]
 
     def check(self, value: Any, key: str | None = None, source: str | None = None) -> Any:
@@ -126,12 +124,8 @@ class Parameter:
         return value
 
 
-def _declare(*params: Parameter) -> dict[str, Parameter]:
-    return {p.name: p for p in params}
-
-
 #: The parameters of a run, in the order experiments number their cells.
-PARAMETERS: dict[str, Parameter] = _declare(
+PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("arena", str, "built-in arena name (see 'swarm-abm arenas') or path to an arena "
               "TOML file", default=defaults.ARENA, metavar="NAME|FILE", control="Select",
               default_text="side, the study's basic arena"),
@@ -169,7 +163,7 @@ PARAMETERS: dict[str, Parameter] = _declare(
     Parameter("argos_seed", int, "start from the boxes and robots that the study's simulator "
               "(ARGoS) placed for its random_seed S (its placement reproduced)", minimum=0,
               metavar="S", axis=False, default_text="drawn from the run's seed"),
-)  # fmt: skip
+)}  # fmt: skip
 
 
 def keywords(given: Mapping[str, Any], to: str = "SwarmModel") -> dict[str, Any]:

@@ -62,9 +62,8 @@ def config_class(parameters: Mapping[str, Parameter]) -> type:
 RunConfig = config_class(PARAMETERS)
 RunConfig.__doc__ = """One simulated configuration (the seed is separate).
 
-Its fields are the run parameters (:data:`swarm_abm.parameters.PARAMETERS`: arena,
-robots, cluster_size, boxes, ticks, join, controller, walk, noise, agent_every, argos_seed,
-each with its declared default; None: the arena's or controller's value, see
+Its fields are the run parameters (:data:`swarm_abm.parameters.PARAMETERS`, each
+with its declared default; None: the arena's or controller's value, see
 :func:`swarm_abm.parameters.resolve`) and ``params``: state-machine parameters set
 for this run, as ``(name, value)`` pairs of
 :class:`~swarm_abm.controller.ControllerParams` fields over the controller file's,
@@ -107,18 +106,14 @@ class RunRecord:
                    distance_m=self.distance_m, wall_seconds=self.wall_seconds,
                    boxes_placed=self.boxes_placed,
                    unexplored=int(len(self.explored) - sum(self.explored)))  # fmt: skip
-        for i, t in enumerate(self.exploration_times):
-            row[f"t{i + 1}"] = t
-        for name, share in self.time_in_states.items():
-            row[f"share_{name}"] = share
-        for name, count in self.transitions.items():
-            row[f"n_{name}"] = count
+        row.update({f"t{i + 1}": t for i, t in enumerate(self.exploration_times)})
+        row.update({f"share_{name}": share for name, share in self.time_in_states.items()})
+        row.update({f"n_{name}": count for name, count in self.transitions.items()})
         return row
 
     def to_json(self) -> dict:
         """The record as JSON-ready data."""
-        out = dataclasses.asdict(self)
-        return out
+        return dataclasses.asdict(self)
 
 
 def record(model: SwarmModel, config: RunConfig, wall_seconds: float) -> RunRecord:
