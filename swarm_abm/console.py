@@ -73,8 +73,7 @@ class Progress:
         self.done, self.failed = initial, 0
         self.warm_at = time.monotonic() if warm == 0 else None
         self.note = ""
-        self.notice = NoticeIfSlow(notice or "", after=10.0, quiet=not (enabled and notice))
-        self.notice.start()
+        self.notice = NoticeIfSlow(notice or "", after=10.0, quiet=not (enabled and notice)).start()
         self.bar = None
         if enabled:
             from tqdm import tqdm
