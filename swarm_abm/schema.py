@@ -1,17 +1,14 @@
 """Declared schemas of every user input, and their errors in the project's words.
 
 The shapes and types of arena files, controller files, the state machine's
-parameters and behaviour parameters are declared once, as pydantic v2 models
-(pydantic: the best-kept validation library for Python, with JSON Schema
-output). This module holds the building blocks — finite numbers, whole numbers,
-``[x, y]`` pairs — and :func:`config_error`, which turns pydantic's first
-error into one :class:`~swarm_abm.errors.SwarmConfigError` line: file, dotted
-key (``lights[0].position``), the value found, what is allowed, and a
-did-you-mean for unknown keys and names.
-
-What a schema cannot say (an obstacle outside the arena, landmarks that
-overlap, a layout that does not fit) is checked by plain functions beside the
-code that needs it (:mod:`swarm_abm.arena.checks`).
+parameters and behaviour parameters are declared once, as pydantic v2 models (which
+also give the JSON Schema). This module holds the building blocks (finite numbers,
+whole numbers, ``[x, y]`` pairs) and :func:`config_error`, which turns pydantic's
+first error into one :class:`~swarm_abm.errors.SwarmConfigError` line: file, dotted
+key (``lights[0].position``), the value found, what is allowed, and a did-you-mean
+for unknown keys and names. What a schema cannot say (an obstacle outside the arena,
+landmarks that overlap) is checked by plain functions beside the code that needs it
+(:mod:`swarm_abm.arena.checks`).
 """
 
 from __future__ import annotations
@@ -41,13 +38,9 @@ from swarm_abm.errors import InvalidFileError, SwarmConfigError, did_you_mean
 
 def _plain(value: Any) -> Any:
     """NumPy scalars as the Python numbers they stand for (bools stay bools)."""
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    return value
+    if isinstance(value, np.bool_ | np.integer):
+        return value.item()
+    return float(value) if isinstance(value, np.floating) else value
 
 
 def number(**bounds: float) -> Any:
@@ -117,15 +110,9 @@ class Table(BaseModel):
 
 def _unwrap(annotation: Any) -> Any:
     """The model or list type behind ``Annotated[...]`` and ``X | None``."""
-    while True:
-        origin = typing.get_origin(annotation)
-        if origin is Annotated:
-            annotation = typing.get_args(annotation)[0]
-        elif origin in (typing.Union, types.UnionType):
-            args = [a for a in typing.get_args(annotation) if a is not type(None)]
-            annotation = args[0]
-        else:
-            return annotation
+    while typing.get_origin(annotation) in (Annotated, typing.Union, types.UnionType):
+        annotation = next(a for a in typing.get_args(annotation) if a is not type(None))
+    return annotation
 
 
 def _type_at(model: type[BaseModel] | None, loc: tuple) -> Any:
@@ -148,15 +135,9 @@ def _type_at(model: type[BaseModel] | None, loc: tuple) -> Any:
     return _unwrap(current)
 
 
-def dotted(loc: tuple, prefix: str = "") -> str:
+def dotted(loc: tuple) -> str:
     """``("lights", 0, "position")`` as ``lights[0].position``."""
-    text = prefix
-    for part in loc:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        else:
-            text = f"{text}.{part}" if text else str(part)
-    return text
+    return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).removeprefix(".")
 
 
 def _is_table(tp: Any) -> bool:
@@ -224,7 +205,6 @@ def config_error(
     *,
     source: str | None = None,
     model: type[BaseModel] | None = None,
-    prefix: str = "",
     error: type[SwarmConfigError] = InvalidFileError,
 ) -> SwarmConfigError:
     """The first of pydantic's errors as one of ours.
@@ -233,27 +213,24 @@ def config_error(
         exc: what pydantic raised.
         source: the file (or flag) the input came from.
         model: the schema validated against (to list the allowed keys).
-        prefix: dotted key of the validated table inside its file.
         error: the :class:`SwarmConfigError` subclass to return.
 
     """
     first = exc.errors(include_url=False)[0]
     problem, allowed, show = _wording(first, model)
     value = first.get("input") if show else None
-    return error(problem, source=source, key=dotted(first["loc"], prefix) or None,
+    return error(problem, source=source, key=dotted(first["loc"]) or None,
                  value=value, allowed=allowed)  # fmt: skip
 
 
-def validate(
-    model: type[BaseModel], data: Any, *, source: str | None = None, prefix: str = ""
-) -> Any:
+def validate(model: type[BaseModel], data: Any, *, source: str | None = None) -> Any:
     """``model`` validated from ``data``, or one :class:`InvalidFileError`."""
     if not isinstance(data, dict):
-        raise InvalidFileError("expected a table", source=source, key=prefix or None, value=data)
+        raise InvalidFileError("expected a table", source=source, value=data)
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise config_error(exc, source=source, model=model, prefix=prefix) from None
+        raise config_error(exc, source=source, model=model) from None
 
 
 @cache

@@ -51,33 +51,17 @@ _U32 = 4294967295.0  # 2**32 - 1: ARGoS maps a 32-bit output by this
 
 
 class MersenneTwister:
-    """MT19937 with the reference seeding (``init_genrand``), 32-bit outputs."""
+    """MT19937 with the reference seeding (``init_genrand``), 32-bit outputs.
+
+    It is NumPy's legacy ``RandomState``, whose stream NumPy keeps frozen.
+    """
 
     def __init__(self, seed: int) -> None:
-        state = [seed & 0xFFFFFFFF]
-        for i in range(1, 624):
-            prev = state[-1]
-            state.append((1812433253 * (prev ^ (prev >> 30)) + i) & 0xFFFFFFFF)
-        self._state = state
-        self._next = 624
-
-    def _twist(self) -> None:
-        s = self._state
-        for k in range(624):
-            y = (s[k] & 0x80000000) | (s[(k + 1) % 624] & 0x7FFFFFFF)
-            s[k] = s[(k + 397) % 624] ^ (y >> 1) ^ (0x9908B0DF if y & 1 else 0)
-        self._next = 0
+        self._mt = np.random.RandomState(seed & 0xFFFFFFFF)
 
     def next_u32(self) -> int:
         """The next 32-bit output."""
-        if self._next >= 624:
-            self._twist()
-        y = self._state[self._next]
-        self._next += 1
-        y ^= y >> 11
-        y ^= (y << 7) & 0x9D2C5680
-        y ^= (y << 15) & 0xEFC60000
-        return y ^ (y >> 18)
+        return int(self._mt.randint(2**32, dtype=np.uint64))
 
     def uniform(self, lo: float, hi: float) -> float:
         """A uniform value in [lo, hi], as ARGoS maps one output."""
@@ -145,15 +129,14 @@ def argos_placement(
     landmarks = np.array(spec.landmark_positions, dtype=np.float64).reshape(-1, 2)
     landmark_points = shapely.points(landmarks)
     fixed = shapely.STRtree(list(spec.walls) + list(spec.obstacles))
-    half_w, half_h = (s / 2 for s in spec.box_size)
-    local = np.array([(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)])
+    half = np.array(spec.box_size) / 2
     x0, x1, y0, y1 = spec.bounds
     boxes: list[Polygon] = []
     for i in range(n_boxes):
         for _ in range(max_trials + 1):
             x, y, yaw = _draw(stream, (x0, y0), (x1, y1))
             corners = _box_corners(np.array([[x, y]]), np.array([[math.cos(yaw), math.sin(yaw)]]),
-                                   local)  # fmt: skip
+                                   half)  # fmt: skip
             poly = Polygon(corners[0])
             if (
                 not len(fixed.query(poly, predicate="intersects"))

@@ -45,21 +45,13 @@ def _check_fixed_landmarks(
 ) -> None:
     """Check that fixed landmarks lie inside the interior, clear of obstacles and each other."""
     x0, y0, x1, y1 = interior.bounds
-    if "positions" in lm:
-
-        def where(i: int) -> tuple[str, object]:
-            return f"landmarks.positions[{i}]", lm["positions"][i]
-    elif "distance" in lm:
-
-        def where(i: int) -> tuple[str, object]:
-            return "landmarks.distance", lm["distance"]
-    else:  # the layout's default distance from the walls
-
-        def where(i: int) -> tuple[str, object]:
-            return "landmarks.layout", lm.get("layout", "side")
-
     for i, (x, y) in enumerate(positions):
-        key, value = where(i)
+        if "positions" in lm:
+            key, value = f"landmarks.positions[{i}]", lm["positions"][i]
+        elif "distance" in lm:
+            key, value = "landmarks.distance", lm["distance"]
+        else:  # the layout's default distance from the walls
+            key, value = "landmarks.layout", lm.get("layout", "side")
         if (
             x - radius < x0 - 1e-9
             or x + radius > x1 + 1e-9

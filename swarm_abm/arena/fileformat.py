@@ -267,13 +267,9 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
     listing = ", ".join(builtins)
     if isinstance(name_or_path, str):
         text = name_or_path
-        is_bare = not (
-            text.endswith(".toml")
-            or "/" in text
-            or os.sep in text
-            or (os.altsep is not None and os.altsep in text)
-        )
-        if is_bare:
+        if not text.endswith(".toml") and not any(
+            sep and sep in text for sep in ("/", os.sep, os.altsep)
+        ):
             if text in builtins:
                 return _load_builtin(text)
             raise UnknownNameError(
@@ -417,10 +413,10 @@ def _parse(data: Mapping[str, Any], source: str, *, default_name: str) -> ArenaS
     if b.vertices is not None:
         r.exclusive(b, "base", "vertices", ("centre", "radius", "semi_axes"),
                     "vertices, or centre and radius (or semi_axes)")  # fmt: skip
-        base = r.polygon(b.vertices, "base.vertices", _raw(data, "base", "vertices"))
+        base_key, base_value = "base.vertices", _raw(data, "base", "vertices")
+        base = r.polygon(b.vertices, base_key, base_value)
         base_centre = (float(base.centroid.x), float(base.centroid.y))
         base_radius = base_axes = None
-        base_key, base_value = "base.vertices", _raw(data, "base", "vertices")
     elif b.semi_axes is not None:
         r.exclusive(
             b, "base", "semi_axes", ("radius",), "radius (a disc) or semi_axes (an ellipse)"

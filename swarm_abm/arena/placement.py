@@ -1,15 +1,13 @@
 """Random placement: one concrete layout of an arena for one run.
 
-Random placement (:func:`build_layout`) draws, in this order, landmarks (random
-layout only), boxes, then robots; when the robots cannot be placed among the
-boxes, the boxes are drawn again (up to :data:`LAYOUT_REDRAWS` times); an
-impossible request (too many boxes or
+:func:`build_layout` draws, in this order, landmarks (random layout only), boxes,
+then robots; when the robots do not fit among the boxes, the boxes are drawn again
+(up to :data:`LAYOUT_REDRAWS` times). An impossible request (too many boxes or
 robots for the room) raises :class:`~swarm_abm.errors.SwarmConfigError` after a
 bounded number of attempts. Boxes (uniform position and orientation) stay inside
-the interior and clear of obstacles, landmarks and each other (and of the start
-area with ``clear_of_start``);
-robot centres are uniform in the start area, discs inside the interior, at least
-1 mm clear of obstacles, landmarks and each other.
+the interior, clear of obstacles, landmarks, each other (and of the start area with
+``clear_of_start``); robot centres are uniform in the start area, discs inside the
+interior, at least 1 mm clear of obstacles, landmarks and each other.
 """
 
 from __future__ import annotations
@@ -78,10 +76,8 @@ def build_layout(
 
     """
     src = spec.source
-    if n_boxes is None:
-        n_boxes = spec.boxes
     n_robots = whole(n_robots, "robots", 1, source=src)
-    n_boxes = whole(n_boxes, "boxes", 0, source=src)
+    n_boxes = whole(spec.boxes if n_boxes is None else n_boxes, "boxes", 0, source=src)
     max_tries = whole(max_tries, "max_tries", 1, source=src)
     if (
         isinstance(robot_radius, bool)
@@ -104,46 +100,31 @@ def build_layout(
 
         boxes, positions, headings = argos_placement(spec, seed=argos_seed, n_robots=n_robots,
                                                      n_boxes=n_boxes)  # fmt: skip
-        return _layout(spec, boxes, landmarks, positions, headings, robot_radius)
-    for attempt in range(LAYOUT_REDRAWS):
-        boxes = _place_boxes(spec, n_boxes, landmarks, rng, max_tries)
-        obstacles = spec.obstacles + boxes
-        try:
-            positions = _place_robots(spec, n_robots, obstacles, landmarks, robot_radius, rng,
-                                      max_tries)  # fmt: skip
-            break
-        except SwarmConfigError as err:
-            if n_boxes == 0:
-                raise
-            if attempt == LAYOUT_REDRAWS - 1:
-                raise LayoutError(
-                    f"{err.problem}, among {n_boxes} boxes drawn {LAYOUT_REDRAWS} times",
-                    source=err.source,
-                    key=err.key,
-                    value=err.value,
-                    allowed="enlarge [start] half_size or use fewer robots or boxes",
-                ) from None
-    headings = rng.uniform(-math.pi, math.pi, n_robots)
-    headings[headings >= math.pi] = -math.pi
-    return _layout(spec, boxes, landmarks, positions, headings, robot_radius)
-
-
-def _layout(
-    spec: ArenaSpec,
-    boxes: tuple[Polygon, ...],
-    landmarks: np.ndarray,
-    positions: np.ndarray,
-    headings: np.ndarray,
-    robot_radius: float,
-) -> Layout:
-    """The layout of placed boxes, landmarks and robots."""
-    n_boxes = len(boxes)
-    free_space = _free_space(spec, boxes, landmarks)
+    else:
+        for attempt in range(LAYOUT_REDRAWS):
+            boxes = _place_boxes(spec, n_boxes, landmarks, rng, max_tries)
+            try:
+                positions = _place_robots(spec, n_robots, spec.obstacles + boxes, landmarks,
+                                          robot_radius, rng, max_tries)  # fmt: skip
+                break
+            except SwarmConfigError as err:
+                if n_boxes == 0:
+                    raise
+                if attempt == LAYOUT_REDRAWS - 1:
+                    raise LayoutError(
+                        f"{err.problem}, among {n_boxes} boxes drawn {LAYOUT_REDRAWS} times",
+                        source=err.source,
+                        key=err.key,
+                        value=err.value,
+                        allowed="enlarge [start] half_size or use fewer robots or boxes",
+                    ) from None
+        headings = rng.uniform(-math.pi, math.pi, n_robots)
+        headings[headings >= math.pi] = -math.pi
     return Layout(
         spec=spec,
         walls=spec.walls,
         obstacles=spec.obstacles + boxes,
-        n_boxes=n_boxes,
+        n_boxes=len(boxes),
         landmarks=landmarks,
         landmark_radius=spec.landmark_radius,
         robot_positions=positions,
@@ -155,7 +136,7 @@ def _layout(
         lights=spec.lights,
         interior=spec.interior,
         bounds=spec.bounds,
-        free_space=free_space,
+        free_space=_free_space(spec, boxes, landmarks),
     )
 
 
@@ -231,16 +212,18 @@ _BATCH = 64
 _MAX_CELLS = 4_000_000
 """Largest spatial-hash grid; beyond it (absurdly large start areas) check all pairs."""
 
+_CORNERS = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+"""A box's corners in its own frame, in units of its half-extents."""
+
 
 class _Grid:
     """Spatial hash of placed centres: at most one per cell, so neighbours are cheap.
 
-    Cells have side ``spacing / sqrt(2)`` where ``spacing`` is a lower bound on
-    the distance between any two placed centres, so no cell holds two. Every
-    placed centre within ``reach`` of a point lies in the ``(2k+1)^2`` cells
-    around it. Each placed item is a row of ``width`` numbers, its centre
-    ``x, y`` first (:attr:`pos`), then whatever else the caller keeps (a box's
-    angle).
+    Cells have side ``spacing / sqrt(2)``, ``spacing`` being a lower bound on the
+    distance between placed centres, so no cell holds two; every placed centre within
+    ``reach`` of a point lies in the ``(2k+1)^2`` cells around it. Each placed item is
+    a row of ``width`` numbers: its centre (:attr:`pos`), then what the caller keeps
+    (a box's angle).
     """
 
     def __init__(
@@ -254,8 +237,7 @@ class _Grid:
     ) -> None:
         self.lo = lo
         self.cell = spacing / math.sqrt(2)
-        k = math.ceil(reach / self.cell)
-        self.k = k
+        self.k = k = math.ceil(reach / self.cell)
         self.offsets = np.arange(-k, k + 1)
         self.rows = np.empty((capacity, width))
         self.pos = self.rows[:, :2]
@@ -295,35 +277,31 @@ def _accept_in_order(
 ) -> tuple[np.ndarray, int]:
     """Accept batch candidates one by one, in draw order, like sequential sampling.
 
-    Args:
-        ok: Per candidate, whether it is clear of everything placed before the batch.
-        clash: Symmetric matrix over the ``ok`` candidates: pairs that conflict.
-        need: How many more are wanted.
-        misses: Consecutive rejections before this batch.
-        max_tries: Stop once this many consecutive candidates were rejected.
-
-    Returns:
-        Draw indices of the accepted candidates, and the updated miss count.
-
+    ``ok`` says which candidates are clear of everything placed before the batch,
+    ``clash`` (symmetric, over the ``ok`` ones) which pairs conflict. Stops once
+    ``need`` are accepted or ``max_tries`` consecutive candidates were rejected
+    (``misses`` of them before the batch). Returns the draw indices accepted and the
+    updated miss count.
     """
     idx = np.flatnonzero(ok)
     blocked = np.zeros(len(idx), dtype=bool)
     accepted: list[int] = []
     last = -1  # draw index of the last candidate looked at
-    for j, i in enumerate(idx):
-        misses += int(i) - last - 1  # candidates rejected before this one
-        last = int(i)
+    for j, i in enumerate(idx.tolist()):
+        misses += i - last - 1  # candidates rejected before this one
+        last = i
         if misses >= max_tries:
-            return np.array(accepted, dtype=np.int64), misses
+            break
         if blocked[j]:
             misses += 1
             continue
-        accepted.append(int(i))
+        accepted.append(i)
         misses = 0
         if len(accepted) == need:
-            return np.array(accepted, dtype=np.int64), misses
+            break
         blocked |= clash[j]
-    misses += len(ok) - last - 1
+    else:
+        misses += len(ok) - last - 1
     return np.array(accepted, dtype=np.int64), misses
 
 
@@ -352,49 +330,30 @@ def _rects_overlap(
 
 
 def _place_in_batches(
-    grid: _Grid, n: int, max_tries: int, draw: Callable[[], tuple[np.ndarray, ...]]
+    spec: ArenaSpec,
+    grid: _Grid,
+    n: int,
+    max_tries: int,
+    draw: Callable[[], tuple[np.ndarray, ...]] | None,
+    *,
+    what: str,
+    key: str,
+    allowed: str,
 ) -> None:
     """Random sequential placement in vectorised batches: the loop boxes and robots share.
 
-    Each batch is accepted in draw order as if its candidates were drawn one
-    by one (:func:`_accept_in_order`), until ``grid`` holds ``n`` items or
-    ``max_tries`` consecutive candidates were rejected (then it holds fewer).
-
-    Args:
-        grid: The items placed so far; the accepted candidates are added to it.
-        n: How many items are wanted in all.
-        max_tries: Stop after this many consecutive rejected candidates.
-        draw: Draws one batch: ``(candidates, ok, clash)`` with one row per
-            candidate (a row of ``grid``: centre first), whether each is clear
-            of everything placed before the batch, and the symmetric clash
-            matrix over the ``ok`` candidates.
-
+    ``draw`` draws one batch: its candidates (rows of ``grid``, centre first), whether
+    each is clear of everything placed before the batch, and the symmetric clash matrix
+    over those; ``None`` when nothing can fit. The batch is accepted in draw order
+    (:func:`_accept_in_order`) into ``grid``, until it holds ``n`` items; after
+    ``max_tries`` consecutive rejections a :class:`LayoutError` names ``what`` (the
+    items and their rules), the arena or model ``key`` and what is ``allowed``.
     """
     misses = 0
-    while grid.count < n and misses < max_tries:
+    while draw is not None and grid.count < n and misses < max_tries:
         candidates, ok, clash = draw()
         accepted, misses = _accept_in_order(ok, clash, n - grid.count, misses, max_tries)
         grid.add(candidates[accepted])
-
-
-def _check_placed(
-    spec: ArenaSpec, grid: _Grid, n: int, max_tries: int, *, what: str, key: str, allowed: str
-) -> None:
-    """Raise the layout error of a placement that ran out of tries short of ``n`` items.
-
-    Args:
-        spec: The arena (for the error's source).
-        grid: The items placed.
-        n: How many were wanted.
-        max_tries: The consecutive failed tries that ended the placement.
-        what: The items and the rules they follow, for the message.
-        key: The arena or model key that asked for ``n``.
-        allowed: What the user can do about it.
-
-    Raises:
-        LayoutError: When ``grid`` holds fewer than ``n`` items.
-
-    """
     if grid.count < n:
         raise LayoutError(
             f"placed only {grid.count} of {n} {what} after {max_tries} consecutive failed tries",
@@ -403,28 +362,6 @@ def _check_placed(
             value=n,
             allowed=allowed,
         )
-
-
-def _boxes_overlap(
-    c1: np.ndarray,
-    u1: np.ndarray,
-    c2: np.ndarray,
-    u2: np.ndarray,
-    half: np.ndarray,
-    inner: float,
-    outer: float,
-) -> np.ndarray:
-    """Return, per pair, whether two boxes of half-extents ``half`` overlap.
-
-    Boxes whose centres are closer than ``inner`` surely overlap, boxes farther
-    than ``outer`` apart cannot; only the pairs in between take the
-    separating-axis test (:func:`_rects_overlap`).
-    """
-    d = np.hypot(*(c2 - c1).T)
-    hit = d < inner
-    test = ~hit & (d < outer)
-    hit[test] = _rects_overlap(c1[test], u1[test], half, c2[test], u2[test], half)
-    return hit
 
 
 def _place_boxes(
@@ -445,24 +382,24 @@ def _place_boxes(
     start_u = np.repeat([[1.0, 0.0]], _BATCH, 0)
     start_h = np.repeat([spec.start_half_size], _BATCH, 0)
     fixed = STRtree(spec.obstacles) if spec.obstacles else None
-    lm_r = spec.landmark_radius
-    local = np.array([[-a, -b], [a, -b], [a, b], [-a, b]])
     # disjoint boxes inside the interior bound how many fit
     capacity = min(n, int(spec.interior.area / (4 * a * b)) + 1)
     grid = _Grid(lo, hi, inner, outer, capacity, width=3)  # rows: x, y, angle
 
+    def overlap(c1: np.ndarray, u1: np.ndarray, c2: np.ndarray, u2: np.ndarray) -> np.ndarray:
+        # centres closer than inner surely overlap, farther than outer cannot
+        d = np.hypot(*(c2 - c1).T)
+        hit = d < inner
+        test = ~hit & (d < outer)
+        hit[test] = _rects_overlap(c1[test], u1[test], half, c2[test], u2[test], half)
+        return hit
+
     def draw() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         c = rng.uniform(lo, hi, size=(_BATCH, 2))
         theta = rng.uniform(0.0, math.pi, size=_BATCH)
-        u = np.stack([np.cos(theta), np.sin(theta)], -1)
-        corners = _box_corners(c, u, local)
-        ok = np.all(
-            (corners[..., 0] >= x0)
-            & (corners[..., 0] <= x1)
-            & (corners[..., 1] >= y0)
-            & (corners[..., 1] <= y1),
-            axis=1,
-        )
+        u = _unit(theta)
+        corners = _box_corners(c, u, half)
+        ok = np.all((corners >= (x0, y0)) & (corners <= (x1, y1)), axis=(1, 2))
         if spec.boxes_clear_of_start:
             ok &= ~_rects_overlap(c, u, half, start_c, start_u, start_h)
         if len(landmarks):
@@ -471,7 +408,7 @@ def _place_boxes(
             along = np.abs(np.einsum("kmd,kd->km", rel, u))
             across = np.abs(rel[..., 1] * u[:, None, 0] - rel[..., 0] * u[:, None, 1])
             gap = np.hypot(np.maximum(along - a, 0.0), np.maximum(across - b, 0.0))
-            ok &= np.all(gap > lm_r, axis=1)
+            ok &= np.all(gap > spec.landmark_radius, axis=1)
         if fixed is not None and ok.any():
             idx = np.flatnonzero(ok)
             hit = fixed.query(shapely.polygons(corners[idx]), predicate="intersects")[0]
@@ -481,34 +418,31 @@ def _place_boxes(
         rows, cols = np.nonzero((near >= 0) & ok[:, None])
         if rows.size:
             j = near[rows, cols]
-            hit = _boxes_overlap(
-                c[rows], u[rows], grid.pos[j], _unit(grid.rows[j, 2]), half, inner, outer
-            )
+            hit = overlap(c[rows], u[rows], grid.pos[j], _unit(grid.rows[j, 2]))
             ok[rows[hit]] = False
         # the batch's own survivors against each other
         idx = np.flatnonzero(ok)
         clash = np.zeros((len(idx), len(idx)), dtype=bool)
         p, q = np.triu_indices(len(idx), 1)
-        hit = _boxes_overlap(c[idx[p]], u[idx[p]], c[idx[q]], u[idx[q]], half, inner, outer)
+        hit = overlap(c[idx[p]], u[idx[p]], c[idx[q]], u[idx[q]])
         clash[p[hit], q[hit]] = clash[q[hit], p[hit]] = True
         return np.column_stack([c, theta]), ok, clash
 
-    _place_in_batches(grid, n, max_tries, draw)
-    _check_placed(
-        spec, grid, n, max_tries, key="boxes", allowed="use fewer boxes or a larger arena",
+    _place_in_batches(
+        spec, grid, n, max_tries, draw, key="boxes", allowed="use fewer boxes or a larger arena",
         what=f"boxes ({_fmt(2 * a)} x {_fmt(2 * b)} m) clear of the walls, obstacles, "
         "landmarks, start area and each other",
     )  # fmt: skip
-    corners = _box_corners(grid.pos, _unit(grid.rows[:, 2]), local)
-    return tuple(shapely.polygons(corners))
+    return tuple(shapely.polygons(_box_corners(grid.pos, _unit(grid.rows[:, 2]), half)))
 
 
 def _unit(theta: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(theta), np.sin(theta)], -1)
 
 
-def _box_corners(c: np.ndarray, u: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """Return the (k, 4, 2) corners of rectangles centred at ``c`` with first axis ``u``."""
+def _box_corners(c: np.ndarray, u: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Return the (k, 4, 2) corners of boxes centred at ``c``, axis ``u``, half-extents ``half``."""
+    local = _CORNERS * half
     cos, sin = u[:, None, 0], u[:, None, 1]
     x = c[:, None, 0] + local[None, :, 0] * cos - local[None, :, 1] * sin
     y = c[:, None, 1] + local[None, :, 0] * sin + local[None, :, 1] * cos
@@ -559,10 +493,8 @@ def _place_robots(
         clash = (diff**2).sum(-1) < spacing**2
         return c, ok, clash
 
-    if fits:
-        _place_in_batches(grid, n, max_tries, draw)
-    _check_placed(
-        spec, grid, n, max_tries, key="robots",
+    _place_in_batches(
+        spec, grid, n, max_tries, draw if fits else None, key="robots",
         allowed="enlarge [start] half_size or use fewer robots",
         what=f"robots (radius {_fmt(radius)} m) without overlap in the start area "
         f"{_fmt(2 * hx)} x {_fmt(2 * hy)} m",
