@@ -120,16 +120,10 @@ def _type_at(model: type[BaseModel] | None, loc: tuple) -> Any:
     current: Any = model
     for part in loc:
         current = _unwrap(current)
-        if isinstance(part, int):
-            args = typing.get_args(current)
-            if typing.get_origin(current) is not list or not args:
-                return None
-            current = args[0]
-        elif isinstance(current, type) and issubclass(current, BaseModel):
-            field = current.model_fields.get(part)
-            if field is None:
-                return None
-            current = field.annotation
+        if isinstance(part, int) and typing.get_origin(current) is list:
+            current = typing.get_args(current)[0]
+        elif _is_table(current) and part in current.model_fields:
+            current = current.model_fields[part].annotation
         else:
             return None
     return _unwrap(current)
@@ -160,9 +154,7 @@ def _wording(error: dict, model: type[BaseModel] | None) -> tuple[str, str | Non
         return "expected a table", None, True
     if kind == "list_type":
         item = typing.get_args(here)[0] if typing.get_origin(here) is list else None
-        if _is_table(item):
-            return "expected a list of tables", None, True
-        return "expected a list", None, True
+        return f"expected a list{' of tables' if _is_table(item) else ''}", None, True
     if kind == "too_short":
         n = ctx.get("min_length", 1)
         return f"expected at least {n} {'entry' if n == 1 else 'entries'}", None, True

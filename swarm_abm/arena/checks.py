@@ -45,6 +45,9 @@ def _check_fixed_landmarks(
 ) -> None:
     """Check that fixed landmarks lie inside the interior, clear of obstacles and each other."""
     x0, y0, x1, y1 = interior.bounds
+    inside = f"discs of radius {_fmt(radius)} {_interior_text(interior)}"
+    clear = "landmark discs clear of every obstacle"
+    apart = f"centres at least 2 * radius = {_fmt(2 * radius)} apart"
     for i, (x, y) in enumerate(positions):
         if "positions" in lm:
             key, value = f"landmarks.positions[{i}]", lm["positions"][i]
@@ -52,34 +55,20 @@ def _check_fixed_landmarks(
             key, value = "landmarks.distance", lm["distance"]
         else:  # the layout's default distance from the walls
             key, value = "landmarks.layout", lm.get("layout", "side")
+        at = f"landmark {i} at ({_fmt(x)}, {_fmt(y)})"
         if (
             x - radius < x0 - 1e-9
             or x + radius > x1 + 1e-9
             or y - radius < y0 - 1e-9
             or y + radius > y1 + 1e-9
         ):
-            r.fail(
-                f"landmark {i} at ({_fmt(x)}, {_fmt(y)}) overlaps a wall or lies outside",
-                key,
-                value,
-                allowed=f"discs of radius {_fmt(radius)} {_interior_text(interior)}",
-            )
+            r.fail(f"{at} overlaps a wall or lies outside", key, value, allowed=inside)
         for j, ob in enumerate(obstacles):
             if ob.distance(Point(x, y)) <= radius:
-                r.fail(
-                    f"landmark {i} at ({_fmt(x)}, {_fmt(y)}) overlaps obstacles[{j}]",
-                    key,
-                    value,
-                    allowed="landmark discs clear of every obstacle",
-                )
+                r.fail(f"{at} overlaps obstacles[{j}]", key, value, allowed=clear)
         for j in range(i):
             if math.dist(positions[j], (x, y)) < 2 * radius:
-                r.fail(
-                    f"landmarks {j} and {i} overlap",
-                    key,
-                    value,
-                    allowed=f"centres at least 2 * radius = {_fmt(2 * radius)} apart",
-                )
+                r.fail(f"landmarks {j} and {i} overlap", key, value, allowed=apart)
 
 
 def _landmark_capacity(interior: Polygon, radius: float, min_separation: float) -> int:

@@ -134,6 +134,8 @@ _LAYOUT_KEYS = {
 
 # ------------------------------------------------------------------------ schema
 
+Vertices = Annotated[list[Pair], Field(min_length=3)]  # a polygon [[x, y], ...]
+
 
 class ArenaTable(Table):
     """``[arena]``: the space and its four walls."""
@@ -154,7 +156,7 @@ class BaseTable(Table):
     semi_axes: PositivePair | None = Field(
         None, description="semi-axes [a, b] of an axis-aligned ellipse (instead of radius)"
     )
-    vertices: Annotated[list[Pair], Field(min_length=3)] | None = Field(
+    vertices: Vertices | None = Field(
         None, description="a polygon [[x, y], ...] (instead of centre and radius)"
     )
 
@@ -199,9 +201,7 @@ class BoxesTable(Table):
 class ObstacleTable(Table):
     """``[[obstacles]]``: one fixed obstacle, a polygon or an axis-aligned rectangle."""
 
-    vertices: Annotated[list[Pair], Field(min_length=3)] | None = Field(
-        None, description="a simple polygon [[x, y], ...]"
-    )
+    vertices: Vertices | None = Field(None, description="a simple polygon [[x, y], ...]")
     centre: Pair | None = Field(None, description="rectangle centre [x, y] (m), with size")
     size: PositivePair | None = Field(None, description="rectangle [w, h] (m), with centre")
 

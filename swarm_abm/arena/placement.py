@@ -175,7 +175,7 @@ def _place_landmarks(spec: ArenaSpec, rng: np.random.Generator, max_tries: int) 
     upper = np.triu_indices(m, 1) if few else None
     if m > _landmark_capacity(spec.interior, rad, spec.landmark_min_separation):
         max_tries = 0  # impossible: report at once
-    tree = STRtree(spec.obstacles) if spec.obstacles else None
+    tree = STRtree(spec.obstacles)
     for _ in range(max_tries):
         pts = rng.uniform(lo, hi, size=(m, 2))
         if spec.base_radius is not None:
@@ -184,10 +184,7 @@ def _place_landmarks(spec: ArenaSpec, rng: np.random.Generator, max_tries: int) 
                 continue
         elif np.any(shapely.distance(shapely.points(pts), spec.base) < rad):
             continue
-        if (
-            tree is not None
-            and tree.query(shapely.points(pts), predicate="dwithin", distance=rad).size
-        ):
+        if tree.query(shapely.points(pts), predicate="dwithin", distance=rad).size:
             continue
         if few:
             diff = pts[:, None, :] - pts[None, :, :]
