@@ -265,6 +265,7 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
     """
     builtins = builtin_names()
     listing = ", ".join(builtins)
+    either = f"{listing}, or a path to a .toml file"
     if isinstance(name_or_path, str):
         text = name_or_path
         if not text.endswith(".toml") and not any(
@@ -276,17 +277,14 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
                 f"unknown built-in arena{did_you_mean(text, builtins)}",
                 key="arena",
                 value=text,
-                allowed=f"{listing}, or a path to a .toml file",
+                allowed=either,
             )
         path = Path(text)
     elif isinstance(name_or_path, os.PathLike):
         path = Path(name_or_path)
     else:
         raise SwarmConfigError(
-            "expected an arena name or a path",
-            key="arena",
-            value=name_or_path,
-            allowed=f"{listing}, or a path to a .toml file",
+            "expected an arena name or a path", key="arena", value=name_or_path, allowed=either
         )
     source = str(path)
     if not path.is_file():
