@@ -134,6 +134,8 @@ _LAYOUT_KEYS = {
 
 # ------------------------------------------------------------------------ schema
 
+Vertices = Annotated[list[Pair], Field(min_length=3)]  # a polygon [[x, y], ...]
+
 
 class ArenaTable(Table):
     """``[arena]``: the space and its four walls."""
@@ -154,7 +156,7 @@ class BaseTable(Table):
     semi_axes: PositivePair | None = Field(
         None, description="semi-axes [a, b] of an axis-aligned ellipse (instead of radius)"
     )
-    vertices: Annotated[list[Pair], Field(min_length=3)] | None = Field(
+    vertices: Vertices | None = Field(
         None, description="a polygon [[x, y], ...] (instead of centre and radius)"
     )
 
@@ -199,9 +201,7 @@ class BoxesTable(Table):
 class ObstacleTable(Table):
     """``[[obstacles]]``: one fixed obstacle, a polygon or an axis-aligned rectangle."""
 
-    vertices: Annotated[list[Pair], Field(min_length=3)] | None = Field(
-        None, description="a simple polygon [[x, y], ...]"
-    )
+    vertices: Vertices | None = Field(None, description="a simple polygon [[x, y], ...]")
     centre: Pair | None = Field(None, description="rectangle centre [x, y] (m), with size")
     size: PositivePair | None = Field(None, description="rectangle [w, h] (m), with centre")
 
@@ -265,32 +265,26 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> ArenaSpec:
     """
     builtins = builtin_names()
     listing = ", ".join(builtins)
+    either = f"{listing}, or a path to a .toml file"
     if isinstance(name_or_path, str):
         text = name_or_path
-        is_bare = not (
-            text.endswith(".toml")
-            or "/" in text
-            or os.sep in text
-            or (os.altsep is not None and os.altsep in text)
-        )
-        if is_bare:
+        if not text.endswith(".toml") and not any(
+            sep and sep in text for sep in ("/", os.sep, os.altsep)
+        ):
             if text in builtins:
                 return _load_builtin(text)
             raise UnknownNameError(
                 f"unknown built-in arena{did_you_mean(text, builtins)}",
                 key="arena",
                 value=text,
-                allowed=f"{listing}, or a path to a .toml file",
+                allowed=either,
             )
         path = Path(text)
     elif isinstance(name_or_path, os.PathLike):
         path = Path(name_or_path)
     else:
         raise SwarmConfigError(
-            "expected an arena name or a path",
-            key="arena",
-            value=name_or_path,
-            allowed=f"{listing}, or a path to a .toml file",
+            "expected an arena name or a path", key="arena", value=name_or_path, allowed=either
         )
     source = str(path)
     if not path.is_file():
@@ -417,10 +411,10 @@ def _parse(data: Mapping[str, Any], source: str, *, default_name: str) -> ArenaS
     if b.vertices is not None:
         r.exclusive(b, "base", "vertices", ("centre", "radius", "semi_axes"),
                     "vertices, or centre and radius (or semi_axes)")  # fmt: skip
-        base = r.polygon(b.vertices, "base.vertices", _raw(data, "base", "vertices"))
+        base_key, base_value = "base.vertices", _raw(data, "base", "vertices")
+        base = r.polygon(b.vertices, base_key, base_value)
         base_centre = (float(base.centroid.x), float(base.centroid.y))
         base_radius = base_axes = None
-        base_key, base_value = "base.vertices", _raw(data, "base", "vertices")
     elif b.semi_axes is not None:
         r.exclusive(
             b, "base", "semi_axes", ("radius",), "radius (a disc) or semi_axes (an ellipse)"
