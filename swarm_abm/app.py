@@ -1,27 +1,16 @@
 """The browser app: a Mesa page that shows a run as it happens.
 
-``swarm-abm viz`` serves it; ``solara run swarm_abm.app`` does too. The page
-shows the arena to scale (drawn by :mod:`swarm_abm.drawing`, the same picture
-``swarm-abm animate`` records), live plots of E(t) and of the robots in each
-state, and the goodness so far. The sidebar's model parameters are the run
-flags (arena, robots, cluster size, boxes, walk, join rule, seed); *Reset*
-rebuilds the run from them, *Step* and the play button advance it by
-*ticks per step* ticks a press or a frame, and the run says when it has
-finished.
+``swarm-abm viz`` serves it (from the flags it passes in :data:`CONTROLS_ENV`);
+``solara run swarm_abm.app`` does too. The page shows the arena (drawn by
+:mod:`swarm_abm.drawing`), live plots of E(t) and of the robots in each state, and
+the goodness so far; the sidebar's controls are the run parameters and the seed.
+Needs the ``viz`` extra: ``pip install "swarm-abm[viz]"``.
 
-The page is laid out here from Mesa's parts (its ``ModelController`` runs
-Reset, Step and Play, the same in every supported Mesa) rather than by
-``SolaraViz``, whose sidebar always adds controls that mean nothing to a
-user of this app ("Use Threads", a play interval in ms) and whose main area
-always puts the views under a "Page 0" tab. The arena is drawn by a component
-of our own rather than Mesa's space renderer, which keeps only the agents it
-portrays after the first step (walls, boxes and the base would vanish). Needs
-the ``viz`` extra: ``pip install "swarm-abm[viz]"``.
-
-Initial values of the controls come from the environment variable
-:data:`CONTROLS_ENV` (JSON, the keyword arguments of
-:func:`swarm_abm.drawing.make_model`), which ``swarm-abm viz`` sets from its
-flags.
+The page is laid out from Mesa's parts (its ``ModelController`` runs Reset, Step
+and Play) rather than by ``SolaraViz``, whose sidebar adds controls meaningless
+here ("Use Threads", a play interval) and whose views sit under a "Page 0" tab;
+and the arena by a component of our own, as Mesa's space renderer keeps only the
+agents it portrays after the first step (walls, boxes and the base would vanish).
 """
 
 from __future__ import annotations
@@ -37,17 +26,16 @@ from matplotlib.figure import Figure
 from mesa.visualization.solara_viz import ModelController
 from mesa.visualization.utils import update_counter
 
+from swarm_abm import drawing
 from swarm_abm.drawing import CONTROLS_ENV, arena_figure, line_colour, make_model, state_label
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.parameters import PARAMETERS
 
 __all__ = ["CONTROLS_ENV", "Page", "SwarmApp", "model_params", "page"]
 CONTROLLER_WALK = "(the controller's walk)"
-#: Ticks one press of *Step*, or one frame of *Play*, advances at first. A frame
-#: (arena and plots redrawn and sent, some 40 ms) costs far more than a tick (some
-#: 0.05 ms), so Play at one tick a frame crawls (3 ticks/s); at 50 ticks a frame and
-#: PLAY_INTERVAL_MS between frames it runs a few hundred ticks/s, a 3000-tick run
-#: in seconds (tests/test_browser.py measures it).
+#: Ticks one press of *Step*, or one frame of *Play*, advances at first. A frame (some
+#: 40 ms) costs far more than a tick (some 0.05 ms): at 50 ticks a frame, Play runs a
+#: few hundred ticks/s (tests/test_browser.py measures it).
 TICKS_PER_STEP = 50
 #: Pause between two frames of *Play* (ms): about ten frames a second at most.
 PLAY_INTERVAL_MS = 50
@@ -58,9 +46,8 @@ SLIDER_MAX = {"robots": 100, "cluster_size": 10, "boxes": 40}
 def initial_controls() -> dict:
     """The controls' first values: the run the study's defaults make, or what ``viz`` passes.
 
-    ``swarm-abm viz`` passes, in :data:`CONTROLS_ENV`, the run parameters resolved as
-    ``swarm-abm run`` resolves them (the arena's and the controller file's values
-    spelled out) and the seed; a value not given (None) is resolved here alike.
+    A value :data:`CONTROLS_ENV` does not give (or gives as None) is resolved as
+    ``swarm-abm run`` resolves it (:func:`swarm_abm.parameters.run_config`).
     """
     from swarm_abm.parameters import run_config, values_of
 
@@ -84,12 +71,9 @@ def parse_seed(text) -> int:
 class SwarmApp(mesa.Model):
     """The app's model: its keyword arguments are the controls, a swarm inside.
 
-    Mesa's ModelController rebuilds the model on *Reset* by calling its class with the
-    controls, so the controls are this class's keyword arguments; the swarm
-    itself is a :class:`~swarm_abm.model.SwarmModel` built by
-    :func:`~swarm_abm.drawing.make_model` (``self.swarm``). Bad controls (a
-    seed that is not a number, more robots than the start area holds) leave
-    ``swarm`` None and the reason in ``error``, which the page shows.
+    Mesa's ModelController rebuilds it on *Reset* from the controls; ``swarm`` is the
+    :class:`~swarm_abm.model.SwarmModel` of :func:`~swarm_abm.drawing.make_model`, or
+    None on bad controls, with the reason in ``error``, which the page shows.
     """
 
     def __init__(self, seed: int | str = 0, scenario=None, **run) -> None:
@@ -117,25 +101,19 @@ class SwarmApp(mesa.Model):
         self.running = self.swarm.running
 
 
-def _walk_names() -> list[str]:
-    from swarm_abm import registry
-
-    return [spec.name for spec in registry.available() if spec.kind == "walk"]
-
-
 def model_params(controls: dict | None = None) -> dict:
     """The model parameters, in SolaraViz's format: one per run parameter and the seed.
 
     A parameter declared with a ``control`` (:data:`swarm_abm.parameters.PARAMETERS`)
     is an input: the arenas are the built-in ones (and a file given on the command
-    line), the walks every registered behaviour of kind ``walk`` (plugins included),
-    the join rules those declared; the others (ticks, controller file, ...) stay fixed.
-    ``controls``: values over :func:`initial_controls`.
+    line), the walks every registered walk (plugins included), the join rules those
+    declared; the others stay fixed. ``controls``: values over :func:`initial_controls`.
     """
+    from swarm_abm import registry
     from swarm_abm.arena import list_builtin_arenas
 
     c = {**initial_controls(), **(controls or {})}
-    walks = _walk_names()
+    walks = [spec.name for spec in registry.available() if spec.kind == "walk"]
     if c["controller"]:
         walks.insert(0, CONTROLLER_WALK)
     c["walk"] = c["walk"] or (CONTROLLER_WALK if c["controller"] else "ballistic")
@@ -199,15 +177,12 @@ class PlotPainter:
         self.ax_e, self.ax_s = self.fig.subplots(2, 1, sharex=True)
         names, leds = swarm.machine.names, swarm.machine.leds
         (self.e_line,) = self.ax_e.step([], [], where="post", color="black", lw=1.5)
-        self.ax_e.set_ylabel("landmarks explored E(t)")
-        self.ax_e.set_ylim(-0.1, swarm.n_landmarks + 0.1)
-        self.ax_e.set_yticks(range(swarm.n_landmarks + 1))
+        m = swarm.n_landmarks
+        self.ax_e.set(ylabel="landmarks explored E(t)", ylim=(-0.1, m + 0.1), yticks=range(m + 1))
         self.state_lines = [self.ax_s.plot([], [], color=line_colour(c), lw=1.3,
                                            label=state_label(n))[0]
                             for n, c in zip(names, leds, strict=True)]  # fmt: skip
-        self.ax_s.set_ylabel("robots")
-        self.ax_s.set_xlabel("tick")
-        self.ax_s.set_ylim(0, swarm.n_robots * 1.02 + 0.5)
+        self.ax_s.set(ylabel="robots", xlabel="tick", ylim=(0, swarm.n_robots * 1.02 + 0.5))
         # the whole run from the start: the axes (and so the room their labels
         # take) never change, and the lines show how far the run has come
         self.ax_s.set_xlim(0, swarm.horizon)
@@ -216,10 +191,6 @@ class PlotPainter:
 
     def png(self) -> bytes:
         """The plots up to the current tick, as PNG bytes."""
-        import io
-
-        from PIL import Image
-
         vars_ = self.swarm.datacollector.model_vars
         e = vars_["landmarks_explored"]
         t = np.arange(len(e))
@@ -227,10 +198,7 @@ class PlotPainter:
         for line, name in zip(self.state_lines, self.swarm.machine.names, strict=True):
             line.set_data(t, vars_[name])
         self.fig.canvas.draw()
-        buf = io.BytesIO()
-        image = Image.fromarray(np.asarray(self.fig.canvas.buffer_rgba())).convert("RGB")
-        image.save(buf, format="png", compress_level=1)  # fast: a frame of Play waits on it
-        return buf.getvalue()
+        return drawing.png_bytes(np.asarray(self.fig.canvas.buffer_rgba()))
 
 
 @solara.component
@@ -272,17 +240,11 @@ def ParameterInputs(params: dict, values: solara.Reactive[dict]):
     for name, spec in params.items():
         if not isinstance(spec, dict):
             continue  # fixed for the session (ticks, controller file)
-        kind, label, on_value = spec["type"], spec["label"], setter(name)
-        if kind == "SliderInt":
-            solara.SliderInt(label, value=spec["value"], min=spec["min"], max=spec["max"],
-                             step=spec["step"], on_value=on_value,
-                             thumb_label="always")  # fmt: skip
-        elif kind == "Select":
-            solara.Select(label, value=spec["value"], values=spec["values"], on_value=on_value)
-        elif kind == "InputText":
-            solara.InputText(label, value=spec["value"], on_value=on_value)
-        else:  # pragma: no cover - model_params makes only the kinds above
-            raise ValueError(f"no input for a control of type {kind!r}")
+        args = {k: v for k, v in spec.items() if k not in ("type", "label")}
+        if spec["type"] == "SliderInt":
+            args["thumb_label"] = "always"
+        # the control types are Solara's input components (SliderInt, Select, InputText)
+        getattr(solara, spec["type"])(spec["label"], on_value=setter(name), **args)
 
 
 #: Keeps the always-shown numbers of the sliders clear of the control above them.

@@ -1,18 +1,10 @@
 """The behaviour contract: what a motor-schema plugin receives and returns.
 
 A behaviour turns the sensor readings of all robots currently in one state into
-one force per robot. Forces are ``(k, 2)`` arrays of ``(length, angle)`` rows
-in the robot frame: the length in m/s, the angle in radians counter-clockwise
-from the heading (make them with :func:`polar`). A state's
-:class:`MotorSchema` combines its behaviours' forces with weights and a gain,
-and the robot maps the resultant ``(ℓ, θ)`` to wheel speeds
-``v_l = ℓ − (L/2)·θ, v_r = ℓ + (L/2)·θ`` (:func:`swarm_abm.robot.wheel_speeds`).
-
-The angle is used as given: a state moved by one behaviour turns by exactly the
-angle it returns, so ``3π/2`` is a hard left turn (the wheel limit clamps it),
-not a right turn. This is how the study's controller steered: its walk fed
-angles in [0, 2π) straight into the wheel mapping. Forces of several behaviours
-are added as vectors, and their resultant's angle lies in (−π, π].
+one force per robot: a ``(k, 2)`` array of ``(length, angle)`` rows in the robot
+frame, the length in m/s, the angle in radians counter-clockwise from the heading
+(make them with :func:`polar`). A state's :class:`MotorSchema` combines its
+behaviours' forces with weights and a gain (docs/model.md §6, force convention).
 
 Behaviours see robots through a :class:`RobotView`: readings are computed on
 first access, only for the robots in the view, and each behaviour draws its
@@ -37,6 +29,18 @@ if TYPE_CHECKING:
     from swarm_abm.sensors import Links
 
 
+def _reading(sensor: str, doc: str) -> cached_property:
+    """A view's reading of ``sensor`` (``model.sensors.<sensor>(idx)``), made on first access."""
+    reading = cached_property(lambda view: getattr(view.model.sensors, sensor)(view.idx))
+    reading.__doc__ = doc
+    return reading
+
+
+def _rows(name: str, doc: str) -> property:
+    """The view's rows of the model's per-robot array ``name``."""
+    return property(lambda view: getattr(view.model, name)[view.idx], doc=doc)
+
+
 class RobotView:
     """The robots ``idx`` of a model as a behaviour or a transition rule sees them.
 
@@ -57,45 +61,16 @@ class RobotView:
         self.spec: RobotSpec = model.robot
         self.dt: float = model.dt
 
-    @cached_property
-    def proximity(self) -> np.ndarray:
-        """``(k, 24)`` proximity readings."""
-        return self.model.sensors.proximity(self.idx)
-
-    @cached_property
-    def light(self) -> np.ndarray:
-        """``(k, 24)`` light readings."""
-        return self.model.sensors.light(self.idx)
-
-    @cached_property
-    def ground(self) -> np.ndarray:
-        """``(k, 4)`` ground readings."""
-        return self.model.sensors.ground(self.idx)
-
-    @cached_property
-    def in_base(self) -> np.ndarray:
-        """Whether each robot is in the base."""
-        return self.model.sensors.in_base(self.idx)
-
-    @cached_property
-    def near_obstacle(self) -> np.ndarray:
-        """Whether some proximity reading exceeds the robot's near-obstacle threshold."""
-        return self.model.sensors.near_obstacle(self.idx)
-
-    @property
-    def t(self) -> np.ndarray:
-        """Ticks each robot has spent in its current state."""
-        return self.model.t_in_state[self.idx]
-
-    @property
-    def position(self) -> np.ndarray:
-        """``(k, 2)`` positions (m)."""
-        return self.model.positions[self.idx]
-
-    @property
-    def heading(self) -> np.ndarray:
-        """Headings (rad)."""
-        return self.model.heading[self.idx]
+    proximity = _reading("proximity", "``(k, 24)`` proximity readings.")
+    light = _reading("light", "``(k, 24)`` light readings.")
+    ground = _reading("ground", "``(k, 4)`` ground readings.")
+    in_base = _reading("in_base", "Whether each robot is in the base.")
+    near_obstacle = _reading(
+        "near_obstacle", "Whether some proximity reading exceeds the robot's near-obstacle limit."
+    )
+    t = _rows("t_in_state", "Ticks each robot has spent in its current state.")
+    position = _rows("positions", "``(k, 2)`` positions (m).")
+    heading = _rows("heading", "Headings (rad).")
 
     def rab(self, channel: int, max_range: float | None = None) -> Links:
         """RAB messages received on ``channel`` (see :meth:`swarm_abm.sensors.Sensors.rab`)."""
@@ -127,11 +102,9 @@ class Param:
 
     def allowed(self) -> str:
         """The allowed range in words."""
-        lo = "-inf" if self.low is None else f"{self.low:g}"
-        hi = "inf" if self.high is None else f"{self.high:g}"
-        return f"{'(' if self.low_open or self.low is None else '['}{lo}, {hi}" + (
-            ")" if self.high_open or self.high is None else "]"
-        )
+        left = "(-inf" if self.low is None else f"{'(' if self.low_open else '['}{self.low:g}"
+        right = "inf)" if self.high is None else f"{self.high:g}{')' if self.high_open else ']'}"
+        return f"{left}, {right}"
 
     def annotation(self) -> Any:
         """The declared type: a finite number within the range (for the behaviour's schema)."""
@@ -223,13 +196,11 @@ class Behaviour:
         raise NotImplementedError
 
     def compiled_form(self) -> tuple[str, tuple[float, ...]] | None:
-        """The compiled implementation of :meth:`forces`, for the compiled tick, or None.
+        """The name of the kernel in :mod:`swarm_abm.tick` that does :meth:`forces`, and its args.
 
-        Built-in behaviours return the name of their kernel in :mod:`swarm_abm.tick`
-        and its parameters; when every behaviour of a model has one, the model runs
-        each tick in one compiled call, with the same results. Plugins leave this
-        alone: their NumPy :meth:`forces` runs. A subclass of a built-in behaviour
-        that overrides one of its methods runs its own code too.
+        Built-in behaviours have one (a model whose behaviours all have one runs each
+        tick in one compiled call, with the same results); plugins leave it None. A
+        subclass of a built-in that overrides one of its methods runs its own code.
         """
         return None
 
@@ -248,10 +219,9 @@ def polar(length: np.ndarray | float, angle: np.ndarray) -> np.ndarray:
 
 
 def forces_problem(forces: Any, n: int) -> str | None:
-    """What breaks the contract in a behaviour's forces for ``n`` robots, or None.
+    """What breaks the contract (a ``(n, 2)`` array of finite numbers) in ``forces``, or None.
 
-    The words of :func:`swarm_abm.conformance.check_behaviour`, which calls this too:
-    a ``(n, 2)`` array of finite real numbers.
+    The words of :func:`swarm_abm.conformance.check_behaviour` too.
     """
     try:
         f = np.asarray(forces, dtype=np.float64)
@@ -264,25 +234,18 @@ def forces_problem(forces: Any, n: int) -> str | None:
     return None
 
 
-#: The package of the built-in behaviours (trusted by :func:`checked_forces`).
-_BUILT_IN = "swarm_abm.behaviours."
-
-
 def checked_forces(behaviour: Behaviour, view: RobotView) -> np.ndarray:
-    """``behaviour.forces(view)``, checked at the boundary before the kernels see it.
+    """``behaviour.forces(view)``, checked before the kernels see it (a one-line error).
 
-    A plugin's mistake would otherwise surface deep in compiled code (a Numba typing
-    error); here it is one line naming the behaviour. The built-in behaviours (module
-    ``swarm_abm.behaviours``, whose conformance the suite checks) are trusted; any
-    other class, a subclass of a built-in included, is checked, for a few
-    microseconds a call.
+    The built-in behaviours (module ``swarm_abm.behaviours``, checked by the suite)
+    are trusted; any other class, a subclass of a built-in included, is checked.
 
     Raises:
         BehaviourError: the forces break the contract (see :func:`forces_problem`).
 
     """
     out = behaviour.forces(view)
-    if type(behaviour).__module__.startswith(_BUILT_IN):
+    if type(behaviour).__module__.startswith("swarm_abm.behaviours."):
         return out
     if not (isinstance(out, np.ndarray) and out.dtype == np.float64
             and out.shape == (view.size, 2) and np.isfinite(out).all()):  # fmt: skip
@@ -301,9 +264,8 @@ def checked_forces(behaviour: Behaviour, view: RobotView) -> np.ndarray:
 def resultant(terms: list[tuple[np.ndarray, float]], k: int) -> np.ndarray:
     """The resultant ``(k, 2)`` force of weighted forces ``[(force, scale), ...]``.
 
-    One term with a scale >= 0 is that force with its length scaled and its angle
-    kept as given (see the module docstring); otherwise the forces are added as
-    vectors and the sum's angle lies in (−π, π]. No term: zero force.
+    One term with a scale >= 0 keeps its angle; otherwise the forces are added as
+    vectors (docs/model.md §6). No term: zero force.
     """
     from swarm_abm.physics import add_force, resultant_of  # Numba: loaded by the first tick
 

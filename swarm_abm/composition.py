@@ -14,15 +14,10 @@ A controller file is TOML::
     [actuators.differential_steering]
     factor_stddev = 0.1
 
-Each moving state (exploring, biased_exploration, returning) needs at least one
-behaviour, and the states that stand still take none. The built-in file ``study.toml`` (in
-``swarm_abm.behaviours``) is the study's composition and the default.
-:meth:`Composition.with_walk` swaps the exploration walk (the behaviours of
-kind "walk" in the exploring and biased-exploration states), which is what
-``--walk NAME[:param=value,...]`` does.
-
-A :class:`Composition` is plain data; :meth:`Composition.build` makes fresh
-behaviour instances for one model (behaviours keep per-robot memory).
+Each moving state needs at least one behaviour; the states that stand still take
+none. The built-in ``study.toml`` (in ``swarm_abm.behaviours``) is the default. A
+:class:`Composition` is plain data; :meth:`Composition.build` makes fresh behaviour
+instances (they keep per-robot memory) for one model.
 """
 
 from __future__ import annotations
@@ -89,7 +84,11 @@ class Composition:
     noise: Noise = Noise()
 
     def with_walk(self, walk: BehaviourUse) -> Composition:
-        """The same composition with ``walk`` as the exploration walk."""
+        """The same composition with ``walk`` as the exploration walk (``--walk``).
+
+        It replaces the behaviours of kind "walk" in the exploring and
+        biased-exploration states, and takes the weight of the first.
+        """
         spec = registry.get(walk.name)
         if spec.kind != "walk":
             raise SwarmConfigError(
@@ -101,12 +100,8 @@ class Composition:
         for state in WALK_STATES:
             old = schemas.get(state, StateSchema(()))
             kept = tuple(b for b in old.behaviours if registry.get(b.name).kind != "walk")
-            replaced = dataclasses.replace(
-                walk,
-                weight=next(
-                    (b.weight for b in old.behaviours if registry.get(b.name).kind == "walk"), 1.0
-                ),
-            )
+            weights = [b.weight for b in old.behaviours if registry.get(b.name).kind == "walk"]
+            replaced = dataclasses.replace(walk, weight=weights[0] if weights else 1.0)
             schemas[state] = StateSchema((replaced, *kept), old.gain)
         return dataclasses.replace(self, schemas=schemas)
 
@@ -146,7 +141,14 @@ def _fail(source: str, key: str, problem: str, value: Any = None, allowed: str |
     raise InvalidFileError(problem, source=source, key=key, value=value, allowed=allowed)
 
 
-# ------------------------------------------------------------------------ schema
+def _check_use(name: str, params: Mapping, source: str, key: str | None, error: type) -> None:
+    """Make behaviour ``name`` with ``params`` (it checks them); its errors as ``error``s."""
+    try:
+        registry.make(name, **params)
+    except SwarmConfigError as err:
+        raise error(
+            err.problem, source=source, key=key or err.key, value=err.value, allowed=err.allowed
+        ) from None
 
 
 class BehaviourEntry(Table):
@@ -185,12 +187,8 @@ def _device_tables(kind: str) -> type[Table]:
                            Field(None, description=f"{s.help} (no noise: {s.default:g}"
                                  f"{' ' + s.unit if s.unit else ''})"))
                   for s in settings}  # fmt: skip
-        model = create_model(
-            f"{device}_noise",
-            __base__=Table,
-            __doc__=f"ARGoS's noise of the {device} device.",
-            **fields,
-        )
+        doc = f"ARGoS's noise of the {device} device."
+        model = create_model(f"{device}_noise", __base__=Table, __doc__=doc, **fields)
         devices[device] = (model | None, None)
     return create_model(f"{kind.capitalize()}Table", __base__=Table,
                         __doc__=f"Noise of the {kind}, as ARGoS puts it on a controller's "
@@ -250,10 +248,7 @@ def composition_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") ->
         key = f"states.{state}"
         uses = []
         for i, use in enumerate(entry.behaviours):
-            try:
-                registry.make(use.name, **use.params)  # the behaviour checks its parameters
-            except SwarmConfigError as err:
-                _fail(source, f"{key}.behaviours[{i}]", err.problem, err.value, err.allowed)
+            _check_use(use.name, use.params, source, f"{key}.behaviours[{i}]", InvalidFileError)
             uses.append(BehaviourUse(use.name, use.weight, dict(use.params)))
         if uses and state not in MOVING_STATES:
             _fail(source, f"{key}.behaviours", f"robots in {state!r} stand still, so its "
@@ -299,22 +294,12 @@ def parse_walk(text: str) -> BehaviourUse:
     for item in filter(None, rest.split(",")):
         key, eq, value = item.partition("=")
         if not eq:
-            _fail(
-                "--walk",
-                text,
-                "expected param=value after the name",
-                item,
-                "NAME[:param=value,...], e.g. levy:alpha=1.2,step_scale=0.3",
-            )
+            example = "NAME[:param=value,...], e.g. levy:alpha=1.2,step_scale=0.3"
+            _fail("--walk", text, "expected param=value after the name", item, example)
         try:
             params[key.strip()] = float(value)
         except ValueError:
             _fail("--walk", f"{name}.{key.strip()}", "expected a number", value)
     use = BehaviourUse(name.strip(), 1.0, params)
-    try:
-        registry.make(use.name, **use.params)
-    except SwarmConfigError as err:
-        raise SwarmConfigError(
-            err.problem, source="--walk", key=err.key, value=err.value, allowed=err.allowed
-        ) from None
+    _check_use(use.name, use.params, "--walk", None, SwarmConfigError)
     return use

@@ -1,17 +1,11 @@
 """The picture of a run: the arena to scale, landmarks and robots coloured by state.
 
 One :class:`ArenaPainter` draws a :class:`~swarm_abm.model.SwarmModel` on a
-Matplotlib axes: the floor, walls, boxes and other obstacles, the base and the
-lights once, as static artists; landmarks (purple until explored, cyan after) and
-robots (discs with a heading mark, coloured by the LED of their state, see
-``model.machine.leds``) as a few collections whose data :meth:`ArenaPainter.update`
-replaces in place. Nothing is re-created between frames, so a frame costs one
-redraw, and the same figure serves the browser app (:mod:`swarm_abm.app`) and
-the recorded animations (:mod:`swarm_abm.animate`).
-
-Only the object-oriented Matplotlib API is used (``matplotlib.figure.Figure``,
-no ``pyplot``), so figures are never registered with a GUI backend and can be
-drawn from any thread.
+Matplotlib axes: the floor, walls, obstacles, base and lights once; landmarks and
+robots (discs with a heading mark, in the LED colour of their state) as a few
+collections whose data :meth:`ArenaPainter.update` replaces in place. The same
+figure serves the browser app (:mod:`swarm_abm.app`) and the animations
+(:mod:`swarm_abm.animate`). No ``pyplot``: figures can be drawn from any thread.
 """
 
 from __future__ import annotations
@@ -61,27 +55,34 @@ def state_label(name: str) -> str:
     return name.replace("_", " ")
 
 
-def _polygon_patches(polygons) -> list[PolygonPatch]:
-    patches = []
-    for poly in polygons:
-        parts = getattr(poly, "geoms", [poly])
-        for part in parts:
-            patches.append(PolygonPatch(np.asarray(part.exterior.coords), closed=True))
-    return patches
+def _patches(polygons, **style) -> PatchCollection:
+    """The exteriors of (multi)polygons as one collection."""
+    parts = [part for poly in polygons for part in getattr(poly, "geoms", [poly])]
+    patches = [PolygonPatch(np.asarray(part.exterior.coords), closed=True) for part in parts]
+    return PatchCollection(patches, **style)
+
+
+def _discs(ax, offsets, diameter: float, **style) -> EllipseCollection:
+    """Circles of one ``diameter`` (data units) centred at ``offsets``, added to ``ax``."""
+    d = np.full(len(offsets), diameter)
+    discs = EllipseCollection(
+        d, d, np.zeros(len(d)), units="xy", offsets=offsets, offset_transform=ax.transData, **style
+    )
+    ax.add_collection(discs)
+    return discs
+
+
+def _marker(face, label: str, marker: str = "o", size: float = 8) -> Line2D:
+    """A legend handle: one marker outlined like the picture's discs."""
+    look = {"markerfacecolor": face, "markeredgecolor": OUTLINE, "markeredgewidth": 0.6}
+    return Line2D([], [], linestyle="none", marker=marker, markersize=size, label=label, **look)
 
 
 def state_legend_handles(leds: Sequence[str], names: Sequence[str]) -> list[Line2D]:
     """Legend handles: one disc per state in its LED colour, then the landmarks."""
-    handles = [
-        Line2D([], [], linestyle="none", marker="o", markersize=8, markerfacecolor=led_colour(c),
-               markeredgecolor=OUTLINE, markeredgewidth=0.6, label=state_label(n))
-        for n, c in zip(names, leds, strict=True)
-    ]  # fmt: skip
-    for colour, label in ((UNEXPLORED, "landmark"), (EXPLORED, "landmark, explored")):
-        handles.append(Line2D([], [], linestyle="none", marker="o", markersize=10,
-                              markerfacecolor=colour, markeredgecolor=OUTLINE,
-                              markeredgewidth=0.6, label=label))  # fmt: skip
-    return handles
+    states = [_marker(led_colour(c), state_label(n)) for n, c in zip(names, leds, strict=True)]
+    return [*states, _marker(UNEXPLORED, "landmark", size=10),
+            _marker(EXPLORED, "landmark, explored", size=10)]  # fmt: skip
 
 
 class ArenaPainter:
@@ -103,79 +104,44 @@ class ArenaPainter:
         self.model = model
         layout = model.layout
         xmin, xmax, ymin, ymax = layout.bounds
-        ax.set_xlim(xmin, xmax)
-        ax.set_ylim(ymin, ymax)
-        ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        for spine in ax.spines.values():
-            spine.set_visible(False)
+        ax.set(xlim=(xmin, xmax), ylim=(ymin, ymax), aspect="equal", xticks=[], yticks=[])
+        ax.spines[:].set_visible(False)
         ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, facecolor=FLOOR,
                                edgecolor="none", zorder=0))  # fmt: skip
-        ax.add_collection(PatchCollection(_polygon_patches([layout.base]), facecolor=BASE,
-                                          edgecolor="none", zorder=1))  # fmt: skip
-        ax.add_collection(PatchCollection(_polygon_patches(layout.walls), facecolor=WALL,
-                                          edgecolor="none", zorder=2))  # fmt: skip
+        ax.add_collection(_patches([layout.base], facecolor=BASE, edgecolor="none", zorder=1))
+        ax.add_collection(_patches(layout.walls, facecolor=WALL, edgecolor="none", zorder=2))
         if layout.obstacles:
-            ax.add_collection(PatchCollection(_polygon_patches(layout.obstacles),
-                                              facecolor=OBSTACLE, edgecolor=OUTLINE,
-                                              linewidth=0.4, zorder=2))  # fmt: skip
+            ax.add_collection(_patches(layout.obstacles, facecolor=OBSTACLE, edgecolor=OUTLINE,
+                                       linewidth=0.4, zorder=2))  # fmt: skip
         lights = np.array([li.position for li in layout.lights], dtype=float).reshape(-1, 2)
         ax.scatter(lights[:, 0], lights[:, 1], marker="*", s=160, color=LIGHT,
                    edgecolors=OUTLINE, linewidths=0.6, zorder=6, label="light")  # fmt: skip
 
-        transform = ax.transData
-        n_lm = len(layout.landmarks)
-        lm_d = np.full(n_lm, 2 * layout.landmark_radius)
-        self.landmarks = EllipseCollection(
-            lm_d, lm_d, np.zeros(n_lm), units="xy", offsets=np.asarray(layout.landmarks),
-            offset_transform=transform, facecolors=UNEXPLORED, edgecolors=OUTLINE,
-            linewidths=2.0, zorder=3,
-        )  # fmt: skip
-        ax.add_collection(self.landmarks)
-        reach = np.full(n_lm, 2 * model.params.landmark_range)
-        ax.add_collection(EllipseCollection(
-            reach, reach, np.zeros(n_lm), units="xy", offsets=np.asarray(layout.landmarks),
-            offset_transform=transform, facecolors="none", edgecolors=OUTLINE,
-            linewidths=0.7, linestyles="--", zorder=3,
-        ))  # fmt: skip
+        sites = np.asarray(layout.landmarks)
+        self.landmarks = _discs(ax, sites, 2 * layout.landmark_radius, facecolors=UNEXPLORED,
+                                edgecolors=OUTLINE, linewidths=2.0, zorder=3)  # fmt: skip
+        _discs(ax, sites, 2 * model.params.landmark_range, facecolors="none", edgecolors=OUTLINE,
+               linewidths=0.7, linestyles="--", zorder=3)  # fmt: skip
 
-        n = model.n_robots
-        spec = model.robot
+        n, spec, at = model.n_robots, model.robot, model.positions
         self._led = np.array([led_colour(c) for c in model.machine.leds])
         # heading marks: dark on light discs, white on dark ones (biased exploration)
         luminance = self._led[:, :3] @ np.array([0.299, 0.587, 0.114])
         self._mark = np.where((luminance < 0.35)[:, None], to_rgba("white"), to_rgba(OUTLINE))
-        self.ranges = []
-        if ranges:
-            for reach, alpha, width in ((spec.radius + spec.proximity.range, 0.55, 0.6),
-                                        (spec.rab.range, 0.12, 0.5)):  # fmt: skip
-                d = np.full(n, 2 * reach)
-                coll = EllipseCollection(d, d, np.zeros(n), units="xy", offsets=model.positions,
-                                         offset_transform=transform, facecolors="none",
-                                         edgecolors=(0.2, 0.2, 0.6, alpha), linewidths=width,
-                                         zorder=3.5)  # fmt: skip
-                ax.add_collection(coll)
-                self.ranges.append(coll)
-        d = np.full(n, 2 * spec.radius)
-        self.robots = EllipseCollection(
-            d, d, np.zeros(n), units="xy", offsets=model.positions, offset_transform=transform,
-            edgecolors=OUTLINE, linewidths=0.6, zorder=4,
-        )  # fmt: skip
-        ax.add_collection(self.robots)
+        rings = ((spec.radius + spec.proximity.range, 0.55, 0.6), (spec.rab.range, 0.12, 0.5))
+        self.ranges = [_discs(ax, at, 2 * reach, facecolors="none", linewidths=width,
+                              edgecolors=(0.2, 0.2, 0.6, alpha), zorder=3.5)
+                       for reach, alpha, width in rings if ranges]  # fmt: skip
+        self.robots = _discs(ax, at, 2 * spec.radius, edgecolors=OUTLINE, linewidths=0.6, zorder=4)
         self._radius = spec.radius
         self._segments = np.zeros((n, 2, 2))
         self.headings = LineCollection(self._segments, colors=OUTLINE, linewidths=1.2, zorder=5)
         ax.add_collection(self.headings)
-        self.caption = None
-        if caption:
-            self.caption = ax.text(0.0, 1.01, "", transform=ax.transAxes, ha="left",
-                                   va="bottom", fontsize=10, family="monospace")  # fmt: skip
+        self.caption = ax.text(0.0, 1.01, "", transform=ax.transAxes, ha="left", va="bottom",
+                               fontsize=10, family="monospace") if caption else None  # fmt: skip
         if legend:
             handles = state_legend_handles(model.machine.leds, model.machine.names)
-            handles.append(Line2D([], [], linestyle="none", marker="*", markersize=12,
-                                  markerfacecolor=LIGHT, markeredgecolor=OUTLINE,
-                                  markeredgewidth=0.6, label="light"))  # fmt: skip
+            handles.append(_marker(LIGHT, "light", "*", 12))
             handles.append(Rectangle((0, 0), 1, 1, facecolor=OBSTACLE, edgecolor=OUTLINE,
                                      linewidth=0.4, label="box"))  # fmt: skip
             handles.append(Rectangle((0, 0), 1, 1, facecolor=BASE, label="base"))
@@ -189,9 +155,8 @@ class ArenaPainter:
                 borderaxespad=0.0,
             )
         # what changes between frames; everything else is drawn once, as the background
-        self.dynamic = [self.landmarks, *self.ranges, self.robots, self.headings]
-        if self.caption is not None:
-            self.dynamic.append(self.caption)
+        dynamic = (self.landmarks, *self.ranges, self.robots, self.headings, self.caption)
+        self.dynamic = [artist for artist in dynamic if artist is not None]
         for artist in self.dynamic:
             artist.set_animated(True)
         self._background = None
@@ -234,10 +199,9 @@ class ArenaPainter:
     def render(self) -> np.ndarray:
         """Draw the figure as the model is now; its ``(height, width, 4)`` RGBA pixels.
 
-        The static part (floor, walls, boxes, base, legend) is rendered once and
-        kept as a bitmap; a frame restores it and draws only the robots,
-        landmarks and caption on top (blitting), several times faster than a
-        full redraw. The array is a view of the canvas buffer: copy it to keep it.
+        The static part is rendered once and kept; a frame draws only the dynamic
+        artists on top (blitting). The array is a view of the canvas buffer: copy it
+        to keep it.
         """
         self.update()
         fig = self.ax.figure
@@ -256,13 +220,18 @@ class ArenaPainter:
 
     def png(self) -> bytes:
         """The current picture as PNG bytes."""
-        import io
+        return png_bytes(self.render())
 
-        from PIL import Image
 
-        buf = io.BytesIO()
-        Image.fromarray(self.render()).convert("RGB").save(buf, format="png", compress_level=1)
-        return buf.getvalue()
+def png_bytes(rgba: np.ndarray) -> bytes:
+    """RGBA pixels as RGB PNG bytes, compressed fast (a frame of the app's Play waits on it)."""
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(rgba).convert("RGB").save(buf, format="png", compress_level=1)
+    return buf.getvalue()
 
 
 def arena_figure(model, *, height_px: int = 480, dpi: int = 100, ranges: bool = False,
@@ -287,12 +256,10 @@ CONTROLS_ENV = "SWARM_ABM_VIZ_CONTROLS"
 
 
 def make_model(*, seed: int = 0, **values):
-    """The model a picture shows, built as ``swarm-abm run`` builds it.
+    """The model a picture (the app, ``animate``, ``nfa``) shows, built as ``run`` builds it.
 
-    Every model the app, ``animate`` and ``nfa`` draw comes from here: the keyword
-    arguments are run parameters (:data:`swarm_abm.parameters.PARAMETERS`; None or
-    not given: the default, the arena's or the controller file's value, as
-    :func:`swarm_abm.parameters.resolve` decides for every command).
+    The keyword arguments are run parameters (:data:`swarm_abm.parameters.PARAMETERS`;
+    None or not given: as :func:`swarm_abm.parameters.resolve` decides).
     """
     from swarm_abm.parameters import run_config
 

@@ -1,20 +1,10 @@
-"""Metrics of an exploration run: goodness, E(t), worst case, coverage, time per state.
+"""Metrics of an exploration run: goodness, E(t), worst case, time per state (docs/model.md §7).
 
-Conventions (docs/model.md §7):
-
-- A run's result is an array of M landmark *exploration times* in ticks. A landmark
-  never explored has time T, the horizon. Because a landmark explored exactly at tick
-  T is then indistinguishable from one never explored, the functions where it matters
-  also take an optional boolean ``explored`` mask; when it is given, the times of the
-  unexplored landmarks are ignored (they may be anything, NaN included) and treated
-  as T.
-- *Goodness* is the normalised area under E(t), the number of landmarks explored by
-  tick t: ``sum_i (T - t_i) / (T * M)``, in [0, 1]; 1 means every landmark explored
-  at tick 0, 0 means none explored before T.
-- Several runs of one configuration are an ``(R, M)`` array, one row per run. The
-  *worst case* (the study's "minimum guaranteed level of service") sorts each run's
-  times and takes, for each rank, the latest time over the runs. Because the worst
-  case alone misleads, :func:`summarise_runs` reports means and spread beside it.
+A run's result is an array of M landmark *exploration times* in ticks; a landmark
+never explored has time T, the horizon. As one explored exactly at tick T looks the
+same, the functions where it matters take an optional boolean ``explored`` mask: the
+times of the landmarks it marks unexplored are ignored (NaN included) and taken as T.
+Several runs of one configuration are an ``(R, M)`` array, one row per run.
 
 Everything here is pure and vectorised; the only randomness (:func:`bootstrap_ci`)
 comes from a caller's :class:`numpy.random.Generator`.
@@ -44,9 +34,6 @@ __all__ = [
 ]
 
 
-# --------------------------------------------------------------------------- helpers
-
-
 def _readonly(a: np.ndarray) -> np.ndarray:
     """Return ``a`` marked read-only, so frozen results cannot be changed in place."""
     a.setflags(write=False)
@@ -54,26 +41,13 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 def _prepare_times(
-    times: Any, horizon: int, explored: Any = None, *, ndim: int = 1
-) -> tuple[np.ndarray, np.ndarray]:
-    """Validate exploration times and return ``(times, explored)`` as arrays.
+    times: Any, horizon: Any, explored: Any = None, *, ndim: int = 1
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """The checked ``ndim``-D times (landmarks last) in [0, T], unexplored at T; mask; horizon.
 
-    Args:
-        times: Exploration ticks, ``ndim``-dimensional, landmarks on the last axis.
-        horizon: The horizon T (already validated).
-        explored: Optional boolean mask of the same shape; ``None`` means "explored
-            if and only if the time is below T".
-        ndim: The number of dimensions required.
-
-    Returns:
-        The times as float64, clipped to [0, T], with unexplored landmarks set to T,
-        and the boolean explored mask.
-
-    Raises:
-        SwarmConfigError: On a wrong shape, no landmarks, or a non-finite time of an
-            explored landmark.
-
+    Without ``explored``, a landmark is explored if and only if its time is below T.
     """
+    horizon = whole(horizon, "horizon", 1)
     t = np.array(times, dtype=np.float64, copy=True)
     if t.ndim != ndim:
         raise SwarmConfigError(
@@ -109,25 +83,22 @@ def _prepare_times(
                 "exploration times of explored landmarks must be finite", key="times"
             )
     t = np.where(mask, np.clip(t, 0.0, float(horizon)), float(horizon))
-    return t, mask
+    return t, mask, horizon
+
+
+def _at_least_one(value: Any, key: str, problem: str, allowed: str) -> None:
+    """Raise ``problem`` unless ``value`` is an integer >= 1 (not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise SwarmConfigError(problem, key=key, value=value, allowed=allowed)
 
 
 def goodness_rows(t: np.ndarray, horizon: int) -> np.ndarray:
-    """Goodness along the last axis of times already in [0, T] (no checks: the fast path).
-
-    Σ (T − t_i) / (T · M) for each row; a landmark never explored has t = T.
-    """
+    """Goodness along the last axis of times already in [0, T] (no checks: the fast path)."""
     return np.sum(horizon - t, axis=-1) / (horizon * t.shape[-1])
 
 
-# --------------------------------------------------------------------------- goodness
-
-
 def goodness(times: Any, horizon: int, explored: Any = None) -> float:
-    """Goodness of one run: the normalised area under E(t).
-
-    ``G = sum_i (T - t_i) / (T * M)`` with times clipped to [0, T]. A landmark
-    explored at tick 0 contributes 1/M, one never explored (time T) contributes 0.
+    """Goodness of one run: the normalised area under E(t), ``sum_i (T - t_i) / (T * M)``.
 
     Args:
         times: The M landmark exploration ticks (T for a landmark never explored).
@@ -139,35 +110,24 @@ def goodness(times: Any, horizon: int, explored: Any = None) -> float:
         The goodness, in [0, 1].
 
     Raises:
-        SwarmConfigError: (a ``ValueError``) if there are no landmarks (M = 0: there
-            is nothing to explore, so no score is meaningful), if the horizon is not
-            a positive integer, or on a non-finite time.
+        SwarmConfigError: No landmarks (nothing to score), a horizon that is not a
+            positive integer, or a non-finite time.
 
     Examples:
         >>> goodness([500, 1500, 2000, 2300], 3000)
         0.475
 
     """
-    horizon = whole(horizon, "horizon", 1)
-    t, _ = _prepare_times(times, horizon, explored)
+    t, _, horizon = _prepare_times(times, horizon, explored)
     return float(goodness_rows(t, horizon))
 
 
 def explored_curve(times: Any, horizon: int, explored: Any = None) -> np.ndarray:
     """E(t): the number of landmarks explored by tick t, for t = 0, 1, ..., T.
 
-    A landmark with time t_i counts from tick ``ceil(t_i)`` on. Without a mask, a
-    landmark whose time is T (or more) counts as never explored, so E(T) leaves it
-    out; pass ``explored`` to count a landmark explored exactly at tick T.
-
-    The curve and :func:`goodness` are two views of one quantity: goodness is
-    exactly the mean of E(t)/M over t = 0, ..., T-1 (a left Riemann sum) for integer
-    times, and the mean over t = 1, ..., T exceeds it by at most 1/T.
-
-    Args:
-        times: The M landmark exploration ticks (T for a landmark never explored).
-        horizon: The horizon T in ticks.
-        explored: Optional boolean mask of the landmarks actually explored.
+    The arguments are those of :func:`goodness`. A landmark counts from tick
+    ``ceil(t_i)`` on; without a mask, one whose time is T counts as never explored.
+    For integer times, :func:`goodness` is the mean of E(t)/M over t = 0, ..., T-1.
 
     Returns:
         An int64 array of length T + 1, non-decreasing, from E(0) to E(T) <= M.
@@ -176,8 +136,7 @@ def explored_curve(times: Any, horizon: int, explored: Any = None) -> np.ndarray
         SwarmConfigError: As for :func:`goodness`.
 
     """
-    horizon = whole(horizon, "horizon", 1)
-    t, mask = _prepare_times(times, horizon, explored)
+    t, mask, horizon = _prepare_times(times, horizon, explored)
     ticks = np.ceil(t[mask]).astype(np.intp)
     return np.cumsum(np.bincount(ticks, minlength=horizon + 1), dtype=np.int64)
 
@@ -185,45 +144,19 @@ def explored_curve(times: Any, horizon: int, explored: Any = None) -> np.ndarray
 def cluster_weighted_goodness(times: Any, horizon: int, cluster_size: int) -> float:
     """Cluster-size-aware score: ``cluster_size * goodness``, in [0, N].
 
-    The study notes that goodness alone cannot compare cluster sizes: completing a
-    cluster of 5 is far harder than "completing" a cluster of 1 (a single robot),
-    yet at equal times both score the same. This score counts *robot-visits*: every
-    explored landmark received the reconnaissance of N robots, so a configuration
-    that completes clusters of 3 earns three times the credit of one that completes
-    clusters of 1 at the same times. It equals the normalised area under N * E(t).
-
-    Limitation: it does not normalise for swarm size (nor for the robot-time spent
-    waiting in incomplete clusters); compare configurations with the same number of
-    robots, or report robots beside the score.
-
-    Args:
-        times: The M landmark exploration ticks (T for a landmark never explored).
-        horizon: The horizon T in ticks.
-        cluster_size: The expected cluster size N (robots per landmark), >= 1.
-
-    Returns:
-        The score, in [0, N].
+    ``times`` and ``horizon`` are those of :func:`goodness`, ``cluster_size`` is N, the
+    robots per landmark. The score counts robot-visits, the normalised area under
+    N * E(t), so that cluster sizes compare; it does not normalise for swarm size
+    (docs/model.md §7).
 
     Raises:
         SwarmConfigError: If ``cluster_size`` is not an integer >= 1, or as for
             :func:`goodness`.
 
     """
-    if (
-        isinstance(cluster_size, bool)
-        or not isinstance(cluster_size, int | np.integer)
-        or cluster_size < 1
-    ):
-        raise SwarmConfigError(
-            "the cluster size must be a positive whole number of robots",
-            key="cluster_size",
-            value=cluster_size,
-            allowed="an integer >= 1",
-        )
+    problem = "the cluster size must be a positive whole number of robots"
+    _at_least_one(cluster_size, "cluster_size", problem, "an integer >= 1")
     return int(cluster_size) * goodness(times, horizon)
-
-
-# --------------------------------------------------------------------------- several runs
 
 
 @dataclass(frozen=True, eq=False)
@@ -252,14 +185,11 @@ class RunSummary:
         worst: The worst case (:func:`worst_case`).
         goodness: Per-run goodness, length R, read-only.
         mean_goodness: Mean of ``goodness``.
-        std_goodness: Sample standard deviation (ddof = 1) of ``goodness``; NaN for
-            a single run, whose spread is unknown.
+        std_goodness: Sample standard deviation (ddof = 1) of ``goodness``; NaN for one run.
         median_goodness: Median of ``goodness``.
         rank_mean_times: For each rank, the mean over runs of the sorted times.
-        rank_std_times: For each rank, the sample standard deviation (ddof = 1) over
-            runs of the sorted times; NaN for a single run.
-        unexplored_fraction: Fraction of all R * M landmark slots never explored
-            (time T).
+        rank_std_times: The same ranks' sample standard deviations; NaN for one run.
+        unexplored_fraction: Fraction of all R * M landmark slots never explored.
 
     """
 
@@ -287,15 +217,8 @@ class RunSummary:
 
 
 def _ranked_runs(times_runs: Any, horizon: int) -> tuple[np.ndarray, int]:
-    """Validate the horizon and an (R, M) array of times; clip it and sort each run ascending.
-
-    Returns:
-        The sorted times (column k: each run's k-th exploration time) and the
-        horizon as an ``int``.
-
-    """
-    horizon = whole(horizon, "horizon", 1)
-    t, _ = _prepare_times(times_runs, horizon, ndim=2)
+    """The checked (R, M) times with each run sorted ascending, and the horizon as an int."""
+    t, _, horizon = _prepare_times(times_runs, horizon, ndim=2)
     return np.sort(t, axis=1), horizon
 
 
@@ -315,9 +238,10 @@ def _sample_std(a: np.ndarray) -> np.ndarray:
 def worst_case(times_runs: Any, horizon: int) -> WorstCase:
     """Worst case over runs: sort each run, take the latest time of each rank.
 
+    As it alone misleads, :func:`summarise_runs` reports means and spread beside it.
+
     Args:
-        times_runs: An (R, M) array, one row of exploration times per run (T for a
-            landmark never explored).
+        times_runs: An (R, M) array, one row of exploration times per run.
         horizon: The horizon T in ticks.
 
     Returns:
@@ -332,14 +256,7 @@ def worst_case(times_runs: Any, horizon: int) -> WorstCase:
 
 
 def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
-    """Summarise several runs of one configuration: worst case, means and spread.
-
-    Args:
-        times_runs: As for :func:`worst_case`: one row of exploration times per run.
-        horizon: The horizon T in ticks.
-
-    Returns:
-        The :class:`RunSummary`.
+    """The :class:`RunSummary` of several runs (the arguments of :func:`worst_case`).
 
     Raises:
         SwarmConfigError: As for :func:`worst_case`.
@@ -363,8 +280,6 @@ def summarise_runs(times_runs: Any, horizon: int) -> RunSummary:
     )
 
 
-# --------------------------------------------------------------------------- statistics
-
 _BOOT_CHUNK_ELEMENTS = 1 << 22  # bound the index matrix to ~32 MB at a time
 
 
@@ -377,11 +292,9 @@ def bootstrap_ci(
 ) -> tuple[float, float]:
     """Percentile bootstrap confidence interval of a statistic.
 
-    Resamples ``values`` with replacement ``n_boot`` times by drawing an index
-    matrix (no Python loop over resamples; very large problems are drawn in a few
-    blocks to bound memory), applies ``statistic`` along each resample, and returns
-    the ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the results. The
-    same generator state gives the same interval.
+    Resamples ``values`` with replacement ``n_boot`` times (index matrices, in blocks
+    that bound memory) and returns the ``(1 - level) / 2`` and ``(1 + level) / 2``
+    quantiles of ``statistic`` over the resamples.
 
     Args:
         values: A 1-D sample of at least one finite value.
@@ -406,10 +319,7 @@ def bootstrap_ci(
             key="values",
             value=v.shape,
         )
-    if isinstance(n_boot, bool) or not isinstance(n_boot, int | np.integer) or n_boot < 1:
-        raise SwarmConfigError(
-            "n_boot must be a positive integer", key="n_boot", value=n_boot, allowed=">= 1"
-        )
+    _at_least_one(n_boot, "n_boot", "n_boot must be a positive integer", ">= 1")
     if not 0.0 < level < 1.0:
         raise SwarmConfigError(
             "the confidence level must lie strictly between 0 and 1",

@@ -1,29 +1,11 @@
 """The behaviour registry: names → behaviour classes, from entry points and decorators.
 
-Behaviours reach the registry two ways, and the built-ins take the first:
-
-* **Entry points** of the group ``swarm_abm.behaviours`` in an installed
-  package's metadata (``pyproject.toml``)::
-
-      [project.entry-points."swarm_abm.behaviours"]
-      spiral = "my_package.walks:Spiral"
-
-  They are discovered lazily, once per process, on the first lookup. A plugin
-  that fails to import becomes a :class:`PluginWarning` naming it; every other
-  behaviour keeps working.
-* **The decorator** :func:`register`, for code in notebooks and scripts, on a
-  :class:`~swarm_abm.behaviour.Behaviour` subclass or on a per-robot function
-  (see :func:`register`).
-
-Worker processes (``sweep``, ``compare``, ``validate``) start fresh and never ran the
-code that made a decorator registration (a notebook cell, a script): the pool sends
-them the calling process's registrations (:meth:`Registry.shipment`, classes pickled
-by value with cloudpickle when their module cannot be imported there), so a
-behaviour defined in a notebook runs in every worker as it does in the notebook.
-
-A name registered twice by different code is an error: at :func:`register`
-time for a decorator, at lookup time for two packages that claim the same
-name. An unknown name answers with the close matches.
+Behaviours come from the entry points of the group ``swarm_abm.behaviours`` of the
+installed packages (the built-ins' way; discovered once per process, on the first
+lookup; a plugin that fails to import is a :class:`PluginWarning`) or from the
+decorator :func:`register`, for notebooks and scripts. Worker processes receive the
+calling process's decorator registrations (:meth:`Registry.shipment`). A name claimed
+twice by different code is an error; an unknown name answers with the close matches.
 """
 
 from __future__ import annotations
@@ -117,8 +99,6 @@ class Registry:
         #: names registered in the calling process that could not be sent here, with why
         self._unshipped: dict[str, str] = {}
 
-    # -- discovery ----------------------------------------------------------------
-
     def refresh(self) -> None:
         """Forget discovered entry points; the next lookup discovers them again."""
         self._discovery = None
@@ -153,8 +133,6 @@ class Registry:
         """Messages of the plugins that failed to load."""
         return list(self._discover().failures)
 
-    # -- registration -------------------------------------------------------------
-
     def register(
         self,
         obj: Any = None,
@@ -165,17 +143,14 @@ class Registry:
     ):
         """Register a behaviour class or a per-robot function (usable as a decorator).
 
-        On a :class:`~swarm_abm.behaviour.Behaviour` subclass: registers it
-        under ``name`` (default: its ``name`` attribute) and returns it.
-
-        On a function ``fn(robot, rng, memory, **params) -> (length, angle)``:
-        wraps it in a Behaviour subclass called once per robot per tick (fine
-        when speed does not matter) and returns that class. ``robot`` has the
-        readings of one robot (``proximity``, ``light``, ``ground``,
-        ``in_base``, ``near_obstacle``, ``heading``, ``position``, ``t``,
-        ``spec``), ``rng`` is the model's generator, ``memory`` a dict kept per
-        robot and emptied when the robot enters the state; the result is the
-        force's length (m/s) and angle in the robot frame (rad).
+        A :class:`~swarm_abm.behaviour.Behaviour` subclass is registered under ``name``
+        (default: its ``name`` attribute) and returned. A function ``fn(robot, rng,
+        memory, **params) -> (length, angle)`` is wrapped in a Behaviour subclass that
+        calls it once per robot per tick, which is returned: ``robot`` has one robot's
+        readings (``proximity``, ``light``, ``ground``, ``in_base``, ``near_obstacle``,
+        ``heading``, ``position``, ``t``, ``spec``), ``rng`` is the model's generator,
+        ``memory`` a per-robot dict emptied when the robot enters the state; the result
+        is the force's length (m/s) and angle in the robot frame (rad).
 
         Args:
             obj: the class or function (omit to use as ``@register(name=...)``).
@@ -186,8 +161,8 @@ class Registry:
         if obj is None:
             return lambda target: self.register(target, name=name, kind=kind, params=params)
         if inspect.isclass(obj):
-            factory = _check_class(obj, name or obj.name, "register")
             key = name or obj.name
+            factory = _check_class(obj, key, "register")
             if not key:
                 raise SwarmConfigError(
                     "a behaviour needs a name",
@@ -219,15 +194,12 @@ class Registry:
         """Remove a decorator registration (entry points stay)."""
         self._decorated.pop(name, None)
 
-    # -- worker processes ---------------------------------------------------------
-
     def shipment(self) -> bytes:
         """The decorator registrations of this process, for worker processes to :meth:`receive`.
 
-        Each class is pickled with cloudpickle: by reference when its module can be
-        imported, by value when it was defined in ``__main__`` (a notebook cell, a
-        script, ``python -c``). A class that cannot be pickled travels as the reason,
-        so that a worker asked for it says so instead of "unknown behaviour".
+        Classes are pickled with cloudpickle (by value when defined in ``__main__``, a
+        notebook cell or a script); one that cannot be pickled travels as the reason,
+        which a worker asked for it then gives instead of "unknown behaviour".
         """
         import cloudpickle
 
@@ -259,8 +231,6 @@ class Registry:
                 self._unshipped[name] = f"{type(err).__name__}: {err}".splitlines()[0]
                 continue
             self._decorated[name] = BehaviourSpec(name, factory, origin, "decorator")
-
-    # -- lookup -------------------------------------------------------------------
 
     def names(self) -> list[str]:
         """Every registered name."""
