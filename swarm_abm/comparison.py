@@ -28,8 +28,9 @@ import pandas as pd
 from swarm_abm import __version__, defaults, sweep
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, explored_curve
+from swarm_abm.report import _et_axes, _figure, time_columns
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, SweepOutcome, SweepResult
+from swarm_abm.sweep import Job, RunsFailedError, SweepOutcome, SweepResult, run_sweep
 
 #: The run parameters a comparison's grid varies: every combination of their values is a cell.
 GRID = ("arena", "robots", "cluster_size", "boxes")
@@ -47,20 +48,18 @@ def make_jobs(walks: Sequence[str], cells: Sequence[RunConfig], replicates: int,
                            replicates, root)  # fmt: skip
 
 
+def _labelled(row: dict, job: Job, root: int) -> dict:
+    """A run's row with the comparison's labels: walk (``variant``), cell, replicate, root."""
+    return dict(row, variant=job.variant, cell=job.cell, replicate=job.replicate, root_seed=root)
+
+
 def results_frame(result: SweepResult, root: int) -> pd.DataFrame:
     """One row per finished run: labels, seed, configuration and metrics."""
-    rows = []
-    for job, record in result.records:
-        row = record.row()
-        row.update(variant=job.variant, cell=job.cell, replicate=job.replicate, root_seed=root)
-        rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame([_labelled(record.row(), job, root) for job, record in result.records])
 
 
 def _times(frame: pd.DataFrame) -> np.ndarray:
-    cols = sorted((c for c in frame.columns if c[:1] == "t" and c[1:].isdigit()),
-                  key=lambda c: int(c[1:]))  # fmt: skip
-    return frame[cols].to_numpy(dtype=float)
+    return frame[time_columns(frame)].to_numpy(dtype=float)
 
 
 def summary_table(frame: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
@@ -77,8 +76,7 @@ def summary_table(frame: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame
                "median_lo": mlo, "median_hi": mhi,
                "never_explored": float((times >= horizon).sum(axis=1).mean()),
                "coverage": float(group["coverage"].mean())}  # fmt: skip
-        for i, col in enumerate(times.T):
-            row[f"mean_t{i + 1}"] = float(col.mean())
+        row.update({f"mean_t{i + 1}": float(col.mean()) for i, col in enumerate(times.T)})
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -106,8 +104,7 @@ def paired_tests(frame: pd.DataFrame) -> pd.DataFrame:
         order = np.argsort([r["p_value"] for r in cell_rows])
         running = 0.0
         for rank, i in enumerate(order):
-            adj = min(1.0, (len(cell_rows) - rank) * cell_rows[i]["p_value"])
-            running = max(running, adj)
+            running = max(running, min(1.0, (len(cell_rows) - rank) * cell_rows[i]["p_value"]))
             cell_rows[i]["p_holm"] = running
         rows.extend(cell_rows)
     return pd.DataFrame(rows)
@@ -120,19 +117,13 @@ def format_summary(summary: pd.DataFrame, tests: pd.DataFrame, cells: Sequence[R
         block = summary[summary["cell"] == c]
         if block.empty:
             continue
-        out.append(f"\n{cell_label(cell)}")
         t_cols = [k for k in block.columns if k.startswith("mean_t")]
         head = ["walk", "runs", "mean goodness [95% CI]", "median [95% CI]", "never expl.",
                 "coverage"] + [f"mean t{k[6:]}" for k in t_cols]  # fmt: skip
-        lines = []
-        for _, r in block.iterrows():
-            lines.append([r["walk"], str(r["runs"]),
-                          f"{r['mean_goodness']:.3f} [{r['mean_lo']:.3f}, {r['mean_hi']:.3f}]",
-                          f"{r['median_goodness']:.3f} "
-                          f"[{r['median_lo']:.3f}, {r['median_hi']:.3f}]",
-                          f"{r['never_explored']:.2f}", f"{r['coverage']:.3f}",
-                          *(f"{r[k]:.0f}" for k in t_cols)])  # fmt: skip
-        out.append(format_rows(head, lines))
+        lines = [[r["walk"], str(r["runs"]), _with_ci(r, "mean"), _with_ci(r, "median"),
+                  f"{r['never_explored']:.2f}", f"{r['coverage']:.3f}",
+                  *(f"{r[k]:.0f}" for k in t_cols)] for _, r in block.iterrows()]  # fmt: skip
+        out += [f"\n{cell_label(cell)}", format_rows(head, lines)]
         pairs = tests[tests["cell"] == c]
         if not pairs.empty:
             out.append("paired Wilcoxon signed-rank test of goodness (Holm-adjusted):")
@@ -141,6 +132,11 @@ def format_summary(summary: pd.DataFrame, tests: pd.DataFrame, cells: Sequence[R
                      f"{r['p_holm']:.3g}"] for _, r in pairs.iterrows()]  # fmt: skip
             out.append(format_rows(["pair", "pairs", "median diff", "p", "p (Holm)"], rows))
     return "\n".join(out)
+
+
+def _with_ci(row: pd.Series, stat: str) -> str:
+    """``0.512 [0.480, 0.544]``: a summary's mean or median goodness with its interval."""
+    return f"{row[stat + '_goodness']:.3f} [{row[stat + '_lo']:.3f}, {row[stat + '_hi']:.3f}]"
 
 
 def format_rows(head: list[str], rows: list[list[str]]) -> str:
@@ -153,34 +149,21 @@ def format_rows(head: list[str], rows: list[list[str]]) -> str:
 
 def plot_curves(frame: pd.DataFrame, cells: Sequence[RunConfig], path) -> None:
     """Mean E(t) per walk with a 95 % band (normal approximation), one panel per cell."""
-    from matplotlib.figure import Figure  # no pyplot: leaves the user's backend alone
-
     used = [c for c in range(len(cells)) if (frame["cell"] == c).any()]
-    cols = min(3, len(used))
-    rows_n = math.ceil(len(used) / cols)
-    fig = Figure(figsize=(5.0 * cols, 3.6 * rows_n))
-    axes = fig.subplots(rows_n, cols, squeeze=False)
-    for ax, c in zip(axes.flat, used, strict=False):
+    fig, axes = _figure(len(used), width=5.0, height=3.6)
+    for ax, c in zip(axes, used, strict=False):
         group = frame[frame["cell"] == c]
         horizon = int(group["ticks"].iloc[0])
         t = np.arange(horizon + 1)
         for variant, runs in group.groupby("variant", sort=False):
             times = _times(runs)
-            explored = times < horizon
-            curves = np.array([explored_curve(tt, horizon, explored=e)
-                               for tt, e in zip(times, explored, strict=True)])  # fmt: skip
+            curves = np.array([explored_curve(tt, horizon, explored=tt < horizon) for tt in times])
             mean = curves.mean(axis=0)
             half = 1.96 * curves.std(axis=0, ddof=1) / math.sqrt(len(curves)) if len(curves) > 1 \
                 else np.zeros_like(mean)  # fmt: skip
             ax.step(t, mean, where="post", label=f"{variant} (n={len(curves)})")
             ax.fill_between(t, mean - half, mean + half, step="post", alpha=0.25)
-        ax.set_title(cell_label(cells[c]), fontsize=9)
-        ax.set_xlabel("tick")
-        ax.set_ylabel("landmarks explored E(t)")
-        ax.set_ylim(0, times.shape[1] + 0.2)
-        ax.legend(fontsize=8, loc="upper left")
-    for ax in list(axes.flat)[len(used) :]:
-        ax.axis("off")
+        _et_axes(ax, cell_label(cells[c]), times.shape[1], fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
@@ -231,10 +214,7 @@ class Comparison:
         results = out / f"results.{format}"
         written = []
         if not self.frame.empty:
-            if format == "csv":
-                self.frame.to_csv(results, index=False)
-            else:
-                self.frame.to_parquet(results, index=False)
+            (self.frame.to_csv if format == "csv" else self.frame.to_parquet)(results, index=False)
             written.append(results)
         if self.summary.empty:
             return written
@@ -267,20 +247,15 @@ def check_walks(walks: Sequence[str], controller: str | None = None) -> list[str
 
     uses = [parse_walk(w) for w in walks]
     labels = [use.label() for use in uses]
+    given = {"key": "--walk", "value": list(walks)}
     if len(labels) < 2:
         raise SwarmConfigError(
             "compare needs at least two walks",
-            key="--walk",
-            value=list(walks),
+            **given,
             allowed="two or more walk names, e.g. --walk levy ballistic",
         )
     if len(set(labels)) < len(labels):
-        raise SwarmConfigError(
-            "the same walk is given twice",
-            key="--walk",
-            value=list(walks),
-            allowed="distinct walks",
-        )
+        raise SwarmConfigError("the same walk is given twice", **given, allowed="distinct walks")
     composition = load_composition(controller)
     for use in uses:  # each walk must fit the controller file before anything runs
         composition.with_walk(use)
@@ -299,11 +274,8 @@ def stored_frame(store, jobs: Sequence[Job], root: int) -> pd.DataFrame:
     for job in jobs:
         key = run_key(job.config, job.seed)
         if key in stored.index:
-            row = stored.loc[key].to_dict()
-            row.update(variant=job.variant, cell=job.cell, replicate=job.replicate, root_seed=root)
-            rows.append(row)
-    frame = pd.DataFrame(rows)
-    return frame.drop(columns=[c for c in ("error",) if c in frame.columns])
+            rows.append(_labelled(stored.loc[key].to_dict(), job, root))
+    return pd.DataFrame(rows).drop(columns="error", errors="ignore")
 
 
 def compare(
@@ -360,7 +332,6 @@ def compare(
 
     from swarm_abm.parameters import fresh_seed, resolve, run_config
     from swarm_abm.store import ResultsStore
-    from swarm_abm.sweep import RunsFailedError, run_sweep
 
     labels = check_walks(walks, controller)
     grid = {"arena": arena, "robots": robots, "cluster_size": cluster_size, "boxes": boxes}
@@ -378,10 +349,8 @@ def compare(
     root = root_seed if root_seed is not None else fresh_seed()
     job_list = make_jobs(labels, cells, seeds, root)
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
-        if store is None:
-            store = tmp
         if not isinstance(store, ResultsStore):
-            store = ResultsStore(store)
+            store = ResultsStore(tmp if store is None else store)
         outcome = run_sweep(
             job_list,
             store,
@@ -400,7 +369,7 @@ def compare(
                          "noise": base.noise})  # fmt: skip
     if outcome.failed:
         where = (f"; the finished runs are in {store.path} (the same call resumes)"
-                 if isinstance(store, ResultsStore) and str(store.path) != tmp
+                 if str(store.path) != tmp
                  else "") + "; this error's .partial compares the runs that finished"  # fmt: skip
         raise RunsFailedError(outcome, result, where)
     return result

@@ -42,12 +42,16 @@ import itertools
 import os
 import tomllib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
+from pydantic import Field, ValidationError, create_model
+
+from swarm_abm.arena import load_arena
+from swarm_abm.composition import load_composition, parse_walk
 from swarm_abm.controller import ControllerParams
 from swarm_abm.errors import (
     InvalidFileError,
@@ -56,9 +60,11 @@ from swarm_abm.errors import (
     UnknownNameError,
     did_you_mean,
 )
+from swarm_abm.noise import parse_noise
 from swarm_abm.parameters import PARAMETERS as RUN_PARAMETERS
 from swarm_abm.parameters import Parameter, axes, resolve, run_config
 from swarm_abm.runner import RunConfig
+from swarm_abm.schema import Table, Text, json_schema
 from swarm_abm.sweep import Job, make_jobs
 
 
@@ -125,15 +131,12 @@ class Experiment:
     root_seed: int = ROOT_SEED
     description: str = ""
     source: str = "<flags>"
-    grid_keys: tuple[str, ...] = field(default=())
 
     def cells(self) -> list[dict[str, Any]]:
         """Every combination of the values of the parameters but the walk, in a fixed order."""
         names = [n for n in grid_parameters() if n in self.values and n != PAIRED]
-        return [
-            dict(zip(names, combo, strict=True))
-            for combo in itertools.product(*(self.values[n] for n in names))
-        ]
+        combos = itertools.product(*(self.values[n] for n in names))
+        return [dict(zip(names, combo, strict=True)) for combo in combos]
 
     def walks(self) -> tuple[str | None, ...]:
         """The walks paired in every cell (``None``: the controller's own)."""
@@ -148,14 +151,8 @@ class Experiment:
     def with_values(self, **values: Sequence | None) -> Experiment:
         """The same experiment with some parameters' values replaced (``None``: kept)."""
         given = {k: v for k, v in values.items() if v is not None}
-        checked = {
-            k: _check_values(k, v, "--" + k.replace("_", "-"), None) for k, v in given.items()
-        }
-        return dataclasses.replace(
-            self,
-            values={**self.values, **checked},
-            grid_keys=tuple(dict.fromkeys([*self.grid_keys, *given])),
-        )
+        new = {k: _check_values(k, v, "--" + k.replace("_", "-"), None) for k, v in given.items()}
+        return dataclasses.replace(self, values={**self.values, **new})
 
     def manifest(self) -> dict[str, Any]:
         """What a results store records of the experiment that writes it (its grid).
@@ -192,27 +189,16 @@ def _config(cell: Mapping[str, Any], walk: str | None) -> RunConfig:
 
 def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple:
     """One parameter's values, checked and normalised (walks in their canonical form)."""
-    known = grid_parameters()
-    param = known.get(name)
+    param = grid_parameters().get(name)
     if param is None:
-        hint = did_you_mean(name, list(known))
-        raise InvalidFileError(
-            f"unknown parameter{hint}", source=source, key=key, allowed=", ".join(known)
-        )
-    if not isinstance(values, list | tuple):
-        values = [values]
+        raise _unknown_parameter(name, source, key)
+    values = values if isinstance(values, list | tuple) else [values]
     if not values:
-        raise InvalidFileError(
-            "an empty grid axis: no run would have a value for it",
-            source=source,
-            key=key,
-            value=list(values),
-            allowed=f"a list of one or more values, each {param.allowed()}",
-        )
+        raise _empty_axis(param, source, key, list(values))
     out, problems = [], Problems()
     for value in values:
         with problems.check():
-            out.append(_check_value(param, value, key, source))
+            out.append(_normalise(name, param.check(value, key, source), key, source))
     problems.raise_any()
     if len(set(out)) < len(out):
         raise InvalidFileError(
@@ -225,9 +211,16 @@ def _check_values(name: str, values: Any, key: str, source: str | None) -> tuple
     return tuple(out)
 
 
-def _check_value(param: Parameter, value: Any, key: str, source: str | None) -> Any:
-    """One value of a parameter, checked and normalised."""
-    return _normalise(param.name, param.check(value, key, source), key, source)
+def _unknown_parameter(name: str, source: str | None, key: str) -> InvalidFileError:
+    known = grid_parameters()
+    return InvalidFileError(f"unknown parameter{did_you_mean(name, list(known))}",
+                            source=source, key=key, allowed=", ".join(known))  # fmt: skip
+
+
+def _empty_axis(param: Parameter, source: str | None, key: str, value: Any) -> InvalidFileError:
+    allowed = f"a list of one or more values, each {param.allowed()}"
+    return InvalidFileError("an empty grid axis: no run would have a value for it",
+                            source=source, key=key, value=value, allowed=allowed)  # fmt: skip
 
 
 def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
@@ -236,20 +229,12 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
         if name in _state_machine_parameters():
             ControllerParams(**{name: value})  # its own checks: ranges, allowed rules
         if name == "walk":
-            from swarm_abm.composition import parse_walk
-
             return parse_walk(value).label()
         if name == "noise":
-            from swarm_abm.noise import parse_noise
-
             return parse_noise(value, source=key).label()
         if name == "arena":
-            from swarm_abm.arena import load_arena
-
             load_arena(value)
         if name == "controller":
-            from swarm_abm.composition import load_composition
-
             load_composition(value)
     except SwarmConfigError as err:
         where = ": ".join(p for p in (err.source, err.key)
@@ -285,8 +270,6 @@ def experiment_from_dict(
             and each in the error's ``problems``.
 
     """
-    from pydantic import ValidationError
-
     problems = Problems()  # every mistake of the file, reported together
     failed: set[tuple] = set()  # (table, key) of the entries the schema refused
     try:
@@ -296,8 +279,7 @@ def experiment_from_dict(
         for error in exc.errors(include_url=False):
             failed.add(tuple(error["loc"][:2]))
             problems.add(_file_error(error, source))
-    grid = data.get("grid")
-    if grid == {}:
+    if data.get("grid") == {}:
         problems.add(_file_error({"type": "missing", "loc": ("grid",), "input": {}}, source))
     folder = folder or Path(".")
     values: dict[str, tuple] = {}
@@ -315,8 +297,8 @@ def experiment_from_dict(
                 values[key] = _check_values(key, listed, f"{table}.{key}", source)
     problems.raise_any()
     return Experiment(name=parsed.name or Path(source).stem, values=values,
-                      description=parsed.description, source=source, grid_keys=tuple(grid),
-                      seeds=parsed.seeds, root_seed=parsed.root_seed)  # fmt: skip
+                      description=parsed.description, source=source, seeds=parsed.seeds,
+                      root_seed=parsed.root_seed)  # fmt: skip
 
 
 def _file_error(error: dict, source: str) -> InvalidFileError:
@@ -328,13 +310,9 @@ def _file_error(error: dict, source: str) -> InvalidFileError:
         table, name = loc[:2]
         param = known.get(name)
         if param is None:
-            return InvalidFileError(f"unknown parameter{did_you_mean(name, list(known))}",
-                                    source=source, key=key, allowed=", ".join(known))  # fmt: skip
+            return _unknown_parameter(name, source, key)
         if kind == "too_short":
-            return InvalidFileError("an empty grid axis: no run would have a value for it",
-                                    source=source, key=key, value=value,
-                                    allowed=f"a list of one or more values, each "
-                                            f"{param.allowed()}")  # fmt: skip
+            return _empty_axis(param, source, key, value)
         if kind == "list_type":
             return InvalidFileError("a grid axis is a list of values", source=source, key=key,
                                     value=value, allowed=f"e.g. {name} = [{value!r}]")  # fmt: skip
@@ -362,12 +340,6 @@ def _file_error(error: dict, source: str) -> InvalidFileError:
 
 def experiment_schema() -> type:
     """The pydantic model of an experiment file, made from the parameters' declaration."""
-    from typing import Optional
-
-    from pydantic import Field, create_model
-
-    from swarm_abm.schema import Table, Text
-
     params = grid_parameters()
 
     def table(name: str, many: bool) -> type:
@@ -393,8 +365,6 @@ def _described(p: Parameter) -> str:
 
 def experiment_json_schema() -> dict:
     """The JSON Schema of experiment files (``swarm-abm schema experiment``)."""
-    from swarm_abm.schema import json_schema
-
     text = "A grid of runs: fixed parameters, grid axes, seeds, root seed."
     return json_schema(experiment_schema(), "swarm-abm experiment file", text)
 
@@ -403,14 +373,14 @@ def _builtin_dir() -> Any:
     return resources.files("swarm_abm.experiments")
 
 
+def _builtin_names() -> list[str]:
+    files = sorted(entry.name for entry in _builtin_dir().iterdir())
+    return [name[: -len(".toml")] for name in files if name.endswith(".toml")]
+
+
 def builtin_experiments() -> dict[str, str]:
     """The experiment files shipped with the package: name -> description."""
-    out = {}
-    for entry in sorted(_builtin_dir().iterdir(), key=lambda e: e.name):
-        if entry.name.endswith(".toml"):
-            name = entry.name[: -len(".toml")]
-            out[name] = load_experiment(name).description
-    return out
+    return {name: load_experiment(name).description for name in _builtin_names()}
 
 
 def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
@@ -422,17 +392,15 @@ def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
 
     """
     text = os.fspath(name_or_path)
-    bare = os.sep not in text and "/" not in text and not text.endswith(".toml")
-    if bare:
+    if os.sep not in text and "/" not in text and not text.endswith(".toml"):  # a shipped one
         entry = _builtin_dir().joinpath(f"{text}.toml")
         if not entry.is_file():
-            names = [e.name[:-5] for e in _builtin_dir().iterdir() if e.name.endswith(".toml")]
-            hint = did_you_mean(text, names)
+            names = _builtin_names()
             raise UnknownNameError(
-                f"unknown experiment{hint}",
+                f"unknown experiment{did_you_mean(text, names)}",
                 key="--experiment",
                 value=text,
-                allowed=f"{', '.join(sorted(names))}, or a path to a .toml file",
+                allowed=f"{', '.join(names)}, or a path to a .toml file",
             )
         raw, source, folder = entry.read_bytes(), f"{text}.toml", Path(".")
     else:

@@ -37,15 +37,10 @@ CONFIG_AXES = ("robots", "cluster_size", "boxes")
 #: Other parameters of a run (state-machine numbers included): a column of the table
 #: whenever it varies in the results.
 OTHER_AXES = tuple(name for name in PARAMETERS if name not in CONFIG_AXES)
-#: Headers of the Markdown table.
-HEADERS = {
-    "robots": "robots",
-    "cluster_size": "cluster size",
-    "boxes": "boxes",
-    "runs": "runs",
-    "worst_goodness": "worst-case goodness",
-}
-FIGURES = ("et", "goodness_bars", "goodness_heatmap")
+#: Headers of the Markdown table that are not their column's name.
+HEADERS = {"cluster_size": "cluster size"}
+#: The columns of a results table that hold what was measured, not the configuration.
+_MEASURES = re.compile(r"runs|worst_goodness|worst_t\d+|mean_.*", re.DOTALL)
 
 
 def time_columns(frame: pd.DataFrame) -> list[str]:
@@ -73,13 +68,9 @@ def group_keys(frame: pd.DataFrame, by: str | None = None) -> list[str]:
 
     """
     if by is not None and by not in frame.columns:
-        allowed = [c for c in (*CONFIG_AXES, *OTHER_AXES) if c in frame.columns]
-        raise SwarmConfigError(
-            "not a column of the results",
-            key="--by",
-            value=by,
-            allowed=", ".join(allowed) + ", or any other column",
-        )
+        columns = [c for c in (*CONFIG_AXES, *OTHER_AXES) if c in frame.columns]
+        allowed = ", ".join(columns) + ", or any other column"
+        raise SwarmConfigError("not a column of the results", key="--by", value=by, allowed=allowed)
     varying = [c for c in OTHER_AXES if c in frame.columns and frame[c].nunique() > 1]
     extra = [by] if by is not None and by not in CONFIG_AXES else []
     return [*extra, *(c for c in varying if c not in extra), *CONFIG_AXES]
@@ -117,17 +108,10 @@ def results_table(frame: pd.DataFrame, by: str | None = None, seed: int = 0) -> 
         summary = summarise_runs(times, horizon)
         g = summary.goodness
         lo, hi = bootstrap_ci(g, np.random.default_rng(seed)) if len(g) > 1 else (math.nan,) * 2
-        row = dict(zip(keys, values, strict=True))
-        row["runs"] = summary.n_runs
-        for i, t in enumerate(summary.worst_times):
-            row[f"worst_t{i + 1}"] = int(t)
-        row.update(
-            worst_goodness=summary.worst_goodness,
-            mean_goodness=summary.mean_goodness,
-            mean_goodness_lo=lo,
-            mean_goodness_hi=hi,
-            ticks=horizon,
-        )
+        row = dict(zip(keys, values, strict=True), runs=summary.n_runs)
+        row.update({f"worst_t{i + 1}": int(t) for i, t in enumerate(summary.worst_times)})
+        row.update(worst_goodness=summary.worst_goodness, mean_goodness=summary.mean_goodness)
+        row.update(mean_goodness_lo=lo, mean_goodness_hi=hi, ticks=horizon)
         rows.append(row)
     table = pd.DataFrame(rows)
     if "ticks" not in keys and not table.empty:
@@ -138,20 +122,13 @@ def results_table(frame: pd.DataFrame, by: str | None = None, seed: int = 0) -> 
 def to_markdown(table: pd.DataFrame) -> str:
     """The table as Markdown: times in ticks, goodness to three decimals."""
     worst = [c for c in table.columns if re.fullmatch(r"worst_t\d+", c)]
-    keys = [
-        c
-        for c in table.columns
-        if c not in {"runs", *worst} and not c.startswith("mean_") and c != "worst_goodness"
-    ]
+    keys = _keys(table)
     head = [HEADERS.get(k, k) for k in keys] + ["runs"] + [f"worst t{c[7:]}" for c in worst]
     head += ["worst-case goodness", "mean goodness [95 % CI]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for r in table.to_dict("records"):
-        ci = (
-            f" [{r['mean_goodness_lo']:.3f}, {r['mean_goodness_hi']:.3f}]"
-            if not math.isnan(r["mean_goodness_lo"])
-            else ""
-        )
+        lo, hi = r["mean_goodness_lo"], r["mean_goodness_hi"]
+        ci = "" if math.isnan(lo) else f" [{lo:.3f}, {hi:.3f}]"
         cells = [str(r[k]) for k in keys] + [str(r["runs"])] + [str(r[c]) for c in worst]
         cells += [f"{r['worst_goodness']:.3f}", f"{r['mean_goodness']:.3f}{ci}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -161,8 +138,18 @@ def to_markdown(table: pd.DataFrame) -> str:
 # ---------------------------------------------------------------- figures
 
 
+def _keys(table: pd.DataFrame) -> list[str]:
+    """The columns of a results table that say its configuration (not what was measured)."""
+    return [c for c in table.columns if not _MEASURES.fullmatch(c)]
+
+
+def _series(table: pd.DataFrame) -> list[str]:
+    """The table's key columns beyond the study's axes (``by``, other varying parameters)."""
+    return [c for c in _keys(table) if c not in CONFIG_AXES]
+
+
 def _label(keys: Sequence[str], values: Sequence) -> str:
-    names = {"cluster_size": "N", "robots": "robots", "boxes": "boxes"}
+    names = {"cluster_size": "N"}
     return ", ".join(f"{names.get(k, k)} = {v}" for k, v in zip(keys, values, strict=True))
 
 
@@ -180,13 +167,17 @@ def _figure(panels: int, width: float = 4.6, height: float = 3.4, cols: int = 3)
 
 def save_figure(fig, stem: str | Path) -> list[Path]:
     """Write ``fig`` as ``stem.png`` and ``stem.svg``."""
-    stem = Path(stem)
-    out = []
-    for suffix in (".png", ".svg"):
-        path = stem.with_suffix(suffix)
+    paths = [Path(stem).with_suffix(suffix) for suffix in (".png", ".svg")]
+    for path in paths:
         fig.savefig(path, dpi=110)
-        out.append(path)
-    return out
+    return paths
+
+
+def _et_axes(ax, heading: str, landmarks: int, **legend) -> None:
+    """An E(t) panel's title, axes and legend (``legend``: the legend's keywords)."""
+    ax.set_title(heading, fontsize=9)
+    ax.set(xlabel="tick", ylabel="landmarks explored E(t)", ylim=(0, landmarks + 0.2))
+    ax.legend(loc="upper left", **legend)
 
 
 def curves_figure(frame: pd.DataFrame, by: str | None = None):
@@ -196,12 +187,11 @@ def curves_figure(frame: pd.DataFrame, by: str | None = None):
     """
     runs = finished_runs(frame)
     line = by or "robots"
-    keys = [k for k in group_keys(runs, by) if k != line]
-    panels = list(_groups(runs, keys)) if keys else [((), runs)]
+    keys = [k for k in group_keys(runs, by) if k != line]  # two of the study's axes at least
+    panels = list(_groups(runs, keys))
     fig, axes = _figure(len(panels))
     colours = {v: f"C{i}" for i, v in enumerate(sorted(runs[line].unique(), key=str))}
     for ax, (values, panel) in zip(axes, panels, strict=False):
-        values = values if isinstance(values, tuple) else (values,)
         for value, group in panel.groupby(line, sort=True):
             times, horizon = _times(group)
             t = np.arange(horizon + 1)
@@ -210,25 +200,10 @@ def curves_figure(frame: pd.DataFrame, by: str | None = None):
             colour = colours[value]
             ax.step(t, mean, where="post", color=colour, label=f"{line} {value} (n={len(times)})")
             ax.step(t, worst, where="post", color=colour, linestyle="--", linewidth=1)
-        ax.set_title(_label(keys, values), fontsize=9)
-        ax.set_xlabel("tick")
-        ax.set_ylabel("landmarks explored E(t)")
-        ax.set_ylim(0, times.shape[1] + 0.2)
-        ax.legend(
-            fontsize=7, loc="upper left", title="solid: mean, dashed: worst case", title_fontsize=7
-        )
+        legend = {"title": "solid: mean, dashed: worst case", "title_fontsize": 7}
+        _et_axes(ax, _label(keys, values), times.shape[1], fontsize=7, **legend)
     fig.tight_layout()
     return fig
-
-
-def _series(table: pd.DataFrame) -> list[str]:
-    """The table's key columns beyond the study's axes (``by``, other varying parameters)."""
-    measures = ("runs", "worst_goodness", "mean_goodness", "mean_goodness_lo", "mean_goodness_hi")
-    return [
-        c
-        for c in table.columns
-        if c not in (*CONFIG_AXES, *measures) and not re.fullmatch(r"worst_t\d+", c)
-    ]
 
 
 def bars_figure(table: pd.DataFrame):
@@ -240,50 +215,24 @@ def bars_figure(table: pd.DataFrame):
     hue = _series(table)
     sizes = sorted(table["cluster_size"].unique())
     fig, axes = _figure(len(sizes), width=6.0, height=3.6, cols=2)
-    hues = sorted(set(table[hue].itertuples(index=False, name=None))) if hue else [None]
+    hues = sorted(set(table[hue].itertuples(index=False, name=None))) if hue else [()]
     width = 0.8 / len(hues)
     for ax, size in zip(axes, sizes, strict=False):
         block = table[table["cluster_size"] == size]
-        configs = sorted({(r, b) for r, b in zip(block["robots"], block["boxes"], strict=True)})
-        x = np.arange(len(configs))
+        configs = sorted(set(zip(block["robots"], block["boxes"], strict=True)))
+        index = {config: i for i, config in enumerate(configs)}
         for h, value in enumerate(hues):
-            part = (
-                block
-                if value is None
-                else block[
-                    (
-                        block[hue]
-                        == pd.Series(value if isinstance(value, tuple) else (value,), index=hue)
-                    ).all(axis=1)
-                ]
-            )
-            index = {(r, b): i for i, (r, b) in enumerate(configs)}
-            pos = np.array(
-                [index[(r, b)] for r, b in zip(part["robots"], part["boxes"], strict=True)]
-            )
+            part = block[(block[hue] == pd.Series(value, index=hue)).all(axis=1)] if hue else block
+            pos = np.array([index[c] for c in zip(part["robots"], part["boxes"], strict=True)])
             if len(pos) == 0:
                 continue
             mean = part["mean_goodness"].to_numpy()
             err = np.vstack([mean - part["mean_goodness_lo"], part["mean_goodness_hi"] - mean])
-            label = (
-                None
-                if value is None
-                else _label(hue, value if isinstance(value, tuple) else (value,))
-            )
-            offset = (h - (len(hues) - 1) / 2) * width
-            ax.bar(
-                pos + offset,
-                mean,
-                width,
-                yerr=np.nan_to_num(err),
-                capsize=2,
-                color=f"C{h}",
-                label=label,
-            )
-            ax.plot(pos + offset, part["worst_goodness"], "kx", markersize=5)
-        ax.set_xticks(x, [f"{r} rob.\n{b} boxes" for r, b in configs], fontsize=7)
-        ax.set_ylim(0, 1)
-        ax.set_ylabel("goodness")
+            x, label = pos + (h - (len(hues) - 1) / 2) * width, _label(hue, value) or None
+            ax.bar(x, mean, width, yerr=np.nan_to_num(err), capsize=2, color=f"C{h}", label=label)
+            ax.plot(x, part["worst_goodness"], "kx", markersize=5)
+        ax.set_xticks(range(len(configs)), [f"{r} rob.\n{b} boxes" for r, b in configs], fontsize=7)
+        ax.set(ylim=(0, 1), ylabel="goodness")
         ax.set_title(f"cluster size N = {size} (bars: mean, 95 % CI; x: worst case)", fontsize=9)
         if hue:
             ax.legend(fontsize=7)
@@ -299,25 +248,15 @@ def heatmap_figure(table: pd.DataFrame):
     image = None
     for ax, (values, block) in zip(axes, panels, strict=False):
         wide = block.pivot_table(index="robots", columns="boxes", values="mean_goodness")
-        image = ax.imshow(
-            wide.to_numpy(), vmin=0, vmax=1, cmap="viridis", origin="lower", aspect="auto"
-        )
+        grid = wide.to_numpy()
+        image = ax.imshow(grid, vmin=0, vmax=1, cmap="viridis", origin="lower", aspect="auto")
         ax.set_xticks(range(len(wide.columns)), [str(c) for c in wide.columns])
         ax.set_yticks(range(len(wide.index)), [str(r) for r in wide.index])
-        ax.set_xlabel("boxes")
-        ax.set_ylabel("robots")
-        for (i, j), v in np.ndenumerate(wide.to_numpy()):
+        ax.set(xlabel="boxes", ylabel="robots")
+        for (i, j), v in np.ndenumerate(grid):
             if not math.isnan(v):
-                ax.text(
-                    j,
-                    i,
-                    f"{v:.2f}",
-                    ha="center",
-                    va="center",
-                    fontsize=8,
-                    color="white" if v < 0.5 else "black",
-                )
-        values = values if isinstance(values, tuple) else (values,)
+                colour = "white" if v < 0.5 else "black"
+                ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=8, color=colour)
         ax.set_title(_label([*hue, "cluster_size"], values) + ": mean goodness", fontsize=9)
     if image is not None:
         fig.colorbar(image, ax=list(axes[: len(panels)]), shrink=0.8)
@@ -363,9 +302,7 @@ def noise_figure(table: pd.DataFrame):
         hi = np.array([p[1]["mean_goodness_hi"] for p in points])
         ax.errorbar(x, y, yerr=[y - lo, hi - y], marker="o", capsize=3)
         ax.set_title(kind, fontsize=9)
-        ax.set_xlabel("level")
-        ax.set_ylim(0, 1)
-        ax.set_ylabel("mean goodness (95 % CI)")
+        ax.set(xlabel="level", ylim=(0, 1), ylabel="mean goodness (95 % CI)")
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
@@ -383,11 +320,8 @@ def make_report(
     failed = int(frame["error"].notna().sum()) if "error" in frame.columns else 0
     runs = finished_runs(frame)
     if runs.empty:
-        raise SwarmConfigError(
-            "no finished run in the results",
-            key="RESULTS",
-            value=f"{failed} failed runs" if failed else "empty",
-        )
+        value = f"{failed} failed runs" if failed else "empty"
+        raise SwarmConfigError("no finished run in the results", key="RESULTS", value=value)
     missing = [c for c in (*CONFIG_AXES, "ticks") if c not in runs.columns]
     if missing or not time_columns(runs):
         raise SwarmConfigError(
