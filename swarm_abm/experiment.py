@@ -237,8 +237,7 @@ def _normalise(name: str, value: Any, key: str, source: str | None) -> Any:
         if name == "controller":
             load_composition(value)
     except SwarmConfigError as err:
-        where = ": ".join(p for p in (err.source, err.key)
-                          if p and p not in ("--walk", name, key))  # fmt: skip
+        where = ": ".join(p for p in (err.source, err.key) if p and p not in ("--walk", name, key))
         problem = f"{where}: {err.problem}" if where else err.problem
         kind = InvalidFileError if type(err) is SwarmConfigError else type(err)
         raise kind(
@@ -328,8 +327,7 @@ def _file_error(error: dict, source: str) -> InvalidFileError:
             f"parameters: {', '.join(known)}",
         )  # fmt: skip
     if loc[0] in ("fixed", "grid"):
-        return InvalidFileError(f"expected a table [{loc[0]}]", source=source, key=key,
-                                value=value)  # fmt: skip
+        return InvalidFileError(f"expected a table [{loc[0]}]", source=source, key=key, value=value)
     if kind == "extra_forbidden":
         return InvalidFileError(f"unknown key{did_you_mean(key, TOP_KEYS)}", source=source,
                                 key=key, allowed=", ".join(TOP_KEYS))  # fmt: skip
