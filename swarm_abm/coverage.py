@@ -77,17 +77,14 @@ class CoverageGrid:
         # and never coverable, so marking a point needs no bounds test
         # (:func:`mark_visited`).
         self._padded = np.zeros((ny + 2, nx + 2), dtype=bool)
-        self._padded_flat = self._padded.reshape(-1)  # a view: writes land in _padded
-        self._visited = self._padded[1:-1, 1:-1]  # a view of the real cells
-        padded_coverable = np.zeros_like(self._padded)
-        padded_coverable[1:-1, 1:-1] = coverable
-        self._coverable_flat = padded_coverable.reshape(-1)
         self._n_visited = 0  # visited coverable cells, counted as they are first visited
-        self._inv_cell = 1.0 / self.cell
+        inv_cell = 1.0 / self.cell
         # padded cell coordinate = xy / cell - (lo / cell - 1)
-        self._offset = np.array([xmin, ymin]) * self._inv_cell - 1.0
-        self._clamp_hi = np.array([nx + 1.0, ny + 1.0])
-        self._stride = nx + 2
+        off_x, off_y = np.array([xmin, ymin]) * inv_cell - 1.0
+        marks = self._padded.reshape(-1)  # a view: writes land in _padded
+        free = np.pad(coverable, 1).reshape(-1)  # coverable, padded
+        #: The arguments of :func:`mark_visited` after the points.
+        self.kernel_args = (inv_cell, off_x, off_y, nx + 1.0, ny + 1.0, nx + 2, marks, free)
 
     def update(self, xy: np.ndarray) -> None:
         """Mark the cells containing the given points as visited.
@@ -102,13 +99,6 @@ class CoverageGrid:
         """
         xy = np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2)
         self._n_visited += mark_visited(xy, *self.kernel_args)
-
-    @property
-    def kernel_args(self) -> tuple:
-        """The arguments of :func:`mark_visited` after the points."""
-        return (self._inv_cell, self._offset[0], self._offset[1], self._clamp_hi[0],
-                self._clamp_hi[1], self._stride, self._padded_flat,
-                self._coverable_flat)  # fmt: skip
 
     def add_visited(self, count: int) -> None:
         """Count ``count`` coverable cells newly marked by the compiled tick."""
@@ -131,7 +121,7 @@ class CoverageGrid:
         It includes visited cells that are not coverable (a robot centre in a cell
         whose centre lies inside an obstacle); mask with :attr:`coverable` if needed.
         """
-        view = self._visited.view()
+        view = self._padded[1:-1, 1:-1]
         view.setflags(write=False)
         return view
 
@@ -144,9 +134,6 @@ class CoverageGrid:
     def n_coverable(self) -> int:
         """The number of coverable cells."""
         return self._n_coverable
-
-
-# --------------------------------------------------------------------------- states
 
 
 @njit

@@ -78,11 +78,7 @@ class StaticWorld:
 
     @cached_property
     def segs(self) -> tuple:
-        """The segment grid as the kernels take it: ``(segments, heights, start, items, grid)``.
-
-        ``grid`` is :attr:`seg_grid` packed (:attr:`Grid.packed`); see
-        :mod:`swarm_abm.spatial` for the layout.
-        """
+        """The segment grid as the kernels take it (:mod:`swarm_abm.spatial` has the layout)."""
         return (
             self.segments,
             self.segment_height,
@@ -93,12 +89,7 @@ class StaticWorld:
 
 
 def polygon_segments(polygons: list[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray]:
-    """Every exterior and interior edge of the polygons as ``(S, 4)`` rows.
-
-    Returns:
-        The segments and, per segment, the index of the polygon it came from.
-
-    """
+    """The polygons' exterior and interior edges as ``(S, 4)`` rows, and each edge's polygon."""
     rows: list[np.ndarray] = []
     owner: list[np.ndarray] = []
     for k, poly in enumerate(polygons):
@@ -130,14 +121,13 @@ def compile_world(
     heights = np.full(len(polygons), float(layout.spec.obstacle_height))
     heights[: len(layout.walls)] = layout.spec.wall_height
     segments, owner = polygon_segments(polygons)
-    segment_height = heights[owner] if len(owner) else np.zeros(0)
+    segment_height = heights[owner]
     seg_grid = Grid.covering(layout.bounds, seg_cell)
     cells = shapely.buffer(seg_grid.cell_boxes(), reach, quad_segs=2)
-    lines = shapely.linestrings(segments.reshape(-1, 2, 2)) if len(segments) else np.array([])
     counts = np.zeros(seg_grid.nx * seg_grid.ny + 1, dtype=np.int64)
     items = np.zeros(0, dtype=np.int64)
-    if len(lines):
-        tree = shapely.STRtree(lines)
+    if len(segments):
+        tree = shapely.STRtree(shapely.linestrings(segments.reshape(-1, 2, 2)))
         cell_idx, seg_idx = tree.query(cells, predicate="intersects")
         order = np.lexsort((seg_idx, cell_idx))
         cell_idx, items = cell_idx[order], seg_idx[order].astype(np.int64)

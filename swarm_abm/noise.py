@@ -73,15 +73,14 @@ def _wheel_settings() -> tuple[Setting, ...]:
     return tuple(out)
 
 
+_LEVEL = (Setting("noise_level", "uniform noise in [-level, level] added to each reading"),)
+
 #: Every noisy device, by ARGoS's element name: its kind (a controller file's table) and
 #: settings; the code that keys its stream.
 DEVICES: dict[str, tuple[str, int, tuple[Setting, ...]]] = {
-    "proximity": ("sensors", 1, (
-        Setting("noise_level", "uniform noise in [-level, level] added to each reading", 0.0),)),
-    "light": ("sensors", 2, (
-        Setting("noise_level", "uniform noise in [-level, level] added to each reading", 0.0),)),
-    "ground": ("sensors", 3, (
-        Setting("noise_level", "uniform noise in [-level, level] added to each reading", 0.0),)),
+    "proximity": ("sensors", 1, _LEVEL),
+    "light": ("sensors", 2, _LEVEL),
+    "ground": ("sensors", 3, _LEVEL),
     "range_and_bearing": ("sensors", 4, (
         Setting("noise_std_dev", "standard deviation of the length of the random vector added "
                 "to each message's vector", 0.0, unit="m"),
@@ -113,7 +112,10 @@ class Noise:
     @classmethod
     def of(cls, values: Mapping[tuple[str, str], float]) -> Noise:
         """The settings ``{(device, attribute): value}`` (checked already), in their order."""
-        return _ordered(values)
+        keys = [(d, s.name) for d, (_, _, ss) in DEVICES.items() for s in ss]
+        order = {k: i for i, k in enumerate(keys)}
+        items = sorted(values.items(), key=lambda kv: order[kv[0]])
+        return cls(tuple((k, float(v)) for k, v in items))
 
     def value(self, device: str, name: str) -> float:
         """The value of ``device.name`` (its default when not given)."""
@@ -131,10 +133,10 @@ class Noise:
             device, name = key
             if v != setting(device, name).default:
                 return True
-            both = name.rsplit("_", 1)[0] if name.endswith(("_left", "_right")) else None
-            return both is not None and given.get((device, both), v) != v
+            both = (device, name.rsplit("_", 1)[0])
+            return name.endswith(("_left", "_right")) and given.get(both, v) != v
 
-        return _ordered({k: v for k, v in self.given if needed(k, v)})
+        return Noise(tuple((k, v) for k, v in self.given if needed(k, v)))
 
     def label(self) -> str:
         """``proximity.noise_level=0.05,...`` of the settings that make noise; ``none``."""
@@ -142,11 +144,8 @@ class Noise:
         return ",".join(f"{d}.{n}={_number(v)}" for (d, n), v in items) or NONE
 
     def on(self, device: str) -> bool:
-        """Whether ``device`` makes any noise."""
-        if device != "differential_steering":
-            return any(self.value(device, s.name) != s.default for s in DEVICES[device][2])
-        values = wheel_values(self)  # the factors' no-noise value is 1, the others' 0
-        return any(v != 1.0 for v in values[:2]) or any(v != 0.0 for v in values[2:])
+        """Whether any value of ``device`` (the wheels' resolved) is not its no-noise one."""
+        return bool((kernel_params(self, device) != kernel_params(Noise(), device)).any())
 
 
 #: The label of no noise at all (the ``noise`` parameter's default).
@@ -157,13 +156,6 @@ def _number(v: float) -> str:
     """``v`` in its shortest spelling that reads back as ``v`` (``0.05``, ``2``)."""
     short = f"{v:g}"
     return short if float(short) == v else repr(v)
-
-
-def _ordered(values: Mapping[tuple[str, str], float]) -> Noise:
-    order = {(d, s.name): i for i, (d, s) in
-             enumerate((d, s) for d, (_, _, ss) in DEVICES.items() for s in ss)}  # fmt: skip
-    return Noise(tuple(sorted(((k, float(v)) for k, v in values.items()), key=lambda kv:
-                              order[kv[0]])))  # fmt: skip
 
 
 def check(device: str, name: str, value: Any, *, source: str | None, key: str) -> float:
@@ -203,7 +195,7 @@ def parse_noise(text: str | None, source: str = "--noise") -> Noise:
                                    value=item, allowed="e.g. proximity.noise_level=0.05; "
                                    "settings: " + ", ".join(_names()))  # fmt: skip
         values[(device, name)] = check(device, name, value.strip(), source=source, key=key)
-    return _ordered(values)
+    return Noise.of(values)
 
 
 def wheel_values(noise: Noise) -> tuple[float, ...]:

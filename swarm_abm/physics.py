@@ -273,8 +273,10 @@ def wheel_speeds(length, angle, half_separation, max_wheel_speed):
 
 
 @njit(inline="always")
-def _factor(key, tick, wheel, avg, std):
-    """A wheel's factor for one command: Gaussian of mean ``avg``, ``avg`` when ``std`` is 0."""
+def _factor(noise, key, tick, wheel):
+    """A wheel's factor for one command: Gaussian of mean factor_avg, itself when its std is 0."""
+    avg = value(noise, DIFFERENTIAL_STEERING, wheel)
+    std = value(noise, DIFFERENTIAL_STEERING, 2 + wheel)
     return avg + std * normal(key, tick, wheel) if std > 0.0 else avg
 
 
@@ -296,12 +298,8 @@ def drive(force, idx, v, omega, separation, max_wheel_speed, noise):
         i = idx[q]
         if noisy and (vl != 0.0 or vr != 0.0):
             key = noise[0][d, i]
-            vl = _factor(key, tick, 0, value(noise, d, 0), value(noise, d, 2)) * (
-                vl + bias(noise, i, 0)
-            )
-            vr = _factor(key, tick, 1, value(noise, d, 1), value(noise, d, 3)) * (
-                vr + bias(noise, i, 1)
-            )
+            vl = _factor(noise, key, tick, 0) * (vl + bias(noise, i, 0))
+            vr = _factor(noise, key, tick, 1) * (vr + bias(noise, i, 1))
         v[i], omega[i] = _unicycle(vl, vr, separation)
 
 

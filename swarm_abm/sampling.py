@@ -16,6 +16,7 @@ touches no global random state, so a run is reproduced by its seed alone.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from numbers import Real
 
 import numpy as np
@@ -41,31 +42,21 @@ def _check_rng(rng: object) -> np.random.Generator:
     return rng
 
 
-def _number(name: str, value: object) -> float:
+def _number(name: str, value: object, ok: Callable[[float], bool], allowed: str) -> float:
+    """``value`` as a float, if it is a finite real number for which ``ok`` holds."""
     if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
         raise ValueError(f"{name} must be a finite real number (got {value!r})")
+    if not ok(float(value)):
+        raise ValueError(f"{name} must be {allowed} (got {float(value)!r})")
     return float(value)
 
 
 def _check_rho(rho: object) -> float:
-    rho = _number("rho", rho)
-    if not 0.0 <= rho < 1.0:
-        raise ValueError(f"rho must be in [0, 1) (got {rho!r})")
-    return rho
-
-
-def _check_alpha(alpha: object) -> float:
-    alpha = _number("alpha", alpha)
-    if not 0.0 < alpha <= 2.0:
-        raise ValueError(f"alpha must be in (0, 2] (got {alpha!r})")
-    return alpha
+    return _number("rho", rho, lambda r: 0.0 <= r < 1.0, "in [0, 1)")
 
 
 def _check_scale(scale: object) -> float:
-    scale = _number("scale", scale)
-    if scale <= 0.0:
-        raise ValueError(f"scale must be > 0 (got {scale!r})")
-    return scale
+    return _number("scale", scale, lambda s: s > 0.0, "> 0")
 
 
 def wrapped_cauchy(rng: np.random.Generator, rho: float, size: Size) -> np.ndarray:
@@ -100,18 +91,8 @@ def wrapped_cauchy_cdf(theta: np.ndarray | float, rho: float) -> np.ndarray:
     """CDF of :func:`wrapped_cauchy` on [-π, π).
 
     ``F(θ) = ½ + arctan(((1 + ρ)/(1 − ρ))·tan(θ/2)) / π`` for θ in (−π, π);
-    0 below −π and 1 from π on.
-
-    Args:
-        theta: angles (rad).
-        rho: ρ ∈ [0, 1).
-
-    Returns:
-        ``P(Θ <= theta)``, same shape as ``theta``.
-
-    Raises:
-        ValueError: ``rho`` outside [0, 1).
-
+    0 below −π and 1 from π on: ``P(Θ <= theta)`` for angles of any shape (rad);
+    ``rho`` as for :func:`wrapped_cauchy`.
     """
     rho = _check_rho(rho)
     theta = np.asarray(theta, dtype=float)
@@ -150,7 +131,7 @@ def symmetric_stable(
 
     """
     rng = _check_rng(rng)
-    alpha = _check_alpha(alpha)
+    alpha = _number("alpha", alpha, lambda a: 0.0 < a <= 2.0, "in (0, 2]")
     scale = _check_scale(scale)
     half = 0.5 * np.pi
     v = rng.uniform(-half, half, size)
@@ -165,18 +146,8 @@ def stable_step_lengths(
 ) -> np.ndarray:
     """Step lengths ``|S_α| · scale`` of a Lévy (α < 2) or Brownian (α = 2) walk.
 
-    Args:
-        rng: the generator to draw from.
-        alpha: stability index α ∈ (0, 2].
-        size: output shape.
-        scale: length scale (m, > 0).
-
-    Returns:
-        Non-negative lengths of shape ``size`` (may be inf for tiny α).
-
-    Raises:
-        ValueError: ``alpha`` outside (0, 2] or ``scale`` not > 0.
-
+    The arguments and errors are :func:`symmetric_stable`'s, ``scale`` a length (m);
+    the lengths are non-negative, and may be inf for tiny α.
     """
     scale = _check_scale(scale)
     return np.abs(symmetric_stable(rng, alpha, size)) * scale

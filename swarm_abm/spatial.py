@@ -49,18 +49,7 @@ _EPS = 1e-12
 
 @njit
 def build_grid(points, grid):
-    """Bucket points into a uniform grid (counting sort).
-
-    Args:
-        points: ``(B, 2)`` positions.
-        grid: ``(x0, y0, cell, nx, ny)``.
-
-    Returns:
-        The disc grid ``(start, items, grid)``: the indices of the points in
-        cell ``c`` are ``items[start[c]:start[c + 1]]``. Points outside the
-        grid are clamped to the border cells.
-
-    """
+    """The disc grid ``(start, items, grid)`` of the ``(B, 2)`` points (a counting sort)."""
     nx, ny = grid[3], grid[4]
     discs = (np.empty(nx * ny + 1, np.int64), np.empty(points.shape[0], np.int64), grid)
     fill_grid(points, discs)
@@ -233,8 +222,7 @@ def _segment_blocked_by_discs(ax, ay, bx, by, skip1, skip2, pos, radius, rmax, d
     of the box around the segment is.
     """
     x0, y0, cell, nx, ny = d_grid
-    half = 0.5 * math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
-    length = 2.0 * half
+    length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
     if length < _EPS:
         return False
     ux = (bx - ax) / length
