@@ -38,11 +38,8 @@ def compiled_sources() -> tuple[Path, ...]:
 
     def files_of(module: str) -> list[Path]:
         top, _, rest = module.partition(".")
-        base = (
-            plugins / rest.replace(".", "/")
-            if top == "behaviours"
-            else here / module.replace(".", "/")
-        )
+        root, name = (plugins, rest) if top == "behaviours" else (here, module)
+        base = root / name.replace(".", "/")
         return [f for f in (base.with_suffix(".py"), base / "__init__.py") if f.is_file()]
 
     compiled = {

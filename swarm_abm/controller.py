@@ -32,11 +32,7 @@ from swarm_abm.schema import (
     literal,
     number,
 )
-from swarm_abm.sensors import (
-    EXPLORED_NOTIFICATION,
-    LANDMARK_SIGNAL,
-    NEIGHBOUR_SIGNAL,
-)
+from swarm_abm.sensors import EXPLORED_NOTIFICATION, LANDMARK_SIGNAL, NEIGHBOUR_SIGNAL
 from swarm_abm.sensors.ground import in_base
 from swarm_abm.sensors.rab import heard
 from swarm_abm.statemachine import Rule, after, chance, fire, groups, select, when
@@ -66,29 +62,9 @@ def _interval(value: tuple[float, float]) -> tuple[float, float]:
 class StateMachineNumbers(Table):
     """The schema of the state machine's numbers (a controller file's ``[parameters]``).
 
-    :class:`ControllerParams` is this schema as the model takes it.
-
-    Attributes:
-        cluster_size: expected cluster size N.
-        shift: f(t) = tanh((t − shift)/patience) + 1.
-        patience: see ``shift``.
-        lam: neighbour influence limiter λ.
-        kappa: patience enhancer κ.
-        p_return: P3, per tick probability that an explorer goes home.
-        p_return_rule: "constant" (P3) or "time" (P3 · f(t), growing with exploration time).
-        join: "always" (the study's controller code, the default: an explorer that
-            hears a landmark within ``landmark_range`` joins at once) or "formula"
-            (the paper's equation P2 = f(t)·tanh(n/λ)/(λκ) with each robot's own join
-            distance drawn from ``join_distance``; the study's code never used it).
-        join_distance: interval each robot's own join distance is drawn from (m),
-            under the "formula" join rule.
-        landmark_range: range of the landmark signal a robot reacts to (m).
-        neighbour_range: range within which neighbour signals are counted (m).
-        explored_range: a landmark hearing an explored notification within this
-            range becomes explored (m).
-        reconnaissance_ticks: t1, ticks spent in reconnaissance.
-        biased_ticks: t2, ticks of biased exploration (landmark signals ignored).
-
+    :class:`ControllerParams` is this schema as the model takes it. Each field's
+    description says what it is; docs/model.md §5 gives the formulas, the join rules
+    ("always", the study's code; "formula", the paper's P2) and the parameters' table.
     """
 
     cluster_size: integer(ge=1) = Field(
@@ -137,11 +113,6 @@ class ControllerParams(StateMachineNumbers):
         """A copy with ``changes`` (validated like the constructor's arguments)."""
         return ControllerParams(**{**self.model_dump(), **changes})
 
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """Names of all parameters."""
-        return tuple(cls.model_fields)
-
     def join_interval(self) -> tuple[float, float]:
         """The interval join distances are drawn from under the chosen join rule."""
         if self.join == "always":
@@ -174,9 +145,7 @@ def entry_ticks(codes, state):
     t counts completed ticks, so 1; but resting starts at 0, as in the study's
     code, whose first draw after a homecoming uses t = 0.
     """
-    if state == codes[0]:
-        return 0
-    return 1
+    return 0 if state == codes[0] else 1
 
 
 def compiled_rules(params: ControllerParams, machine, sensors) -> tuple[np.ndarray, tuple]:
@@ -237,10 +206,11 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, noise)
                     for q in range(left.shape[0]):
                         prob[q] = p_return * f(t_in_state[left[q]], shift, patience)
                 fire(rng, left, prob, new, returning)
-        elif s == biased:  # after t2
+        elif s == biased or s == recon:  # after t2 (biased) or t1 (reconnaissance)
+            ticks, dest = (biased_ticks, exploring) if s == biased else (recon_ticks, returning)
             for q in range(k):
-                if t_in_state[idx[q]] >= biased_ticks:
-                    new[idx[q]] = exploring
+                if t_in_state[idx[q]] >= ticks:
+                    new[idx[q]] = dest
         elif s == waiting:  # the cluster is complete; else P4
             count = heard(idx, NEIGHBOUR_SIGNAL, r_neighbour, body, world, broadcast, noise)
             complete = np.zeros(k, np.bool_)
@@ -255,10 +225,6 @@ def transitions(rng, codes, rules, body, world, ground, swarm, broadcast, noise)
                     i = left[q]
                     prob[q] = p_leave(t_in_state[i], count[i, 0] + 1, shift, patience, lam, kappa)
                 fire(rng, left, prob, new, biased)
-        elif s == recon:  # after t1
-            for q in range(k):
-                if t_in_state[idx[q]] >= recon_ticks:
-                    new[idx[q]] = returning
         elif s == returning:  # in the base
             home = in_base(idx, body, world, ground, noise)
             for q in range(k):

@@ -1,23 +1,15 @@
 """The swarm model: a Mesa model whose tick works on all robots at once.
 
-One tick (0.1 s), in order:
-
-1. the sensors index the bodies at their current positions;
-2. landmarks hear last tick's explored notifications and become explored;
-3. the state machine fires its transitions on arrays of robots;
-4. every moving state's motor schema turns readings into forces, the forces
-   become wheel speeds, and the kinematics move the robots and resolve contacts;
-5. robots and landmarks set what they broadcast (heard next tick), and the
-   data collector records the tick.
-
-Steps 1 to 5 but the data collection run in one compiled call
-(:mod:`swarm_abm.tick`); a behaviour without a compiled form (a plugin) is
-called back in Python from there.
+A tick (0.1 s; docs/model.md §8 lists its steps) runs, all but the data collection, in
+one compiled call (:mod:`swarm_abm.tick`); a behaviour without a compiled form (a plugin)
+is called back in Python from there.
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import threading
 import warnings
 from typing import Any
 
@@ -205,25 +197,22 @@ class SwarmModel(mesa.Model):
         self.bodies[:n_robots] = self.layout.robot_positions
         self.bodies[n_robots:] = self.layout.landmarks
         self.positions = self.bodies[:n_robots]
-        self.radius = np.concatenate([
-            np.full(n_robots, self.robot.radius),
-            np.full(self.n_landmarks, self.layout.landmark_radius),
-        ])  # fmt: skip
+        self.radius = np.repeat(
+            [self.robot.radius, self.layout.landmark_radius], [n_robots, self.n_landmarks]
+        )
         self.body_heading = np.zeros(n_robots + self.n_landmarks)
         self.heading = self.body_heading[:n_robots]
         self.heading[:] = self.layout.robot_headings
 
-        base_ellipse = None
-        if self.layout.spec.base_axes is not None:
-            base_ellipse = (*self.layout.base_centre, *self.layout.spec.base_axes)
+        axes = self.layout.spec.base_axes
+        base_ellipse = None if axes is None else (*self.layout.base_centre, *axes)
         lights = np.array([[*li.position, li.height, li.intensity] for li in self.layout.lights],
                           dtype=np.float64).reshape(-1, 4)  # fmt: skip
         self.sensors = Sensors(self.world, self.robot, self.bodies, self.body_heading, self.radius,
                                self.robot.height, lights, self.layout.base, base_ellipse,
                                n_robots, self.noise, self.seed)  # fmt: skip
 
-        graph = composition.state_machine(self.params)
-        self.machine = StateMachine(graph, initial="resting")
+        self.machine = StateMachine(composition.state_machine(self.params), initial="resting")
         for schema in self.machine.schemas:
             if schema is not None:
                 schema.bind(n_robots)
@@ -434,9 +423,6 @@ class _InterruptsBetweenTicks:
     caught = False
 
     def __enter__(self) -> _InterruptsBetweenTicks:
-        import signal
-        import threading
-
         self.previous = None
         if (threading.current_thread() is threading.main_thread()
                 and signal.getsignal(signal.SIGINT) is signal.default_int_handler):  # fmt: skip
@@ -448,8 +434,6 @@ class _InterruptsBetweenTicks:
 
     def __exit__(self, *exc) -> None:
         if self.previous is not None:
-            import signal
-
             signal.signal(signal.SIGINT, self.previous)
 
 

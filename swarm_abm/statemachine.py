@@ -123,8 +123,7 @@ class StateMachine:
             raise ValueError(f"initial state {initial!r} is not a node of the controller graph")
         self.graph = graph
         self.names: tuple[str, ...] = tuple(graph.nodes)
-        code = {name: i for i, name in enumerate(self.names)}
-        self.code = code
+        self.code = code = {name: i for i, name in enumerate(self.names)}
         self.initial = code[initial]
         self.leds = tuple(graph.nodes[s].get("led", "grey") for s in self.names)
         self.schemas: tuple[MotorSchema | None, ...] = tuple(

@@ -1,32 +1,26 @@
 """The tick: one :meth:`SwarmModel.step <swarm_abm.model.SwarmModel.step>` in one compiled call.
 
-A tick is a fixed sequence of phases, each one compiled function that lives
-with its concept: landmarks hear explored notifications (the RAB sensor,
-:func:`swarm_abm.sensors.rab.heard`), the state machine decides
-(:func:`swarm_abm.controller.transitions`), each moving state's behaviours give
-forces (each built-in behaviour's kernel in its own module under
-``behaviours/``), the forces become wheel speeds and the robots move with
-contacts (:mod:`swarm_abm.physics`), and the tick's bookkeeping. :func:`run_tick`
-runs them in one call (:func:`run_bundled`, on the model's :class:`TickArguments`). A
-behaviour without a compiled form (a plugin, see
-:meth:`swarm_abm.behaviour.Behaviour.compiled_form`) is called back in Python
-from there (Numba's object mode) through its :meth:`forces`, with the same
-sensors and the same generator; so is every behaviour of a model built with
+A tick is a fixed sequence of phases (docs/model.md §8), each one compiled function
+that lives with its concept: :func:`swarm_abm.sensors.rab.heard`,
+:func:`swarm_abm.controller.transitions`, each built-in behaviour's kernel under
+``behaviours/``, :mod:`swarm_abm.physics`. :func:`run_tick` runs them in one call
+(:func:`run_bundled`, on the model's :class:`TickArguments`). A behaviour without a
+compiled form (a plugin, see :meth:`swarm_abm.behaviour.Behaviour.compiled_form`) is
+called back in Python from there (Numba's object mode) through its ``forces``, with the
+same sensors and generator; so is every behaviour of a model built with
 ``compiled=False``, whose built-in behaviours' ``forces`` call the same kernels.
 
-No rule, constant or random draw is written twice, so both roads give the same
-run for a seed, bit for bit (``tests/test_tick.py`` checks every registered
-behaviour): the draws come from the model's generator (Numba's ``Generator``
-methods produce NumPy's streams) in one order, per state in state order, per
-rule in rule order, one uniform per robot still in the state; then per moving
-state, per behaviour, what the behaviour draws.
+No rule, constant or random draw is written twice, so both roads give the same run for
+a seed, bit for bit (``tests/test_tick.py`` checks every registered behaviour): the
+draws come from the model's generator (Numba's ``Generator`` methods produce NumPy's
+streams) in the order docs/model.md §8 gives.
 """
 
 from __future__ import annotations
 
 import inspect
 import signal
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 
 import numba
 import numpy as np
@@ -74,9 +68,7 @@ def compiled_form(behaviour):
         if inspect.getattr_static(cls, name, None) is not inspect.getattr_static(owner, name, None):
             return None
     form = behaviour.compiled_form()
-    if form is None or form[0] not in KERNELS:
-        return None
-    return form
+    return form if form is not None and form[0] in KERNELS else None
 
 
 class CompiledTick:
@@ -138,10 +130,8 @@ class CompiledTick:
                 code = _PYTHON if form is None else KERNELS[form[0]]
                 terms.append((s, code, () if form is None else tuple(form[1]),
                               weight * schema.gain, behaviour))  # fmt: skip
-        start = np.zeros(len(machine.names) + 1, np.int64)
-        for s, *_ in terms:
-            start[s + 1] += 1
-        start = np.cumsum(start)
+        # the terms of state s are start[s]:start[s + 1] (terms are in state order)
+        start = np.searchsorted([t[0] for t in terms], np.arange(len(machine.names) + 1))
         code = np.array([t[1] for t in terms], np.int64)
         par = np.zeros((len(terms), 4))
         scale = np.array([t[3] for t in terms], np.float64)
@@ -188,25 +178,18 @@ class CompiledTick:
         self.compile(rng)  # before Ctrl-C is held back for the tick: a compile may be stopped
         CompiledTick.running = self
         try:
-            if not self.compiled:
-                with _interrupt_after_the_tick():
-                    return self._run(rng, tick)
-            return self._run(rng, tick)
+            with nullcontext() if self.compiled else _interrupt_after_the_tick():
+                return run_bundled(self._bundled(rng), tick)
         finally:
             CompiledTick.running = None
             model.sensors.expire()
 
-    def _run(self, rng, tick: int) -> int:
-        return run_bundled(self._bundled(rng), tick)
-
     def compile(self, rng) -> None:
         """Load the compiled tick for ``rng`` in this process, or compile it first.
 
-        After an install the phases are compiled on two cores (where the cache can be
-        locked, one process compiles and the others wait, then load), then
-        :func:`run_bundled`. :meth:`step` and :meth:`SwarmModel.run
-        <swarm_abm.model.SwarmModel.run>` call it before they hold Ctrl-C back until
-        the end of a tick, so that a compile can be interrupted.
+        :meth:`step` and :meth:`SwarmModel.run <swarm_abm.model.SwarmModel.run>` call it
+        before they hold Ctrl-C back until the end of a tick, so that a compile can be
+        interrupted.
         """
         if run_bundled.overloads:
             return
@@ -311,14 +294,11 @@ def _interrupt_after_the_tick():
     if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not a POSIX system
         yield
         return
-    signal.pthread_sigmask(signal.SIG_BLOCK, _SIGINT)
+    signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT,))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGINT)
-
-
-_SIGINT = (signal.SIGINT,)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, (signal.SIGINT,))
 
 
 def _python_forces(term: int, idx: np.ndarray, out: np.ndarray) -> None:
@@ -334,14 +314,12 @@ def _python_reset(term: int, idx: np.ndarray) -> None:
 
 @njit
 def _call_forces(term, idx, out):
-    """:func:`_python_forces`, from compiled code."""
     with objmode():
         _python_forces(term, idx, out)
 
 
 @njit
 def _call_reset(term, idx):
-    """:func:`_python_reset`, from compiled code."""
     with objmode():
         _python_reset(term, idx)
 
@@ -358,9 +336,6 @@ def _move(rng, n, before, changed, body, world, prox, light, swarm, motors, nois
     start, code, par, scale, basis, mem, slot, separation, max_wheel, dt, friction = motors
     pos, heading, radius = body
     discs, segs, disc_grid = world
-    prox_angles = prox[0]
-    light_angles = light[2]
-    prox_buf = prox[7]
     motor = state.copy()
     entering = np.zeros(n, np.bool_)
     for i in range(n):
@@ -401,15 +376,15 @@ def _move(rng, n, before, changed, body, world, prox, light, swarm, motors, nois
                 ballistic_forces(rng, near, par[t, 0], par[t, 1], f)
             elif c == _RING_FIELD:
                 proximity(idx, body, world, prox, noise)
-                ring_field(prox_buf, idx, basis[t, 0], basis[t, 1], par[t, 0], f)
+                ring_field(prox[7], idx, basis[t, 0], basis[t, 1], par[t, 0], f)
             elif c == _PHOTOTAXIS:
                 light_readings(idx, body, world, light, noise)
-                phototaxis_forces(light[6], idx, light_angles, f)
+                phototaxis_forces(light[6], idx, light[2], f)
             elif c == _WALK:
                 proximity(select(idx, near, True), body, world, prox, noise)
                 w = slot[t]
-                walk_forces(rng, idx, near, heading, prox_buf, idx, prox_angles, mem[w, 0],
-                            mem[w, 1], par[t], dt, f)  # fmt: skip
+                walk_forces(rng, idx, near, heading, prox[7], idx, prox[0], mem[w, 0], mem[w, 1],
+                            par[t], dt, f)  # fmt: skip
             else:
                 _call_forces(t, idx, f)
             add_force(f, scale[t], single, x, y, force)
@@ -461,12 +436,7 @@ def run_tick(rng, t, n, codes, rules, body, world, prox, light, ground, swarm, r
         ground[-1][:] = False
 
     # landmarks hear last tick's explored notifications
-    any_sent = False
-    for i in range(n):
-        if broadcast[i, EXPLORED_NOTIFICATION] != 0:
-            any_sent = True
-            break
-    if any_sent:
+    if broadcast[:n, EXPLORED_NOTIFICATION].any():
         pending = select(np.arange(n, n + explored.shape[0]), explored, False)
         if pending.shape[0]:
             count = heard(pending, EXPLORED_NOTIFICATION, explored_range, body, world, broadcast,
