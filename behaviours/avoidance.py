@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -33,7 +33,24 @@ def field(view: RobotView, gain: float, offset: float) -> np.ndarray:
     return out
 
 
-class TangentialAvoidance(Behaviour):
+class _RingField(Behaviour):
+    """A :func:`field` of the proximity readings, at (sensor angle + ``offset``)."""
+
+    kind = "avoidance"
+    params = {"gain": Param(5.0, 0.0, None, "multiplier of the averaged field")}
+    #: Angle of each reading's vector from its sensor's (rad).
+    offset: ClassVar[float] = 0.0
+
+    def forces(self, view: RobotView) -> np.ndarray:
+        """The field of each robot."""
+        return field(view, self.values["gain"], self.offset)
+
+    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
+        """The compiled tick's kernel: the ring field at sensor angle + offset (swarm_abm.tick)."""
+        return "ring_field", (self.values["gain"], self.offset)
+
+
+class TangentialAvoidance(_RingField):
     """Tangential field (docs/model.md §6): steer around obstacles, not away from them.
 
     Each proximity reading r_i gives a vector of length r_i at angle
@@ -41,20 +58,11 @@ class TangentialAvoidance(Behaviour):
     multiplied by ``gain`` is the force.
     """
 
-    kind = "avoidance"
     name = "tangential_avoidance"
-    params = {"gain": Param(5.0, 0.0, None, "multiplier of the averaged field")}
-
-    def forces(self, view: RobotView) -> np.ndarray:
-        """The tangential field of each robot."""
-        return field(view, self.values["gain"], -0.5 * np.pi)
-
-    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
-        """The compiled tick's kernel: the ring field at sensor angle − π/2 (swarm_abm.tick)."""
-        return "ring_field", (self.values["gain"], -0.5 * np.pi)
+    offset = -0.5 * np.pi
 
 
-class WallField(Behaviour):
+class WallField(_RingField):
     """Perpendicular (repulsive) field: push straight away from what the rays see.
 
     Each reading r_i gives a vector of length r_i pointing opposite to its
@@ -63,17 +71,8 @@ class WallField(Behaviour):
     walls (the study's suggested extension).
     """
 
-    kind = "avoidance"
     name = "wall_field"
-    params = {"gain": Param(5.0, 0.0, None, "multiplier of the averaged field")}
-
-    def forces(self, view: RobotView) -> np.ndarray:
-        """The repulsive field of each robot."""
-        return field(view, self.values["gain"], np.pi)
-
-    def compiled_form(self) -> tuple[str, tuple[float, ...]]:
-        """The compiled tick's kernel: the ring field at sensor angle + π (swarm_abm.tick)."""
-        return "ring_field", (self.values["gain"], np.pi)
+    offset = np.pi
 
 
 @njit

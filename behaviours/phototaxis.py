@@ -43,6 +43,5 @@ def phototaxis_forces(light, rows, angles, out):
         for r in range(1, light.shape[1]):
             if light[i, r] > light[i, best]:
                 best = r
-        value = light[i, best]
-        out[q, 0] = 1.0 - value
+        out[q, 0] = 1.0 - light[i, best]
         out[q, 1] = angles[best]  # no light seen: the first sensor's angle, length 1

@@ -1,11 +1,8 @@
 """The random-walk family: Brownian, Lévy, correlated and Lévy-correlated walks (docs/model.md §6).
 
-A walk is a sequence of straight steps. Each robot remembers, in arrays of
-size ``n_robots`` allocated by :meth:`StableWalk.bind`:
-
-* ``remaining`` — how much of its current step is left (m);
-* ``target`` — the heading of its current step (world frame, rad).
-
+A walk is a sequence of straight steps. Each robot remembers, in arrays of size
+``n_robots`` allocated by :meth:`StableWalk.bind`, how much of its current step
+is left (``remaining``, m) and the step's heading (``target``, world frame, rad).
 Every tick, for the robots in the view:
 
 1. **New steps.** A robot whose step is used up (``remaining <= 0``, which
@@ -23,37 +20,23 @@ Every tick, for the robots in the view:
    a fresh step length. A robot near an obstacle whose target already points
    away keeps its step, so it is not re-aimed every tick while it turns or
    pulls away (aborting on every near tick would leave it spinning in place).
-3. **Motion.** While ``|wrap(target − heading)| > 0.05`` rad the robot turns in
-   place: the force has length 0 and the angle
-   ``clip(wrap(target − heading) / dt, −3, 3)`` rad (the wheel limit saturates
-   well before the clip), which the wheel mapping
-   ``v_l = ℓ − (L/2)θ, v_r = ℓ + (L/2)θ`` makes a pure rotation that closes the
-   gap in one tick unless the wheel limit clamps it. Otherwise the robot goes
-   straight — force ``(speed, angle 0)`` — and
-   ``remaining`` shrinks by ``speed · dt`` (dt: the tick, 0.1 s).
+3. **Motion.** Farther than :data:`ALIGNED` from its target the robot turns in
+   place: force length 0, angle ``wrap(target − heading) / dt`` clipped to
+   :data:`MAX_TURN_ANGLE`, which the wheel mapping (docs/model.md §6) makes a
+   pure rotation that closes the gap in one tick unless the wheel limit clamps
+   it. Otherwise it goes straight at ``speed`` and ``remaining`` shrinks by
+   ``speed · dt``.
 
 Random draws come only from ``view.rng``, vectorised over the robots that need
 them, always in the same order (obstacle spreads, wrapped-Cauchy turns, step
 lengths), so a generator state gives the same forces.
 
 The classes differ only in which of α (step-length exponent) and ρ (turn
-concentration) they fix (``fixed``); every other parameter of the general walk
-is a parameter of theirs (``params`` is derived from ``fixed``):
-
-========================  =====================  ==========  ==========
-class                     name                   α           ρ
-========================  =====================  ==========  ==========
-:class:`BrownianWalk`     ``"brownian"``         2 (fixed)   0 (fixed)
-:class:`LevyWalk`         ``"levy"``             1.5, (0, 2] 0 (fixed)
-:class:`CorrelatedWalk`   ``"correlated"``       2 (fixed)   0.5, [0, 1)
-:class:`StableWalk`       ``"levy_correlated"``  1.5, (0, 2] 0.5, [0, 1)
-========================  =====================  ==========  ==========
-
-A fixed value is not a parameter: passing it (``LevyWalk(rho=0.3)``) is the
-unknown-parameter error, which lists the parameters the walk has.
-:data:`LevyCorrelatedWalk` is another name for :class:`StableWalk`.
-All walks take ``step_scale`` (m, default 0.25, > 0) and ``speed``
-(m/s, default 0.10, (0, 0.15]).
+concentration) they fix (``fixed``, tabled in docs/model.md §6); their ``params``
+are the general walk's less those. A fixed value is not a parameter: passing it
+(``LevyWalk(rho=0.3)``) is the unknown-parameter error, which lists the
+parameters the walk has. :data:`LevyCorrelatedWalk` is another name for
+:class:`StableWalk`.
 """
 
 from __future__ import annotations
@@ -144,8 +127,7 @@ class StableWalk(Behaviour):
         if self.remaining is None:
             raise RuntimeError(f"behaviour {self.name!r} is not bound: call bind(n_robots) first")
         near = view.near_obstacle
-        rays = view.spec.proximity.count
-        prox = view.proximity if np.logical_or.reduce(near) else np.zeros((view.size, rays))
+        prox = view.proximity if near.any() else np.zeros((view.size, view.spec.proximity.count))
         out = np.empty((view.size, 2))
         walk_forces(view.rng, view.idx, near, view.model.heading, prox, np.arange(view.size),
                     view.spec.proximity.angles, self.remaining, self.target,

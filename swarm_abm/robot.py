@@ -59,42 +59,29 @@ class RobotSpec:
         return (float(self.friction_bodies), float(self.friction_walls))
 
 
+def _floats(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 def wheel_speeds(
     length: np.ndarray, angle: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Map force vectors to wheel speeds (docs/model.md §6), clamped to the wheel limit.
+    """Map force vectors to wheel speeds ``(v_left, v_right)`` (m/s), clamped to the wheel limit.
 
-    ``v_l = ℓ − (L/2)·θ`` and ``v_r = ℓ + (L/2)·θ`` with ℓ the vector length as
-    a speed (m/s) and θ its angle in the robot frame, used as given (so an angle
-    of 3π/2 turns left, clamped by the wheel limit, not right).
-
-    Args:
-        length: vector lengths (m/s).
-        angle: vector angles (rad).
-        spec: the robot (wheel separation and limit).
-
-    Returns:
-        ``(v_left, v_right)`` in m/s.
+    ``v_l = ℓ − (L/2)·θ`` and ``v_r = ℓ + (L/2)·θ`` (docs/model.md §6) with ℓ the
+    vector ``length`` as a speed (m/s) and θ its ``angle`` in the robot frame (rad),
+    used as given (so an angle of 3π/2 turns left, clamped by the wheel limit, not right).
     """
-    length = np.ascontiguousarray(length, dtype=np.float64)
-    angle = np.ascontiguousarray(angle, dtype=np.float64)
-    return physics.wheel_speeds(
-        np.broadcast_to(length, angle.shape).copy(),
-        angle,
-        0.5 * spec.wheel_separation,
-        spec.max_wheel_speed,
-    )
+    angle = _floats(angle)
+    length = np.broadcast_to(_floats(length), angle.shape).copy()
+    return physics.wheel_speeds(length, angle, 0.5 * spec.wheel_separation, spec.max_wheel_speed)
 
 
 def unicycle(
     v_left: np.ndarray, v_right: np.ndarray, spec: RobotSpec
 ) -> tuple[np.ndarray, np.ndarray]:
     """Differential drive to unicycle: ``v = (v_r + v_l)/2``, ``ω = (v_r − v_l)/L``."""
-    return physics.unicycle(
-        np.ascontiguousarray(v_left, dtype=np.float64),
-        np.ascontiguousarray(v_right, dtype=np.float64),
-        spec.wheel_separation,
-    )
+    return physics.unicycle(_floats(v_left), _floats(v_right), spec.wheel_separation)
 
 
 def forces_to_motion(force: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -110,11 +97,5 @@ def drive(
 ) -> None:
     """Forces ``(k, 2)`` ``(length, angle)`` of robots ``idx`` to ``v[idx]``, ``omega[idx]``."""
     physics.drive(
-        np.ascontiguousarray(force, dtype=np.float64),
-        idx,
-        v,
-        omega,
-        spec.wheel_separation,
-        spec.max_wheel_speed,
-        no_noise(),
+        _floats(force), idx, v, omega, spec.wheel_separation, spec.max_wheel_speed, no_noise()
     )

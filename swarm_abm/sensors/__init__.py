@@ -156,10 +156,14 @@ class Sensors:
         self.light_sensors[-1][:] = False
         self.ground_sensors[-1][:] = False
 
-    def _read(self, kernel, sensor: tuple, idx: np.ndarray) -> np.ndarray:
-        """Rows ``idx`` of a sensor's readings, which ``kernel`` computes where not read yet."""
+    def _index(self) -> None:
+        """Index the bodies afresh unless this tick's readings are still valid."""
         if self._expired:
             self.begin_tick()
+
+    def _read(self, kernel, sensor: tuple, idx: np.ndarray) -> np.ndarray:
+        """Rows ``idx`` of a sensor's readings, which ``kernel`` computes where not read yet."""
+        self._index()
         kernel(idx, self.body, self.kernel_world, sensor, self.noise)
         return sensor[-2][idx]
 
@@ -173,8 +177,7 @@ class Sensors:
         The same as comparing :meth:`proximity`, at a fraction of its cost: only
         the bodies close enough to give such a reading are looked at.
         """
-        if self._expired:
-            self.begin_tick()
+        self._index()
         return _proximity.near_obstacle(idx, self.body, self.kernel_world, self.prox, self.noise)
 
     def light(self, idx: np.ndarray) -> np.ndarray:
@@ -184,8 +187,7 @@ class Sensors:
     def ground(self, idx: np.ndarray) -> np.ndarray:
         """``(k, 4)`` floor grey levels under the ground sensors (0 black … 1 white)."""
         if not self.ground_sensors[6]:  # a base that is not an ellipse: shapely tests it
-            if self._expired:
-                self.begin_tick()
+            self._index()
             robots = unread(idx, self.ground_sensors[-1])
             offsets, values = self.ground_sensors[0], self.ground_sensors[-2]
             c, s = np.cos(self.heading[robots])[:, None], np.sin(self.heading[robots])[:, None]
@@ -212,8 +214,7 @@ class Sensors:
                 only saves work, it changes no reading.
 
         """
-        if self._expired:
-            self.begin_tick()
+        self._index()
         rng = self.reach(max_range)
         emitters = self.broadcast[:, channel].nonzero()[0]
         if receivers.size == 0 or emitters.size == 0:
@@ -238,8 +239,7 @@ class Sensors:
     def _rab_summary(
         self, receivers: np.ndarray, channel: int, max_range: float | None
     ) -> np.ndarray:
-        if self._expired:
-            self.begin_tick()
+        self._index()
         summary = heard(receivers, channel, self.reach(max_range), self.body, self.kernel_world,
                         self.broadcast, self.noise)  # fmt: skip
         return summary[receivers]

@@ -49,19 +49,13 @@ class Light(Ring):
 def light(idx, body, world, sensor, noise):
     """Light readings of robots ``idx`` (docs/model.md §4), with occlusion, into the readings.
 
-    ``lights`` rows are ``x, y, height, intensity``. For the 3-D distance d from
-    the ray origin (the robot's centre at the ring height, 0 by default: the
-    floor, as ARGoS's foot-bot light sensor) to a light, divided by its
-    intensity, the on-axis value is
-    ``exp(-decay * d)`` for d <= max_distance; a sensor at angular distance α
-    from the light's bearing reads that value times ``1 - 2α/π`` for α < π/2.
-    Contributions of several lights add up (clipped to 1). A light is hidden
-    when a body (box, wall, robot, landmark) of height h cuts the 3-D ray from
-    the origin to the light below h: the horizontal crossing must happen before
-    the fraction ``(h - ring) / (light height - ring)`` of the way.
-    Each robot's readings are computed once per tick. With ``noise_level``
-    (docs/model.md §4, *Noise*), uniform noise in ±level is added to every reading
-    and the reading clamped to [0, 1], as ARGoS does.
+    ``lights`` rows are ``x, y, height, intensity``; the rays start at the robot's
+    centre at the ring height (:class:`Light`). A light is hidden when a body (box,
+    wall, robot, landmark) of height h cuts the 3-D ray to it below h: the horizontal
+    crossing must happen before the fraction ``(h - ring) / (light height - ring)`` of
+    the way. Each robot's readings are computed once per tick; with ``noise_level``
+    (docs/model.md §4, *Noise*), uniform noise in ±level is added to every reading and
+    the reading clamped to [0, 1], as ARGoS does.
     """
     pos, heading, radius = body
     (d_start, d_items, d_grid), (xy, seg_height, s_start, s_items, s_grid), _ = world

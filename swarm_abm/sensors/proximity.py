@@ -173,13 +173,10 @@ class Proximity(Ring):
 def proximity(idx, body, world, prox, noise):
     """Proximity readings of robots ``idx`` (docs/model.md §4) into rows of the readings.
 
-    Each robot's rays are cast once per tick. Each ray starts on the body
-    surface; with d the distance from the surface to the nearest hit within the
-    range the reading is 1 if d < saturation else ``numerator / (d + offset)``;
-    0 when nothing is in range. With ``noise_level`` (docs/model.md §4, *Noise*),
-    uniform noise in ±level is added to every reading, in range or not, and the
-    reading clamped to [0, 1], as ARGoS does (``noise``:
-    :func:`swarm_abm.noise.kernel_noise`).
+    Each robot's rays are cast once per tick, from the body surface (the readings:
+    :class:`Proximity`). With ``noise_level`` (docs/model.md §4, *Noise*), uniform
+    noise in ±level is added to every reading, in range or not, and the reading
+    clamped to [0, 1], as ARGoS does (``noise``: :func:`swarm_abm.noise.kernel_noise`).
     """
     pos, heading, radius = body
     discs, segs, _ = world

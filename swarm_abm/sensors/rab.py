@@ -187,11 +187,7 @@ def _emitter_grid(emitters, pos, grid, reach):
     wide = max(reach, cell * math.sqrt(nx * ny / max(e, 1)))
     f = max(1, min(int(wide / cell), max(nx, ny)))
     coarse = (x0, y0, cell * f, (nx + f - 1) // f, (ny + f - 1) // f)
-    points = np.empty((e, 2))
-    for w in range(e):
-        points[w, 0] = pos[emitters[w], 0]
-        points[w, 1] = pos[emitters[w], 1]
-    return build_grid(points, coarse)
+    return build_grid(pos[emitters], coarse)
 
 
 @njit
@@ -214,11 +210,10 @@ def _heard(i, emitters, max_range, pos, radius, rmax, d_start, d_items, d_grid, 
     closer than ``max_range`` (a strict test, as the study's code's) and no other
     disc nor a static segment crosses the segment between the centres. Only the
     emitters of the emitter grid ``e_*`` (:func:`_emitter_grid`) close to the
-    receiver are looked at. The grids come as bare arrays (see the module docstring:
-    a tuple of arrays passed per receiver would cost reference counts), and the
-    helper is inlined: called per receiver, a call with this many arguments cost 0.1
-    µs, a third of
-    a query with no emitter in range.
+    receiver are looked at. The grids come as bare arrays (a tuple of arrays passed
+    per receiver would cost reference counts), and the helper is inlined: called per
+    receiver, a call with this many arguments cost 0.1 µs, a third of a query with
+    no emitter in range.
 
     Under noise (``noisy``: ``key`` the receiver's stream, ``std`` and ``drop``
     noise_std_dev and packet_drop_prob, ``full`` the RAB range) every message
