@@ -136,7 +136,7 @@ class Noise:
             both = (device, name.rsplit("_", 1)[0])
             return name.endswith(("_left", "_right")) and given.get(both, v) != v
 
-        return Noise(tuple((k, v) for k, v in self.given if needed(k, v)))
+        return Noise.of({k: v for k, v in self.given if needed(k, v)})
 
     def label(self) -> str:
         """``proximity.noise_level=0.05,...`` of the settings that make noise; ``none``."""

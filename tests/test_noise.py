@@ -287,3 +287,9 @@ def test_the_report_draws_goodness_against_each_kind_of_noise(tmp_path):
     assert (tmp_path / "goodness_noise.png").stat().st_size > 1000
     assert set(report.table["noise"]) == {"none", "proximity.noise_level=0.1",
                                           "range_and_bearing.packet_drop_prob=0.3"}  # fmt: skip
+
+
+def test_active_settings_come_in_declaration_order_whatever_order_they_were_given_in():
+    given = Noise(((("light", "noise_level"), 0.1), (("proximity", "noise_level"), 0.05)))
+    assert given.active().label() == "proximity.noise_level=0.05,light.noise_level=0.1"
+    assert given.active() == parse_noise("light.noise_level=0.1,proximity.noise_level=0.05")
