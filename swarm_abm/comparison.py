@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -335,11 +335,12 @@ def compare(
 
     labels = check_walks(walks, controller)
     grid = {"arena": arena, "robots": robots, "cluster_size": cluster_size, "boxes": boxes}
-    for name, values in grid.items():
-        if isinstance(values, str) or not isinstance(values, Sequence):
+    for name, values in grid.items():  # any iterable but a string: a list, range, array...
+        if isinstance(values, str | bytes) or not isinstance(values, Iterable):
             raise SwarmConfigError(f"{name} is one of the grid's axes: a list of values",
                                    key=name, value=values, allowed="a list or tuple, e.g. "
                                    f"{name}=[{values!r}]")  # fmt: skip
+        grid[name] = [v.item() if isinstance(v, np.generic) else v for v in values]
     base = run_config(ticks=ticks, join=join, controller=controller, noise=noise)
     cells = []
     for a, r, n, b in itertools.product(*grid.values()):

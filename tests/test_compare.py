@@ -147,6 +147,17 @@ def test_swarm_abm_compare_is_callable_straight_after_import_swarm_abm():
     assert res.returncode == 0, res.stderr
 
 
+def test_a_grid_axis_may_be_any_iterable_of_values_but_a_string(tmp_path):
+    import numpy as np
+
+    from swarm_abm.comparison import compare
+
+    result = compare(["levy", "ballistic"], robots=np.array([4, 6]), boxes=range(2, 3), seeds=1,
+                     ticks=10, jobs=1, progress=False, store=tmp_path / "store")  # fmt: skip
+    assert sorted(result.frame["robots"].tolist()) == [4, 4, 6, 6]
+    assert set(result.frame["boxes"]) == {2} and [c.robots for c in result.cells] == [4, 6]
+
+
 @pytest.mark.parametrize("axis, value", [("robots", 10), ("arena", "side"), ("boxes", 20)])
 def test_compare_with_one_value_where_the_grid_takes_a_list_says_so(axis, value):
     from swarm_abm.comparison import compare
