@@ -37,6 +37,8 @@ CONFIG_COLUMNS = {"robots": "robots", "cluster_size": "cluster_size", "obstacles
                   "layout": "arena"}  # fmt: skip
 #: The columns that define a configuration in a states or tracks file (one layout).
 SIZE_COLUMNS = ["robots", "cluster_size", "obstacles"]
+#: Those columns under the model's names, as the comparison tables have them.
+MODEL_SIZE_COLUMNS = [CONFIG_COLUMNS[c] for c in SIZE_COLUMNS]
 #: The reference's state names (as in its controller) and the model's.
 STATE_NAMES = {
     "resting": "resting",
@@ -432,13 +434,14 @@ def share_line(states: pd.DataFrame, floor: np.ndarray | None = None) -> str:
     """
     shares = states[states["quantity"].str.startswith("share ")]
     gap = (shares["model"] - shares["reference"]).abs()
-    keys = list(CONFIG_COLUMNS.values())[:3]
-    worst = shares.assign(gap=gap).sort_values("gap").groupby(keys, sort=False).tail(1)
+    ranked = shares.assign(gap=gap).sort_values("gap")
+    worst = ranked.groupby(MODEL_SIZE_COLUMNS, sort=False).tail(1)
     ok = int((worst["gap"] <= SHARE_TOLERANCE + 1e-12).sum())
-    w = worst.loc[worst["gap"].idxmax()]
+    largest = worst["gap"].idxmax()
+    w = worst.loc[largest]
     return (f"share of robot-time in every state within {SHARE_TOLERANCE:g} of the reference's "
             f"in {ok} of {len(worst)} configurations (largest gap: {w['quantity'][6:]} at "
-            f"{w['robots']}/{w['cluster_size']}/{w['boxes']}, {w['model']:.3f} against "
+            f"{_labels(worst.loc[[largest]])[0]}, {w['model']:.3f} against "
             f"{w['reference']:.3f})"
             + ("" if floor is None else
                f"; a model matching the reference exactly: {np.median(floor):.0f} of "
@@ -507,8 +510,8 @@ def format_table(table: pd.DataFrame, times: Sequence[str], alpha: float) -> str
 
 def _labels(frame: pd.DataFrame) -> list[str]:
     """Each row's configuration, ``robots/cluster_size/boxes``."""
-    keys = ["robots", "cluster_size", "boxes"]
-    return ["/".join(map(str, row)) for row in frame[keys].itertuples(index=False)]
+    rows = frame[MODEL_SIZE_COLUMNS].itertuples(index=False)
+    return ["/".join(map(str, row)) for row in rows]
 
 
 def format_states(states: pd.DataFrame) -> str:
