@@ -29,18 +29,6 @@ if TYPE_CHECKING:
     from swarm_abm.sensors import Links
 
 
-def _reading(sensor: str, doc: str) -> cached_property:
-    """A view's reading of ``sensor`` (``model.sensors.<sensor>(idx)``), made on first access."""
-    reading = cached_property(lambda view: getattr(view.model.sensors, sensor)(view.idx))
-    reading.__doc__ = doc
-    return reading
-
-
-def _rows(name: str, doc: str) -> property:
-    """The view's rows of the model's per-robot array ``name``."""
-    return property(lambda view: getattr(view.model, name)[view.idx], doc=doc)
-
-
 class RobotView:
     """The robots ``idx`` of a model as a behaviour or a transition rule sees them.
 
@@ -61,16 +49,45 @@ class RobotView:
         self.spec: RobotSpec = model.robot
         self.dt: float = model.dt
 
-    proximity = _reading("proximity", "``(k, 24)`` proximity readings.")
-    light = _reading("light", "``(k, 24)`` light readings.")
-    ground = _reading("ground", "``(k, 4)`` ground readings.")
-    in_base = _reading("in_base", "Whether each robot is in the base.")
-    near_obstacle = _reading(
-        "near_obstacle", "Whether some proximity reading exceeds the robot's near-obstacle limit."
-    )
-    t = _rows("t_in_state", "Ticks each robot has spent in its current state.")
-    position = _rows("positions", "``(k, 2)`` positions (m).")
-    heading = _rows("heading", "Headings (rad).")
+    @cached_property
+    def proximity(self) -> np.ndarray:
+        """``(k, 24)`` proximity readings."""
+        return self.model.sensors.proximity(self.idx)
+
+    @cached_property
+    def light(self) -> np.ndarray:
+        """``(k, 24)`` light readings."""
+        return self.model.sensors.light(self.idx)
+
+    @cached_property
+    def ground(self) -> np.ndarray:
+        """``(k, 4)`` ground readings."""
+        return self.model.sensors.ground(self.idx)
+
+    @cached_property
+    def in_base(self) -> np.ndarray:
+        """Whether each robot is in the base."""
+        return self.model.sensors.in_base(self.idx)
+
+    @cached_property
+    def near_obstacle(self) -> np.ndarray:
+        """Whether some proximity reading exceeds the robot's near-obstacle limit."""
+        return self.model.sensors.near_obstacle(self.idx)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Ticks each robot has spent in its current state."""
+        return self.model.t_in_state[self.idx]
+
+    @property
+    def position(self) -> np.ndarray:
+        """``(k, 2)`` positions (m)."""
+        return self.model.positions[self.idx]
+
+    @property
+    def heading(self) -> np.ndarray:
+        """Headings (rad)."""
+        return self.model.heading[self.idx]
 
     def rab(self, channel: int, max_range: float | None = None) -> Links:
         """RAB messages received on ``channel`` (see :meth:`swarm_abm.sensors.Sensors.rab`)."""
