@@ -31,6 +31,7 @@ from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -195,6 +196,35 @@ def check_can_start_workers() -> None:
         )  # fmt: skip
 
 
+@contextmanager
+def _spawning():
+    """While worker processes may start: SIGINT ignored, and a main script that is no file hidden.
+
+    SIGINT goes to the whole process group: a worker still importing would die with a
+    traceback. A signal ignored at spawn stays ignored in the child from its first
+    instruction, so this process ignores it while the workers start, then takes it back
+    (in the main thread; elsewhere signals are not ours). A script read from standard
+    input (``python - < script.py``) has the ``__file__`` ``<stdin>``, which spawn would
+    run again in each worker and not find: its behaviours reach the workers by value
+    (:func:`_start_worker`), so they start without it, as for ``python -c``.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    hidden = path is not None and not os.path.isfile(path)
+    if hidden:
+        del main.__file__
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+        if hidden:
+            main.__file__ = path
+
+
 def _stop(executor) -> None:
     """Stop at once: cancel what has not started and end the workers (Ctrl-C, a dead worker)."""
     for process in list(getattr(executor, "_processes", {}).values()):
@@ -290,17 +320,8 @@ class Workers:
                                                 initializer=_start_worker,
                                                 initargs=(registry.REGISTRY.shipment(),
                                                           self.started))  # fmt: skip
-        # SIGINT goes to the whole process group: a worker still importing would die with a
-        # traceback. A signal ignored at spawn stays ignored in the child from its first
-        # instruction, so this process ignores it while the workers start (at the first
-        # submit), then takes it back (in the main thread; elsewhere signals are not ours).
-        main = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-        try:
+        with _spawning():  # workers start at a submit
             futures = {self.executor.submit(_run, item): item[0] for item in items}
-        finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
         left = set(futures.values())
         try:
             for future in as_completed(futures):

@@ -120,6 +120,21 @@ def test_the_same_script_with_the_main_guard_runs(tmp_path):
     assert out.stdout.strip().splitlines()[-1] == "runs 4"
 
 
+def test_a_script_read_from_standard_input_runs_on_worker_processes(tmp_path):
+    # python - < script.py: __main__.__file__ is "<stdin>", which spawn would run again in
+    # each worker (FileNotFoundError) unless the workers start without it
+    code = ZIGZAG + textwrap.dedent("""
+        res = swarm_abm.compare(["zigzag2", "ballistic"], robots=[8], seeds=2, ticks=100,
+                                root_seed=5, jobs=2, progress=False)
+        print("runs", int(res.summary["runs"].sum()), res.complete)
+    """)
+    out = subprocess.run([sys.executable, "-"], input=code, capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "runs 4 True"
+    assert "Traceback" not in out.stderr
+
+
 def test_a_call_from_a_notebook_or_python_c_is_never_taken_for_an_unguarded_script():
     assert unguarded_main_call() is None  # pytest's own __main__ calls from a function
 
