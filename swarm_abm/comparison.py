@@ -81,11 +81,18 @@ def summary_table(frame: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
+#: The columns of :func:`paired_tests` (a comparison with no pair of walks has them too).
+TEST_COLUMNS = ("cell", "walk_a", "walk_b", "pairs", "median_difference", "statistic",
+                "p_value", "p_holm")  # fmt: skip
+
+
 def paired_tests(frame: pd.DataFrame) -> pd.DataFrame:
     """Wilcoxon signed-rank test of goodness for each pair of walks in each cell."""
     from scipy.stats import wilcoxon
 
     rows = []
+    if frame.empty:  # nothing finished (an interrupted or failed comparison)
+        return pd.DataFrame(columns=list(TEST_COLUMNS))
     for cell, group in frame.groupby("cell", sort=False):
         wide = group.pivot(index="replicate", columns="variant", values="goodness").dropna()
         walks = list(dict.fromkeys(group["variant"]))
@@ -107,11 +114,13 @@ def paired_tests(frame: pd.DataFrame) -> pd.DataFrame:
             running = max(running, min(1.0, (len(cell_rows) - rank) * cell_rows[i]["p_value"]))
             cell_rows[i]["p_holm"] = running
         rows.extend(cell_rows)
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=list(TEST_COLUMNS))
 
 
 def format_summary(summary: pd.DataFrame, tests: pd.DataFrame, cells: Sequence[RunConfig]) -> str:
     """The tables as text, one block per cell."""
+    if summary.empty:
+        return "no run finished"
     out = []
     for c, cell in enumerate(cells):
         block = summary[summary["cell"] == c]
@@ -364,7 +373,7 @@ def compare(
         frame = stored_frame(store, job_list, root)
     rng = np.random.default_rng(root)
     summary = summary_table(frame, rng) if not frame.empty else pd.DataFrame()
-    tests = paired_tests(frame) if not frame.empty else pd.DataFrame()
+    tests = paired_tests(frame)
     result = Comparison(labels, cells, root, seeds, frame, summary, tests, outcome,
                         {"ticks": base.ticks, "join": base.join, "controller": controller,
                          "noise": base.noise})  # fmt: skip

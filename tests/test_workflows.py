@@ -65,6 +65,8 @@ def test_runs_that_fail_in_the_workers_raise_naming_the_walk_and_the_first_error
         except RunsFailedError as err:
             print("RAISED", err)
             print("PARTIAL", sorted(err.partial.summary["walk"]))
+            text = err.partial.text()  # one walk finished: its table, no pair to test
+            print("TEXT", "ballistic" in text, "Wilcoxon" in text)
         """
     )
     out = python(code)
@@ -74,6 +76,7 @@ def test_runs_that_fail_in_the_workers_raise_naming_the_walk_and_the_first_error
     assert "RuntimeError: zigzag is broken" in raised
     assert "unknown behaviour" not in raised
     assert "PARTIAL ['ballistic']" in out.stdout
+    assert "TEXT True False" in out.stdout
 
 
 def test_a_script_without_the_main_guard_stops_at_once_with_the_guard_to_add(tmp_path):
