@@ -363,7 +363,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from swarm_abm.experiment import PARAMETERS, load_experiment
     from swarm_abm.store import grid_of
-    from swarm_abm.sweep import pending_jobs, run_sweep, sweep_store
+    from swarm_abm.sweep import check_layouts, pending_jobs, run_sweep, sweep_store
 
     if args.scheduler is not None and args.jobs is not None:
         raise SwarmConfigError(
@@ -377,8 +377,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     given = {k: v for k, v in given.items() if v is not None}
     experiment = dataclasses.replace(base.with_values(**values_of(args, PARAMETERS)), **given)
     jobs = experiment.jobs()
-    for job in {j.config: j for j in jobs}.values():  # every configuration builds before any runs
-        job.config.build(0)
+    check_layouts(jobs)  # before a store is made for them
     adhoc = grid_of(experiment.manifest()) != grid_of(base.manifest())
     store, which = sweep_store(experiment, args.store, adhoc=adhoc)
     _note(f"swarm-abm sweep: {which}")

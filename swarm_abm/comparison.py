@@ -353,9 +353,7 @@ def compare(
     base = run_config(ticks=ticks, join=join, controller=controller, noise=noise)
     cells = []
     for a, r, n, b in itertools.product(*grid.values()):
-        config = resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b))
-        config.build(0)  # every layout must be placeable before anything runs
-        cells.append(config)
+        cells.append(resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b)))
     root = root_seed if root_seed is not None else fresh_seed()
     job_list = make_jobs(labels, cells, seeds, root)
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:

@@ -667,6 +667,21 @@ def sweep_store(experiment, store=None, *, adhoc: bool = False, root="results"):
     return opened, f"store {path}: {why[state]}{note}"
 
 
+def check_layouts(jobs: Sequence[Job]) -> None:
+    """Refuse, before any run, a grid with a configuration that cannot be built or placed.
+
+    One job of each variant of each cell is built (seed 0): a validation's seeds of a
+    cell differ only in where ARGoS's placement put the bodies.
+
+    Raises:
+        SwarmConfigError: the first configuration that does not build (e.g. more robots
+            than its arena's layout places), naming it.
+
+    """
+    for job in {(job.cell, job.variant): job for job in jobs}.values():
+        job.config.build(0)
+
+
 def run_sweep(
     jobs: Sequence[Job],
     store,
@@ -692,7 +707,13 @@ def run_sweep(
 
     A run that raises is stored with its error and the sweep goes on (a later sweep
     retries it); Ctrl-C keeps every finished run. The store is compacted at the end.
+
+    Raises:
+        SwarmConfigError: a configuration cannot be built (:func:`check_layouts`), before
+            anything runs.
+
     """
+    check_layouts(jobs)
     if not isinstance(store, ResultsStore):
         store = ResultsStore(store)
     unique = {(j.config, j.seed) for j in jobs}

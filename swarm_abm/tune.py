@@ -47,7 +47,7 @@ from swarm_abm.outputs import make_output_dir
 from swarm_abm.runner import run_one
 from swarm_abm.schema import _plain, whole
 from swarm_abm.store import ResultsStore, _alive, _write_atomic, run_key
-from swarm_abm.sweep import RunsFailedError, Workers, run_sweep, stored_row
+from swarm_abm.sweep import RunsFailedError, Workers, check_layouts, run_sweep, stored_row
 
 #: The study's tuning space (``--param`` syntax, docs/tune.md): P1's shift and patience, P3,
 #: the P4 constants, the reconnaissance and biased times; each range holds the study's value.
@@ -1050,8 +1050,7 @@ def tune(
     configs = _Configurations(spec, folder)
     _check_objective(spec, configs)
     start = configs.start()
-    for job in {j.config: j for j in configs.jobs(start, "start")}.values():
-        job.config.build(0)  # every instance can be placed before anything runs
+    check_layouts(configs.jobs(start, "start"))  # every instance, before anything runs
     rounds = _check_settings(folder, spec)
     results = ResultsStore(store if store is not None else folder / "store")
     runner = _Runner(results, spec.experiment.root_seed, spec.objective, jobs, scheduler)

@@ -673,8 +673,7 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
     arena = run.pop("arena", None)
     base = RunConfig(**{k: v for k, v in run.items() if v is not None})
     jobs, unplaced = place_layouts(ref, make_jobs(ref, seeds, root_seed, base, arena, layouts))
-    for job in {j.cell: j for j in jobs}.values():  # every configuration builds before any runs
-        job.config.build(0)
+    sweep.check_layouts(jobs)
     if on_start is not None:
         on_start(ref, jobs, unplaced)
     result = sweep.run_jobs(jobs, processes, progress)

@@ -94,3 +94,23 @@ def test_force_runs_finished_runs_again_and_the_store_keeps_one_row_per_run(tmp_
     assert run_sweep(jobs, tmp_path, processes=1, progress=False, force=True).succeeded == 3
     frame = ResultsStore(tmp_path).read()
     assert len(frame) == 3 and len(ResultsStore(tmp_path).parts()) == 1
+
+
+def test_run_sweep_refuses_a_grid_it_cannot_place_before_any_run(tmp_path):
+    # the Python path refuses as `swarm-abm sweep` does: one error, no run, no error rows
+    import dataclasses
+
+    import pytest
+
+    from swarm_abm.errors import SwarmConfigError
+    from swarm_abm.experiment import load_experiment
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import run_sweep
+
+    experiment = load_experiment("study").with_values(robots=[10, 80], cluster_size=[3],
+                                                      boxes=[10])  # fmt: skip
+    jobs = dataclasses.replace(experiment, seeds=2).jobs()
+    store = ResultsStore(tmp_path / "store")
+    with pytest.raises(SwarmConfigError, match="80"):
+        run_sweep(jobs, store, progress=False, processes=1)
+    assert ResultsStore(tmp_path / "store").read().empty
