@@ -87,9 +87,7 @@ def test_plugin_notebook_runs_top_to_bottom_and_leaves_the_registry_as_it_was(
     assert list(tmp_path.iterdir()) == []
 
 
-def test_study_notebook_runs_a_sweep_reads_the_store_with_pandas_and_draws_the_report(
-    tmp_path, monkeypatch
-):
+def test_study_notebook_runs_a_sweep_reads_the_store_and_draws_the_report(tmp_path, monkeypatch):
     ns = run_notebook(NOTEBOOKS / "study.ipynb", tmp_path, monkeypatch)
     assert ns["outcome"].succeeded == 16 and ns["outcome"].failed == 0
     assert ns["again"].skipped == 16 and ns["again"].succeeded == 0  # resumed: nothing to run
