@@ -11,6 +11,9 @@ each. A subclass per kind (:class:`UnknownNameError`, ...) lets a caller catch o
 from __future__ import annotations
 
 import difflib
+import os
+import sys
+import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 
@@ -100,6 +103,21 @@ def did_you_mean(name: object, names: Iterable[str], n: int = 1) -> str:
 
 class SwarmWarning(UserWarning):
     """Input that is valid but will not do what one would want (e.g. N > robots)."""
+
+
+def warn(message: str, category: type[Warning] = SwarmWarning) -> None:
+    """Warn at the caller's line: the first frame outside swarm-abm (a script, a notebook cell).
+
+    Python shows a warning with the line of the frame it is attributed to: one inside
+    the package would show the package's source line, not the user's.
+    """
+    ours = [os.path.dirname(os.path.abspath(__file__))]  # and Mesa's, which calls the model
+    if (mesa := sys.modules.get("mesa")) is not None and getattr(mesa, "__file__", None):
+        ours.append(os.path.dirname(os.path.abspath(mesa.__file__)))
+    frame, level = sys._getframe(1), 2  # stacklevel 2: warn's caller
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(tuple(ours)):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)
 
 
 class UnknownNameError(SwarmConfigError):

@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import signal
 import threading
-import warnings
 from typing import Any
 
 import mesa
@@ -22,7 +21,7 @@ from swarm_abm.composition import Composition, load_composition, parse_walk
 from swarm_abm.controller import ControllerParams
 from swarm_abm.coverage import CoverageGrid
 from swarm_abm.datacollection import make_datacollector
-from swarm_abm.errors import SwarmConfigError, SwarmWarning
+from swarm_abm.errors import SwarmConfigError, warn
 from swarm_abm.geometry import compile_world
 from swarm_abm.metrics import goodness_rows
 from swarm_abm.noise import Noise, parse_noise
@@ -171,12 +170,8 @@ class SwarmModel(mesa.Model):
         base = params if params is not None else composition.controller_params()
         self.params = base.replace(**overrides)
         if self.params.cluster_size > n_robots:
-            warnings.warn(
-                f"cluster size {self.params.cluster_size} is larger than the swarm "
-                f"({n_robots} robots): no landmark can be explored",
-                SwarmWarning,
-                stacklevel=2,
-            )
+            warn(f"cluster size {self.params.cluster_size} is larger than the swarm "
+                 f"({n_robots} robots): no landmark can be explored")  # fmt: skip
         self.robot = robot or RobotSpec()
         spec = run["arena"] if isinstance(run["arena"], ArenaSpec) else load_arena(run["arena"])
         _check_memory(spec, n_robots, self.horizon, self.agent_every)

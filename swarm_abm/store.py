@@ -56,7 +56,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from swarm_abm.errors import InvalidFileError, SwarmConfigError, SwarmWarning
+from swarm_abm.errors import InvalidFileError, SwarmConfigError, SwarmWarning, warn
 from swarm_abm.parameters import PARAMETERS
 from swarm_abm.runner import RunConfig
 
@@ -314,13 +314,9 @@ class ResultsStore:
         if part in self.unreadable:
             return
         self.unreadable[part] = _reason(err)
-        warnings.warn(
-            f"{part}: unreadable part file, skipped ({self.unreadable[part]}); the runs in it "
-            f"are not read, and a sweep of this store runs again those it lacks ('swarm-abm "
-            f"store check {self.path} --fix' moves it aside)",
-            SwarmWarning,
-            stacklevel=2,
-        )
+        warn(f"{part}: unreadable part file, skipped ({self.unreadable[part]}); the runs in it "
+             f"are not read, and a sweep of this store runs again those it lacks ('swarm-abm "
+             f"store check {self.path} --fix' moves it aside)")  # fmt: skip
 
     def finished(self) -> set[str]:
         """Run keys of the runs that finished without an error."""

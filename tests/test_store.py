@@ -105,6 +105,7 @@ def test_an_unreadable_part_is_skipped_with_one_warning_naming_it_and_its_runs_m
     assert len(messages) == 2 and all(str(second) in m for m in messages)
     assert "unreadable part file" in messages[0] and "the runs in it are not read" in messages[0]
     assert f"swarm-abm store check {tmp_path} --fix" in messages[0]
+    assert {w.filename for w in caught} == {__file__}  # shown at the caller's line, not ours
 
 
 def test_compact_merges_the_readable_parts_and_leaves_an_unreadable_one_in_place(tmp_path):
