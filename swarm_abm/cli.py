@@ -363,7 +363,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from swarm_abm.experiment import PARAMETERS, load_experiment
     from swarm_abm.store import grid_of
-    from swarm_abm.sweep import check_layouts, pending_jobs, run_sweep, sweep_store
+    from swarm_abm.sweep import (
+        SweepInterrupted,
+        check_layouts,
+        pending_jobs,
+        run_sweep,
+        sweep_store,
+    )
 
     if args.scheduler is not None and args.jobs is not None:
         raise SwarmConfigError(
@@ -396,16 +402,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     todo = len(pending_jobs(jobs, store, args.force))
     if todo < len(jobs) or store.unreadable:  # after a warning: how many run again
         _note(f"swarm-abm sweep: {len(jobs) - todo} runs already in the store, {todo} to run")
-    outcome = run_sweep(
-        jobs,
-        store,
-        root_seed=experiment.root_seed,
-        force=args.force,
-        processes=args.jobs,
-        scheduler=args.scheduler,
-        batch=args.batch,
-        progress=not args.quiet,
-    )
+    try:
+        outcome = run_sweep(jobs, store, root_seed=experiment.root_seed, force=args.force,
+                            processes=args.jobs, scheduler=args.scheduler, batch=args.batch,
+                            progress=not args.quiet)  # fmt: skip
+    except SweepInterrupted as stop:
+        outcome = stop.partial
     print(outcome.summary())
     print(
         f"results in {store.path} (swarm_abm.read_results('{store.path}'); "
@@ -502,7 +504,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             key="tune",
             allowed="install it with: pip install 'swarm-abm[tune]'",
         ) from None
-    from swarm_abm.sweep import RunsFailedError
+    from swarm_abm.sweep import RunsFailedError, SweepInterrupted
     from swarm_abm.tune import tune
 
     axes = {n: getattr(args, n) for n in (*TUNE_AXES, "controller")}
@@ -517,8 +519,10 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     except RunsFailedError as err:
         _note(f"swarm-abm: error: {err}")
         return 1
-    if result.interrupted:
-        _note(f"swarm-abm: interrupted after {result.runs_spent} runs: the same command resumes")
+    except SweepInterrupted as stop:  # in a race, or in the held-out test
+        spent = getattr(stop.partial, "runs_spent", None)
+        _note(f"swarm-abm: interrupted{f' after {spent} runs' if spent is not None else ''}: "
+              "the same command resumes")  # fmt: skip
         return 130
     print(f"swarm-abm {__version__} tune  {result.spec.describe()}  budget "
           f"{result.spec.budget}  seed {result.spec.seed}")  # fmt: skip
@@ -935,7 +939,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         f"swarm-abm compare: {len(args.walk)} walks x {n_cells} cell(s) x {args.seeds} seeds "
         f"= {runs} runs, root seed {root}, store {store}"
     )
-    from swarm_abm.sweep import RunsFailedError
+    from swarm_abm.sweep import RunsFailedError, SweepInterrupted
 
     try:
         result = cmp.compare(
@@ -943,11 +947,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             join=args.join, controller=args.controller, noise=args.noise, store=store,
             force=args.force, jobs=args.jobs, scheduler=args.scheduler,
         )  # fmt: skip
-    except RunsFailedError as err:
+    except (RunsFailedError, SweepInterrupted) as err:
         result = err.partial
     written = result.write(args.out_dir, args.format)
     results_path = args.out_dir / f"results.{args.format}"
     if not result.complete:
+        result.outcome.resumable = args.root_seed is not None  # else: the same flags draw anew
         _note(f"swarm-abm: error: {result.outcome.summary()}; the finished runs are in "
               f"{results_path} and {store} (--root-seed {root} resumes)")  # fmt: skip
         return 130 if result.outcome.interrupted and not result.outcome.failed else 1
@@ -960,6 +965,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from swarm_abm.sweep import SweepInterrupted
     from swarm_abm.validation import validate
 
     make_output_dir(args.out_dir)
@@ -971,11 +977,14 @@ def _cmd_validate(args: argparse.Namespace) -> int:
               f"{len(reference.frame)} reference runs, {len(jobs)} model runs, "
               f"root seed {args.root_seed}")  # fmt: skip
 
-    found = validate(args.reference, states=args.states, seeds=args.seeds,
-                     root_seed=args.root_seed, alpha=args.alpha, layouts=args.layouts,
-                     processes=args.jobs, on_start=say,
-                     **values_of(args, ("ticks", "join", "controller", "walk", "noise", "arena")),
-                     )  # fmt: skip
+    try:
+        found = validate(args.reference, states=args.states, seeds=args.seeds,
+                         root_seed=args.root_seed, alpha=args.alpha, layouts=args.layouts,
+                         processes=args.jobs, on_start=say,
+                         **values_of(args, ("ticks", "join", "controller", "walk", "noise",
+                                            "arena")))  # fmt: skip
+    except SweepInterrupted as stop:
+        found = stop.partial
     written = found.write(args.out_dir)
     if not found.result.complete:
         _note(f"swarm-abm: error: {found.result.summary(found.settings['runs'])}; the finished "

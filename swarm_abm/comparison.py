@@ -30,7 +30,14 @@ from swarm_abm.errors import SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, explored_curve
 from swarm_abm.report import _et_axes, _figure, time_columns
 from swarm_abm.runner import RunConfig
-from swarm_abm.sweep import Job, RunsFailedError, SweepOutcome, SweepResult, run_sweep
+from swarm_abm.sweep import (
+    Job,
+    RunsFailedError,
+    SweepInterrupted,
+    SweepOutcome,
+    SweepResult,
+    run_sweep,
+)
 
 #: The run parameters a comparison's grid varies: every combination of their values is a cell.
 GRID = ("arena", "robots", "cluster_size", "boxes")
@@ -333,9 +340,8 @@ def compare(
         RunsFailedError: some runs raised; its message names the walks whose runs
             failed and the first error, and its ``partial`` is the comparison of the
             runs that finished (they stay in ``store`` too: the same call resumes).
+        SweepInterrupted: Ctrl-C; its ``partial`` compares the runs that finished.
 
-    An interrupted comparison (Ctrl-C) returns what finished, with
-    ``outcome.interrupted`` set and ``complete`` false.
     """
     import tempfile
 
@@ -359,15 +365,11 @@ def compare(
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
         if not isinstance(store, ResultsStore):
             store = ResultsStore(tmp if store is None else store)
-        outcome = run_sweep(
-            job_list,
-            store,
-            root_seed=root,
-            force=force,
-            processes=jobs,
-            scheduler=scheduler,
-            progress=progress,
-        )
+        try:
+            outcome = run_sweep(job_list, store, root_seed=root, force=force, processes=jobs,
+                                scheduler=scheduler, progress=progress)  # fmt: skip
+        except SweepInterrupted as stop:
+            outcome = stop.partial
         frame = stored_frame(store, job_list, root)
     rng = np.random.default_rng(root)
     summary = summary_table(frame, rng) if not frame.empty else pd.DataFrame()
@@ -375,9 +377,11 @@ def compare(
     result = Comparison(labels, cells, root, seeds, frame, summary, tests, outcome,
                         {"ticks": base.ticks, "join": base.join, "controller": controller,
                          "noise": base.noise})  # fmt: skip
+    where = (f"; the finished runs are in {store.path} (the same call resumes)"
+             if str(store.path) != tmp
+             else "") + "; this error's .partial compares the runs that finished"  # fmt: skip
+    if outcome.interrupted:
+        raise SweepInterrupted(result, f"interrupted: {outcome.summary()}{where}")
     if outcome.failed:
-        where = (f"; the finished runs are in {store.path} (the same call resumes)"
-                 if str(store.path) != tmp
-                 else "") + "; this error's .partial compares the runs that finished"  # fmt: skip
         raise RunsFailedError(outcome, result, where)
     return result

@@ -135,6 +135,8 @@ def _start_worker(shipment: bytes, started) -> None:
     """
     global _worker_setup_error
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # what a configuration warns of, run_jobs's check_layouts said once in the calling process
+    warnings.simplefilter("ignore", SwarmWarning)
     with started.get_lock():
         started.value += 1
     try:
@@ -411,8 +413,8 @@ def run_jobs(
 
     The result lists records in the order of ``jobs`` whatever order they finished in.
     A run that raises anything is recorded in ``failures`` and the others go on, and so
-    are the runs a dead worker process leaves (see :class:`Workers`); KeyboardInterrupt
-    stops the sweep and keeps the finished runs.
+    are the runs a dead worker process leaves (see :class:`Workers`). Ctrl-C stops the
+    runs and raises :class:`SweepInterrupted`, whose ``partial`` has the finished runs.
 
     Args:
         jobs: the runs.
@@ -425,9 +427,12 @@ def run_jobs(
             most 16 runs).
 
     Raises:
-        SwarmConfigError: see :class:`Workers`.
+        SwarmConfigError: a configuration cannot be built (:func:`check_layouts`), before
+            anything runs; see also :class:`Workers`.
+        SweepInterrupted: Ctrl-C.
 
     """
+    check_layouts(jobs)  # here, warnings on a configuration too: the workers do not repeat them
     workers = Workers(processes, scheduler, batch)
     if scheduler is None:
         workers.count = max(1, min(workers.count, len(jobs)))
@@ -452,7 +457,10 @@ def run_jobs(
         workers.close(abort=interrupted)
         bar.close()
     records = [(jobs[i], done[i]) for i in sorted(done)]
-    return SweepResult(records, [(jobs[i], failed[i]) for i in sorted(failed)], interrupted)
+    result = SweepResult(records, [(jobs[i], failed[i]) for i in sorted(failed)], interrupted)
+    if interrupted:
+        raise SweepInterrupted(result, result.summary(len(jobs)))
+    return result
 
 
 #: The shipments this process has registered already (a Dask worker runs many batches).
@@ -563,6 +571,25 @@ class RunsFailedError(RuntimeError):
         self.outcome = outcome
         self.partial = partial
         super().__init__(outcome.summary() + where)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped runs; raised once the finished ones are kept, so a script's loop stops too.
+
+    :func:`run_jobs`, :func:`run_sweep`, :func:`~swarm_abm.comparison.compare`,
+    :func:`~swarm_abm.validation.validate` and :func:`~swarm_abm.tune.tune` raise it
+    (a KeyboardInterrupt: code that catches that still does). The runs they wrote to a
+    store are there, and the same call resumes.
+
+    Attributes:
+        partial: what the call would have returned for the runs that finished (its
+            ``interrupted`` is set).
+
+    """
+
+    def __init__(self, partial, message: str) -> None:
+        self.partial = partial
+        super().__init__(message)
 
 
 def stored_row(job: Job, record: RunRecord | None, error: str | None,
@@ -706,14 +733,15 @@ def run_sweep(
         progress: show progress.
 
     A run that raises is stored with its error and the sweep goes on (a later sweep
-    retries it); Ctrl-C keeps every finished run. The store is compacted at the end.
+    retries it). The store is compacted at the end.
 
     Raises:
         SwarmConfigError: a configuration cannot be built (:func:`check_layouts`), before
             anything runs.
+        SweepInterrupted: Ctrl-C, once every finished run is in the store; its
+            ``partial`` is the outcome.
 
     """
-    check_layouts(jobs)
     if not isinstance(store, ResultsStore):
         store = ResultsStore(store)
     unique = {(j.config, j.seed) for j in jobs}
@@ -731,11 +759,12 @@ def run_sweep(
     try:
         if not todo:
             return outcome
-        result = run_jobs(todo, processes, progress, write, scheduler=scheduler, batch=batch)
-        outcome.interrupted = result.interrupted
-    except KeyboardInterrupt:
+        run_jobs(todo, processes, progress, write, scheduler=scheduler, batch=batch)
+    except KeyboardInterrupt:  # SweepInterrupted, or Ctrl-C before the runs started
         outcome.interrupted = True
     finally:
         store.flush()
         store.compact()
+    if outcome.interrupted:
+        raise SweepInterrupted(outcome, outcome.summary())
     return outcome

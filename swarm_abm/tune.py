@@ -47,7 +47,14 @@ from swarm_abm.outputs import make_output_dir
 from swarm_abm.runner import run_one
 from swarm_abm.schema import _plain, whole
 from swarm_abm.store import ResultsStore, _alive, _write_atomic, run_key
-from swarm_abm.sweep import RunsFailedError, Workers, check_layouts, run_sweep, stored_row
+from swarm_abm.sweep import (
+    RunsFailedError,
+    SweepInterrupted,
+    Workers,
+    check_layouts,
+    run_sweep,
+    stored_row,
+)
 
 #: The study's tuning space (``--param`` syntax, docs/tune.md): P1's shift and patience, P3,
 #: the P4 constants, the reconnaissance and biased times; each range holds the study's value.
@@ -895,10 +902,10 @@ def _held_out(spec: TuneSpec, configs: _Configurations, best_controller: str,
                                 config=dataclasses.replace(j.config, controller=best_controller,
                                                            params=()))
             for j in fresh]  # fmt: skip
+    # Ctrl-C raises SweepInterrupted: the finished test runs are in the store, the same call
+    # resumes
     outcome = run_sweep([*start, *best], store, root_seed=spec.experiment.root_seed,
                         processes=processes, scheduler=scheduler, progress=progress)  # fmt: skip
-    if outcome.interrupted and not outcome.failed:
-        raise KeyboardInterrupt  # the finished test runs are in the store: the same call resumes
     if outcome.failed:
         raise RunsFailedError(outcome, None, "; the held-out test's runs are in the store "
                               "(the same command resumes)")  # fmt: skip
@@ -1103,10 +1110,11 @@ def tune(
                                value=spec.budget, allowed="a larger budget")  # fmt: skip
     if interrupted:
         (folder / OWNER).unlink(missing_ok=True)
-        return Tuning(spec, {}, math.nan, start, frame, pd.DataFrame(), runs_spent=spent,
-                      runs_simulated=runner.simulated, out=folder,
-                      wall_seconds=time.perf_counter() - started,
-                      interrupted=interrupted)  # fmt: skip
+        partial = Tuning(spec, {}, math.nan, start, frame, pd.DataFrame(), runs_spent=spent,
+                         runs_simulated=runner.simulated, out=folder,
+                         wall_seconds=time.perf_counter() - started,
+                         interrupted=interrupted)  # fmt: skip
+        raise SweepInterrupted(partial, f"interrupted after {spent} runs; the same call resumes")
     best = {d.name: int(best_row[d.name]) if d.integer else _plain(best_row[d.name])
             for d in spec.space}  # fmt: skip
     best_file = folder / "best.toml"

@@ -663,6 +663,8 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
 
     Raises:
         SwarmConfigError: on bad input, before anything runs.
+        SweepInterrupted: Ctrl-C; its ``partial`` is the Validation of the runs that
+            finished (``model_runs`` only, no table).
 
     """
     if not 0.0 < alpha < 1.0:
@@ -676,11 +678,17 @@ def validate(reference: str | Path = "study", *, states: str | Path | None = Non
     sweep.check_layouts(jobs)
     if on_start is not None:
         on_start(ref, jobs, unplaced)
-    result = sweep.run_jobs(jobs, processes, progress)
+    try:
+        result = sweep.run_jobs(jobs, processes, progress)
+    except sweep.SweepInterrupted as stop:
+        result = stop.partial
     model = model_frame(result, ref.times)
     settings = {"root_seed": root_seed, "ticks": base.ticks, "alpha": alpha, "runs": len(jobs)}
     if not result.complete:
-        return Validation(ref, model, pd.DataFrame(), None, None, result, unplaced, settings)
+        partial = Validation(ref, model, pd.DataFrame(), None, None, result, unplaced, settings)
+        if result.interrupted:
+            raise sweep.SweepInterrupted(partial, f"interrupted: {result.summary(len(jobs))}")
+        return partial
     rng = np.random.default_rng(root_seed)
     table = compare(ref, model, base.ticks, alpha, rng)
     floor = noise_floor(ref, model, base.ticks, rng)

@@ -168,3 +168,32 @@ def test_compare_with_one_value_where_the_grid_takes_a_list_says_so(axis, value)
     assert str(e.value) == (f"{axis}: {axis} is one of the grid's axes: a list of values "
                             f"(got {value!r}); allowed: a list or tuple, e.g. "
                             f"{axis}=[{value!r}]")  # fmt: skip
+
+
+def test_ctrl_c_in_compare_raises_once_the_finished_runs_are_kept(tmp_path, monkeypatch):
+    # a notebook loop or a script stops at Ctrl-C, as anywhere in Python; nothing finished
+    # is lost: the store has the runs and the exception's .partial compares them
+    import swarm_abm
+    from swarm_abm import sweep
+
+    real, calls = sweep._run, []
+
+    def run(item):  # Ctrl-C while the third run is under way
+        calls.append(item)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(item)
+
+    monkeypatch.setattr(sweep, "_run", run)
+    with pytest.raises(sweep.SweepInterrupted) as stop:
+        swarm_abm.compare(["levy", "ballistic"], robots=[8], seeds=2, ticks=100, jobs=1,
+                          root_seed=5, store=tmp_path / "s", progress=False)  # fmt: skip
+    assert isinstance(stop.value, KeyboardInterrupt)
+    partial = stop.value.partial
+    assert partial.outcome.interrupted and not partial.complete and len(partial.frame) == 2
+    assert len(swarm_abm.read_results(tmp_path / "s")) == 2
+    assert "interrupted" in str(stop.value) and "ballistic" in partial.text()
+    monkeypatch.setattr(sweep, "_run", real)  # the same call resumes: the two runs left
+    again = swarm_abm.compare(["levy", "ballistic"], robots=[8], seeds=2, ticks=100, jobs=1,
+                              root_seed=5, store=tmp_path / "s", progress=False)  # fmt: skip
+    assert again.complete and again.outcome.skipped == 2 and again.outcome.succeeded == 2

@@ -47,11 +47,26 @@ def test_a_run_that_raises_anything_is_recorded_and_the_others_finish():
 
 
 def test_a_failing_run_in_a_worker_process_does_not_stop_the_pool():
-    # 200 robots do not fit in the start square: the worker's run raises
-    jobs = jobs_with(RunConfig(robots=200, boxes=0, ticks=20), RunConfig(robots=4, ticks=20))
-    result = run_jobs(jobs, processes=2, progress=False)
+    REGISTRY.register(FailingWalk)  # sent to the workers, where its run raises at tick 6
+    try:
+        good = RunConfig(robots=4, ticks=20)
+        jobs = jobs_with(RunConfig(robots=4, ticks=20, walk=FailingWalk.name), good)
+        result = run_jobs(jobs, processes=2, progress=False)
+    finally:
+        REGISTRY.unregister(FailingWalk.name)
     assert len(result.records) == 3 and len(result.failures) == 1
-    assert result.failures[0][1].startswith("LayoutError:") and "robots" in result.failures[0][1]
+    assert result.failures[0][1] == "RuntimeError: plugin bug at tick 6"
+
+
+def test_run_jobs_refuses_a_layout_it_cannot_place_before_any_run():
+    # 200 robots do not fit in the start square: one error, not a failed run per seed
+    import pytest
+
+    from swarm_abm.errors import LayoutError
+
+    jobs = jobs_with(RunConfig(robots=200, boxes=0, ticks=20), RunConfig(robots=4, ticks=20))
+    with pytest.raises(LayoutError, match="placed only"):
+        run_jobs(jobs, processes=2, progress=False)
 
 
 def test_a_sweep_stores_a_run_that_raises_with_its_error_and_a_rerun_retries_only_it(tmp_path):
