@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -359,7 +360,6 @@ def _count(n: int, noun: str) -> str:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import dataclasses
-    import os
 
     from swarm_abm.experiment import PARAMETERS, load_experiment
     from swarm_abm.store import grid_of
@@ -1064,7 +1064,6 @@ def _cmd_nfa(args: argparse.Namespace) -> int:
 
 def _cmd_viz(args: argparse.Namespace) -> int:
     import importlib.util
-    import os
 
     missing = [m for m in ("solara", "altair") if importlib.util.find_spec(m) is None]
     if missing:
@@ -1132,7 +1131,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return COMMANDS[args.command](args)
+        code = COMMANDS[args.command](args)
+        sys.stdout.flush()  # a reader that closed the pipe is found here, not at exit
+        return code
     except SwarmConfigError as err:
         for problem in err.problems:  # a file with several mistakes: one line each
             _note(f"swarm-abm: error: {problem}")
@@ -1140,6 +1141,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         _note("swarm-abm: interrupted")
         return 130
+    except BrokenPipeError:  # `swarm-abm plugins | head -1`: the reader has what it wanted
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
+        return 1
+    except OSError as err:  # an output path that cannot be written (or an input not read)
+        if err.filename is None:
+            raise
+        _note(f"swarm-abm: error: {err.filename}: {err.strerror or err}")
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

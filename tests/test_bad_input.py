@@ -1,5 +1,9 @@
 """Malformed input, table-driven: one line on stderr naming the key, exit 2, no traceback."""
 
+import os
+import subprocess
+import sys
+
 import pytest
 from malformed import ARENA_FILES, STUDY_STATES
 
@@ -182,3 +186,23 @@ def test_an_arena_too_large_for_the_machine_is_refused(tmp_path, capsys):
     path.write_text("[arena]\nsize = [100000.0, 100000.0]\n")
     assert main(["run", "--arena", str(path), "--quiet"]) == 2
     assert "GiB of memory" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+@pytest.mark.parametrize("argv", [["schema", "arena", "--out"], ["nfa", "--out"]])
+def test_an_output_path_that_cannot_be_written_is_one_line_naming_it(capsys, argv):
+    # /proc takes no new file, even for root (who may write anywhere else)
+    out = f"/proc/swarm-abm-test{'.json' if 'schema' in argv else '.svg'}"
+    assert main([*argv, out]) == 1
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [f"swarm-abm: error: {out}: No such file or directory"]
+
+
+def test_a_reader_that_closes_the_pipe_gets_no_traceback():
+    # swarm-abm plugins | head -1: the pipe is closed before the listing is written
+    proc = subprocess.Popen([sys.executable, "-m", "swarm_abm.cli", "plugins"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert err == "" and proc.returncode == 1
