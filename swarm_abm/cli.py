@@ -1071,16 +1071,14 @@ def _cmd_viz(args: argparse.Namespace) -> int:
             f"the browser app needs {' and '.join(missing)}, not installed here", key="viz",
             allowed="install them with: pip install 'swarm-abm[viz]'",
         )  # fmt: skip
-    from swarm_abm.composition import load_composition, parse_walk
     from swarm_abm.drawing import CONTROLS_ENV
 
     # the app starts from the run that 'run' would make of these flags (the files' values
     # spelled out); bad input fails here, in one line, before the server starts
     config = run_config(**values_of(args, axes()))
-    if config.walk is not None:
-        load_composition(config.controller).with_walk(parse_walk(config.walk))
     controls = {**values_of(config, axes()), "seed": args.seed if args.seed is not None
                 else fresh_seed()}  # fmt: skip
+    config.build(controls["seed"])  # its walk, and a layout that can be placed
     import socket
 
     try:  # a busy port or an address not of this machine: one line now, not a traceback later

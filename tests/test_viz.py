@@ -323,6 +323,7 @@ def test_viz_without_solara_says_how_to_install_it(monkeypatch, capsys):
         (["--walk", "nowhere"], "nowhere"),
         (["--port", "-1"], "--port"),
         (["--join", "sometimes"], "--join"),
+        (["--robots", "500"], "placed only"),  # as run refuses it, before the server starts
     ],
 )
 def test_viz_bad_input_is_one_line_and_exit_2(args, expected, capsys):
