@@ -103,10 +103,11 @@ def _run_flags(p: argparse.ArgumentParser, names, *, many: bool = False, default
     for name in names:
         param = PARAMETERS[name]
         text = (helps or {}).get(name, param.help)
+        if name not in required:  # a flag that must be given has no default to tell
+            text += f" (default: {default or param.describe_default()})"
         p.add_argument(param.flag, type=None if param.choices else param.parse,
                        choices=param.choices, nargs="+" if many else None, default=None,
-                       metavar=param.metavar, required=name in required,
-                       help=f"{text} (default: {default or param.describe_default()})")  # fmt: skip
+                       metavar=param.metavar, required=name in required, help=text)  # fmt: skip
 
 
 def _command(sub, name: str, runs=(), **texts) -> argparse.ArgumentParser:

@@ -1077,7 +1077,8 @@ def tune(
         told = len(study.get_trials(deepcopy=False, states=(state.COMPLETE, state.PRUNED,
                                                             state.FAIL)))  # fmt: skip
         again = f"; resuming: {told} trials, {spent} runs done" if spent else ""
-        print(f"swarm-abm tune: {spec.describe()}, {len(spec.space)} parameters, budget "
+        k = len(spec.space)
+        print(f"swarm-abm tune: {spec.describe()}, {k} parameter{'s' * (k != 1)}, budget "
               f"{spec.budget} runs, on {where}; results in {folder}{again}",
               file=sys.stderr, flush=True)  # fmt: skip
     bar = Progress(spec.budget, "run", "tuning", progress, warm=runner.workers,

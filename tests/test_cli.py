@@ -155,6 +155,15 @@ def test_help_explains_every_run_flag(capsys):
         assert flag in out
 
 
+def test_a_flag_that_must_be_given_tells_no_default(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    out = capsys.readouterr().out
+    walk = out[out.index("\n  --walk") : out.index("\n  --arena")]
+    assert "two or more walks" in walk and "default" not in walk
+    assert "(default:" in out[out.index("\n  --arena") :]  # the others still tell theirs
+
+
 def test_run_that_cannot_write_its_output_saves_it_elsewhere_and_says_where(
     tmp_path, monkeypatch, capsys
 ):
