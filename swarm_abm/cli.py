@@ -271,8 +271,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
             value=str(args.out_dir),
             allowed="another folder",
         )
-    make_output_dir(args.out_dir)
-    report = make_report(frame, args.out_dir, by=args.by)
+    report = make_report(frame, args.out_dir, by=args.by, source=str(args.results))
     print(report.markdown)
     failed = f"; {report.failed} failed runs left out" if report.failed else ""
     print(

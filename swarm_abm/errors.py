@@ -30,6 +30,8 @@ class SwarmConfigError(ValueError):
         value: object = None,
         allowed: str | None = None,
     ) -> None:
+        if type(value).__module__ == "numpy" and getattr(value, "ndim", None) == 0:
+            value = value.item()  # -30 in the message, not np.int64(-30)
         self.problem = problem
         self.source = source
         self.key = key

@@ -31,6 +31,7 @@ import pandas as pd
 from swarm_abm.errors import SwarmConfigError
 from swarm_abm.experiment import PARAMETERS
 from swarm_abm.metrics import bootstrap_ci, explored_curve, summarise_runs
+from swarm_abm.outputs import make_output_dir
 
 #: The study's configuration axes, in the table's order.
 CONFIG_AXES = ("robots", "cluster_size", "boxes")
@@ -308,10 +309,12 @@ def noise_figure(table: pd.DataFrame):
     return fig
 
 
-def make_report(
-    frame: pd.DataFrame, out_dir: str | Path | None = None, by: str | None = None, seed: int = 0
-) -> Report:
+def make_report(frame: pd.DataFrame, out_dir: str | Path | None = None, by: str | None = None,
+                seed: int = 0, *, source: str | None = None) -> Report:  # fmt: skip
     """The table (and, with ``out_dir``, results.md, results.csv and the figures).
+
+    ``source``: where ``frame`` was read (named by the errors). ``out_dir`` is created
+    once the table is made, so that bad input leaves no folder behind.
 
     Raises:
         SwarmConfigError: if there is no finished run, or ``by`` is not a column.
@@ -319,21 +322,18 @@ def make_report(
     """
     failed = int(frame["error"].notna().sum()) if "error" in frame.columns else 0
     runs = finished_runs(frame)
-    if runs.empty:
-        value = f"{failed} failed runs" if failed else "empty"
-        raise SwarmConfigError("no finished run in the results", key="RESULTS", value=value)
     missing = [c for c in (*CONFIG_AXES, "ticks") if c not in runs.columns]
-    if missing or not time_columns(runs):
-        raise SwarmConfigError(
-            "not a results table of swarm-abm runs",
-            key="RESULTS",
-            value=f"missing {', '.join(missing) or 't1..tM'}",
-            allowed="a store written by swarm-abm sweep or compare",
-        )
+    if runs.empty or missing or not time_columns(runs):
+        problem = "no finished run in the results" if runs.empty else "not a results table"
+        value = (f"{failed} failed runs" if failed else "no run") if runs.empty else (
+            f"missing {', '.join(missing) or 't1..tM'}")  # fmt: skip
+        raise SwarmConfigError(problem, source=source, key=None if source else "RESULTS",
+                               value=value, allowed="a store written by swarm-abm sweep or "
+                               "compare, or a results table they wrote")  # fmt: skip
     table = results_table(runs, by, seed)
     report = Report(table, to_markdown(table), failed)
     if out_dir is not None:
-        out = Path(out_dir)
+        out = make_output_dir(Path(out_dir))
         (out / "results.md").write_text(report.markdown + "\n")
         table.to_csv(out / "results.csv", index=False)
         report.files = [out / "results.md", out / "results.csv"]

@@ -206,3 +206,21 @@ def test_a_reader_that_closes_the_pipe_gets_no_traceback():
     err = proc.stderr.read().decode()
     proc.wait(timeout=120)
     assert err == "" and proc.returncode == 1
+
+
+def test_a_numpy_value_reads_as_a_plain_number_in_the_message():
+    import numpy as np
+
+    from swarm_abm.errors import SwarmConfigError
+
+    err = SwarmConfigError("a count below zero", key="t3", value=np.int64(-30))
+    assert str(err) == "t3: a count below zero (got -30)" and type(err.value) is int
+
+
+def test_report_of_a_folder_without_runs_names_it_and_leaves_no_output_folder(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert main(["report", str(tmp_path / "empty"), "--out-dir", str(tmp_path / "rep")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"swarm-abm: error: {tmp_path / 'empty'}: no finished run")
+    assert "allowed: a store written by swarm-abm sweep or compare" in err
+    assert not (tmp_path / "rep").exists()
