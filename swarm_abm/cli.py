@@ -926,10 +926,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     import math
 
     from swarm_abm import comparison as cmp
+    from swarm_abm.sweep import check_compare_store
 
     cmp.check_walks(args.walk, args.controller)
-    make_output_dir(args.out_dir)
     store = args.store or args.out_dir / "runs"
+    check_compare_store(store)  # before the line saying what runs (compare checks it too)
+    make_output_dir(args.out_dir)
     grid = {k: v for k, v in values_of(args, ("arena", "robots", "cluster_size", "boxes")).items()
             if v is not None}  # fmt: skip
     n_cells = math.prod(len(v) for v in grid.values())

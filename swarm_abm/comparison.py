@@ -36,6 +36,7 @@ from swarm_abm.sweep import (
     SweepInterrupted,
     SweepOutcome,
     SweepResult,
+    check_compare_store,
     run_sweep,
 )
 
@@ -362,6 +363,8 @@ def compare(
         cells.append(resolve(replace(base, arena=str(a), robots=r, cluster_size=n, boxes=b)))
     root = root_seed if root_seed is not None else fresh_seed()
     job_list = make_jobs(labels, cells, seeds, root)
+    if store is not None and not isinstance(store, ResultsStore):
+        check_compare_store(store)
     with tempfile.TemporaryDirectory(prefix="swarm-abm-compare-") as tmp:
         if not isinstance(store, ResultsStore):
             store = ResultsStore(tmp if store is None else store)

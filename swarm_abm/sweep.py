@@ -617,23 +617,56 @@ def pending_jobs(jobs: Sequence[Job], store, force: bool = False) -> list[Job]:
     return [job for key, job in first.items() if key not in finished]
 
 
+def _opened(path) -> ResultsStore | None:
+    """The store at ``path`` as it is (None: no folder yet); raises if ``path`` is a file."""
+    return ResultsStore(path, clean=False) if Path(path).exists() else None
+
+
+def _foreign(store: ResultsStore) -> bool:
+    """A folder of other files and no part file (hidden names and _quarantine/ are nobody's)."""
+    return not store.parts() and any(not p.name.startswith((".", "_"))
+                                     for p in store.path.iterdir())  # fmt: skip
+
+
+def check_compare_store(path) -> None:
+    """Refuse a ``--store`` for a comparison that is a sweep's store or a folder of other files.
+
+    A sweep's store keeps its grid's runs (its manifest): a comparison's would join its
+    tables (``swarm-abm report``) unseen.
+
+    Raises:
+        SwarmConfigError: naming the folder and what it holds.
+
+    """
+    store = _opened(path)
+    if store is None:
+        return
+    held = ("the store of a sweep (its manifest names the grid whose runs it keeps)"
+            if store.manifest() is not None else "other files, no results store"
+            if _foreign(store) else None)  # fmt: skip
+    if held is not None:
+        raise SwarmConfigError(f"the folder holds {held}", key="--store", value=str(path),
+                               allowed="a new folder, or a comparison's store (by default "
+                               "OUT_DIR/runs)")  # fmt: skip
+
+
 def _holds(path, experiment) -> tuple[str, str | None]:
     """What the folder at ``path`` holds for a sweep of ``experiment``, and how it differs.
 
     ``"new"`` (nothing yet), ``"same"`` (this grid's manifest), ``"legacy"`` (no manifest,
     and every run in it is one of this grid's), or ``"other"`` with the difference.
     """
-    path = Path(path)
-    if not path.exists():
+    store = _opened(path)
+    if store is None:
         return "new", None
-    store = ResultsStore(path, clean=False)  # raises if path is a file
     manifest = store.manifest()
     if manifest is not None:
         difference = grid_difference(manifest, experiment.manifest())
         return ("same", None) if difference is None else ("other", difference)
-    if not store.parts():  # hidden names and _quarantine/ are nobody's results
-        others = [p for p in path.iterdir() if not p.name.startswith((".", "_"))]
-        return ("other", "other files, no results store") if others else ("new", None)
+    if _foreign(store):
+        return "other", "other files, no results store"
+    if not store.parts():
+        return "new", None
     with warnings.catch_warnings(action="ignore", category=SwarmWarning):  # the sweep's warns
         stored = store.read(["replicate"])
     if stored.empty:

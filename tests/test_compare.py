@@ -197,3 +197,23 @@ def test_ctrl_c_in_compare_raises_once_the_finished_runs_are_kept(tmp_path, monk
     again = swarm_abm.compare(["levy", "ballistic"], robots=[8], seeds=2, ticks=100, jobs=1,
                               root_seed=5, store=tmp_path / "s", progress=False)  # fmt: skip
     assert again.complete and again.outcome.skipped == 2 and again.outcome.succeeded == 2
+
+
+def test_compare_refuses_a_sweeps_store_or_a_folder_of_other_files(tmp_path):
+    # their runs would join the sweep's report, or a part file would land among the
+    # user's files: one line each, before any run
+    import swarm_abm
+    from swarm_abm.errors import SwarmConfigError
+    from swarm_abm.experiment import load_experiment
+    from swarm_abm.store import ResultsStore
+
+    swept = ResultsStore(tmp_path / "swept")
+    swept.write_manifest(load_experiment("study").manifest())
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "todo.txt").write_text("hello")
+    for folder, words in (("swept", "the store of a sweep"), ("notes", "other files")):
+        with pytest.raises(SwarmConfigError, match=words) as refused:
+            swarm_abm.compare(["levy", "ballistic"], robots=[8], seeds=1, ticks=50, jobs=1,
+                              store=tmp_path / folder, progress=False)  # fmt: skip
+        assert refused.value.key == "--store" and "a new folder" in str(refused.value)
+    assert list((tmp_path / "notes").iterdir()) == [tmp_path / "notes" / "todo.txt"]
