@@ -442,6 +442,8 @@ class StoreCheck:
         bad_manifest: why the manifest cannot be read, if it cannot.
         duplicates: rows of runs stored more than once (the newest counts; pandas
             reads them all).
+        outside: runs that are not of the manifest's grid (another grid's, or another
+            root seed's: copied in, say); a report of the store counts them.
 
     """
 
@@ -454,6 +456,7 @@ class StoreCheck:
     foreign: list[Path] = field(default_factory=list)
     bad_manifest: str | None = None
     duplicates: int = 0
+    outside: int = 0
 
     def problems(self) -> list[str]:
         """One line per problem (none: the folder is a sound store)."""
@@ -472,6 +475,11 @@ class StoreCheck:
         if self.duplicates:
             out.append(f"{self.path}: {self.duplicates} rows of runs stored more than once "
                        f"(the newest counts; pandas.read_parquet returns them all)")  # fmt: skip
+        if self.outside:
+            runs = "1 run is" if self.outside == 1 else f"{self.outside} runs are"
+            out.append(f"{self.path}: {runs} not of the grid its manifest names "
+                       "(another grid's or another root seed's); swarm-abm report counts them, "
+                       "and --fix leaves them")  # fmt: skip
         return out
 
     def fix(self) -> list[tuple[Path, Path]]:
@@ -526,6 +534,9 @@ def check_store(path: str | os.PathLike) -> StoreCheck:
         manifest, bad_manifest = None, str(err)
     foreign = sorted(path / n for n in names
                      if not _PART.match(n) and not n.startswith((".", "_")))  # fmt: skip
+    outside = 0
+    if manifest is not None and len(newest):
+        outside = len(set(newest["run_key"]) - _grid_keys(manifest))
     return StoreCheck(
         path=path,
         manifest=manifest,
@@ -536,4 +547,17 @@ def check_store(path: str | os.PathLike) -> StoreCheck:
         foreign=foreign,
         bad_manifest=bad_manifest,
         duplicates=int(rows["run_key"].duplicated().sum()),
+        outside=outside,
     )
+
+
+def _grid_keys(manifest: Mapping) -> set[str]:
+    """The run keys of every run of the grid a manifest names (all the seeds it asked for)."""
+    from swarm_abm.experiment import Experiment  # here: the experiment module uses the store
+
+    grid = grid_of(manifest)
+    experiment = Experiment(str(manifest.get("experiment")),
+                            {k: tuple(v) for k, v in (grid["values"] or {}).items()},
+                            seeds=int(manifest.get("seeds") or 0),
+                            root_seed=int(grid["root_seed"]))  # fmt: skip
+    return {run_key(job.config, job.seed) for job in experiment.jobs()}

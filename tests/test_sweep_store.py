@@ -200,3 +200,20 @@ def test_a_folder_with_only_hidden_names_or_a_quarantine_is_a_new_store(tmp_path
     (tmp_path / "s" / ".DS_Store").write_text("")
     store, line = sweep_store(load_experiment("study"), tmp_path / "s")
     assert line == f"store {tmp_path / 's'}: a new store" and store.manifest() is not None
+
+
+def test_store_check_finds_runs_of_another_grid_copied_into_a_store(tmp_path):
+    # a part file of another sweep copied in reads as sound, and report would count its
+    # runs: store check names them (and a sound store has no such problem)
+    import shutil
+
+    assert sweep(tmp_path, FIRST, 2).returncode == 0
+    assert sweep(tmp_path, SECOND, 1).returncode == 0
+    first, second = tmp_path / store_of(FIRST), tmp_path / store_of(SECOND)
+    sound = cli(tmp_path, "store", "check", str(first))
+    assert sound.returncode == 0 and "no problems" in sound.stdout
+    for part in ResultsStore(second).parts():
+        shutil.copy(part, first / part.name)
+    found = cli(tmp_path, "store", "check", str(first))
+    assert found.returncode == 1
+    assert f"{first}: 1 run is not of the grid its manifest names" in found.stdout
