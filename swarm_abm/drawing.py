@@ -234,16 +234,19 @@ def png_bytes(rgba: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def arena_figure(model, *, height_px: int = 480, dpi: int = 100, ranges: bool = False,
+def arena_figure(model, *, height_px: int = 480, ranges: bool = False,
                  legend: bool = True) -> tuple[Figure, ArenaPainter]:  # fmt: skip
     """A new figure with the model drawn on it, sized ``height_px`` high.
 
     The arena takes a square of ``height_px``; the legend, when shown, a
     column to its right. Both pixel dimensions are multiples of 16 (what
-    video encoders want).
+    video encoders want). Every size is the 480-pixel picture scaled (its
+    resolution is the height's share of 100 dpi at 480), so that the text
+    fits at any height.
     """
     height_px = max(16, int(round(height_px / 16)) * 16)
     width_px = int(round(height_px * (1.45 if legend else 1.0) / 16)) * 16
+    dpi = 100 * height_px / 480
     fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
     FigureCanvasAgg(fig)  # an Agg canvas of its own: no pyplot, no GUI backend
     frac = (height_px * 0.9) / width_px
