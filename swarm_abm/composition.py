@@ -277,7 +277,8 @@ def load_composition(path: str | Path | None = None) -> Composition:
         file = Path(path)
         source = str(file)
         if not file.is_file():
-            _fail(source, "", "no such controller file", allowed="a path to a .toml file, or "
+            _fail(source, "", "a folder, not a controller file" if file.is_dir() else
+                  "no such controller file", allowed="a path to a .toml file, or "
                   f"'{BUILTIN}' for the built-in one")  # fmt: skip
         raw = file.read_bytes()
     try:

@@ -410,6 +410,7 @@ def load_experiment(name_or_path: str | os.PathLike) -> Experiment:
                 f"cannot read the experiment file ({err.strerror or err})",
                 key="--experiment",
                 value=text,
+                allowed=f"{', '.join(_builtin_names())}, or a path to a .toml file",
             ) from None
         source, folder = text, path.parent
     try:

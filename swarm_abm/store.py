@@ -518,7 +518,9 @@ def check_store(path: str | os.PathLike) -> StoreCheck:
     names = [p.name for p in path.iterdir()] if path.is_dir() else []
     if not any(_PART.match(n) or n in (MANIFEST, QUARANTINE) for n in names):
         raise SwarmConfigError(
-            "not a results store (no part files, no manifest)",
+            "not a results store (no part files, no manifest)"
+            if path.exists()
+            else "no such folder",
             key="DIR",
             value=str(path),
             allowed="a folder written by swarm-abm sweep",

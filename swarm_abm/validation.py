@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from swarm_abm import sweep
+from swarm_abm.arena import load_arena
 from swarm_abm.comparison import format_rows
 from swarm_abm.errors import InvalidFileError, LayoutError, SwarmConfigError
 from swarm_abm.metrics import bootstrap_ci, goodness_rows
@@ -156,6 +157,13 @@ def read_reference(path: str | Path) -> Reference:
             )  # fmt: skip
         frame[column] = values.astype(np.int64)
     frame["layout"] = frame["layout"].astype(str)
+    for layout in frame["layout"].unique():  # each an arena, named by the first row that has it
+        try:
+            load_arena(layout)
+        except SwarmConfigError as err:
+            row = int(np.flatnonzero((frame["layout"] == layout).to_numpy())[0])
+            raise InvalidFileError(err.problem, source=f"{source}, row {row + 2}", key="layout",
+                                   value=layout, allowed=err.allowed) from None  # fmt: skip
     frame[list(times)] = np.sort(frame[list(times)].to_numpy(), axis=1)
     noise = [c for c in frame.columns if "." in str(c)]
     if noise:

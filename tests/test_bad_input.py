@@ -224,3 +224,30 @@ def test_report_of_a_folder_without_runs_names_it_and_leaves_no_output_folder(tm
     assert err.startswith(f"swarm-abm: error: {tmp_path / 'empty'}: no finished run")
     assert "allowed: a store written by swarm-abm sweep or compare" in err
     assert not (tmp_path / "rep").exists()
+
+
+def test_missing_inputs_are_named_for_what_they_are(tmp_path, capsys):
+    (tmp_path / "adir").mkdir()
+    cases = [
+        (["run", "--controller", str(tmp_path / "adir")], "a folder, not a controller file"),
+        (["store", "check", str(tmp_path / "nosuch")], "no such folder"),
+        (["sweep", "--experiment", str(tmp_path / "nosuch.toml")], "allowed: arena_6x6, noise"),
+    ]
+    for argv, words in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+
+
+def test_a_reference_layout_that_is_no_arena_names_the_file_and_row(tmp_path, capsys):
+    import pandas as pd
+
+    from swarm_abm.validation import shipped
+
+    frame = pd.read_csv(shipped("study"))
+    frame.loc[3, "layout"] = "nosuch"
+    path = tmp_path / "ref.csv"
+    frame.to_csv(path, index=False)
+    assert main(["validate", "--reference", str(path), "--out-dir", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"swarm-abm: error: {path}, row 5: layout: unknown built-in arena")
