@@ -337,7 +337,7 @@ class SwarmModel(mesa.Model):
         generator), it crashed the process (SIGSEGV), losing the run.
         """
         self._tick.compile(self.rng)  # after an install: a compile Ctrl-C may interrupt
-        with _InterruptsBetweenTicks() as held:
+        with InterruptsHeld() as held:
             while self.running:
                 self.step()
                 if held.caught:
@@ -406,8 +406,11 @@ def _replayed(built: dict, steps: int, fingerprint: str) -> SwarmModel:
     return model
 
 
-class _InterruptsBetweenTicks:
+class InterruptsHeld:
     """Hold Ctrl-C (SIGINT) back while in the block: ``caught`` says one came.
+
+    A run holds it during each tick, a sweep while it stores a finished run (so that
+    a run is stored and counted, or neither).
 
     Only Python's own handler (the one that raises KeyboardInterrupt) is replaced,
     and it is back when the block ends: a SIGINT ignored (a sweep's workers) or
@@ -417,7 +420,7 @@ class _InterruptsBetweenTicks:
 
     caught = False
 
-    def __enter__(self) -> _InterruptsBetweenTicks:
+    def __enter__(self) -> InterruptsHeld:
         self.previous = None
         if (threading.current_thread() is threading.main_thread()
                 and signal.getsignal(signal.SIGINT) is signal.default_int_handler):  # fmt: skip

@@ -41,6 +41,7 @@ import pandas as pd
 from swarm_abm import __version__, registry
 from swarm_abm.console import FIRST_RUNS, Progress
 from swarm_abm.errors import SwarmConfigError, SwarmWarning
+from swarm_abm.model import InterruptsHeld
 from swarm_abm.parameters import resolve
 from swarm_abm.runner import RunConfig, RunRecord, run_one
 from swarm_abm.store import ResultsStore, grid_difference, grid_hash, run_key
@@ -783,11 +784,14 @@ def run_sweep(
     outcome = SweepOutcome(total=len(unique), skipped=len(unique) - len(todo), runs_by=runs_by)
 
     def write(job: Job, record: RunRecord | None, error: str | None) -> None:
-        store.append(stored_row(job, record, error, root_seed))
-        if record is None:
-            outcome.count_failure(job, error)
-        else:
-            outcome.succeeded += 1
+        with InterruptsHeld() as held:  # stored and counted, or neither
+            store.append(stored_row(job, record, error, root_seed))
+            if record is None:
+                outcome.count_failure(job, error)
+            else:
+                outcome.succeeded += 1
+        if held.caught:
+            raise KeyboardInterrupt
 
     try:
         if not todo:

@@ -129,3 +129,29 @@ def test_run_sweep_refuses_a_grid_it_cannot_place_before_any_run(tmp_path):
     with pytest.raises(SwarmConfigError, match="80"):
         run_sweep(jobs, store, progress=False, processes=1)
     assert ResultsStore(tmp_path / "store").read().empty
+
+
+def test_ctrl_c_while_a_run_is_stored_leaves_it_stored_and_counted(tmp_path, monkeypatch):
+    # the summary's count and the store agree, whenever Ctrl-C comes
+    import signal
+
+    import pytest
+
+    from swarm_abm.experiment import experiment_from_dict
+    from swarm_abm.store import ResultsStore
+    from swarm_abm.sweep import SweepInterrupted, run_sweep
+
+    real, calls = ResultsStore.append, []
+
+    def append(self, row):
+        calls.append(row)
+        real(self, row)
+        if len(calls) == 2:  # SIGINT while the second run is being stored
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(ResultsStore, "append", append)
+    grid = experiment_from_dict({"name": "x", "seeds": 4, "root_seed": 1,
+                                 "fixed": {"ticks": 20}, "grid": {"robots": [4]}})  # fmt: skip
+    with pytest.raises(SweepInterrupted) as stop:
+        run_sweep(grid.jobs(), tmp_path / "s", processes=1, progress=False)
+    assert stop.value.partial.succeeded == 2 == len(ResultsStore(tmp_path / "s").read())
