@@ -400,3 +400,14 @@ def test_the_apps_first_controls_are_the_studys_run_when_no_flag_is_given(monkey
     controls = initial_controls()
     assert controls["robots"] == 12
     assert [controls[k] for k in ("cluster_size", "boxes", "join")] == [3, 10, "always"]
+
+
+@pytest.mark.parametrize("height", [160, 240, 480, 720])
+def test_the_legend_and_caption_fit_in_a_picture_of_any_height(height):
+    # animate --size 240 cut the legend's labels when the text kept its size in points
+    model = drawing.make_model(robots=6, boxes=3, ticks=10, seed=1)
+    fig, painter = drawing.arena_figure(model, height_px=height)
+    painter.render()
+    renderer = fig.canvas.get_renderer()
+    legend = painter.ax.get_legend().get_window_extent(renderer)
+    assert legend.x1 <= fig.bbox.width and legend.y0 >= 0
