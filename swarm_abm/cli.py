@@ -288,7 +288,7 @@ def _add_store_parser(sub) -> None:
     store = _command(
         sub,
         "store",
-        help="check a results store: unreadable part files, foreign files, runs stored twice",
+        help="check a results store: unreadable parts, foreign files, misplaced runs",
         description="Look after a results store folder.",
     )
     actions = store.add_subparsers(dest="action", metavar="ACTION", required=True)
@@ -299,9 +299,10 @@ def _add_store_parser(sub) -> None:
         description="List the problems of a results store: part files that cannot be read "
         "(their runs are missing; a sweep runs them again), files that are not the store's "
         "(swarm-abm ignores them, pandas.read_parquet(DIR) fails on them), an unreadable "
-        "manifest, runs stored more than once. Exit status 1 if there is any. --fix moves "
+        "manifest, runs stored more than once, runs that are not of the grid the manifest "
+        "names (a report would count them). Exit status 1 if there is any. --fix moves "
         "the bad files into DIR/_quarantine/ (read by neither swarm-abm nor pandas; "
-        "nothing is deleted) and compacts the store.",
+        "nothing is deleted) and compacts the store; runs of another grid stay.",
         epilog="examples:\n  swarm-abm store check results/study\n"
         "  swarm-abm store check results/study --fix",
     )

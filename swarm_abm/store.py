@@ -28,10 +28,11 @@ at its end, merges the parts into one, newest row per key.
 
 A part file that cannot be read is skipped with one warning naming it (the next sweep
 runs its runs again); files without a part-file name are never read. :func:`check_store`
-lists both, and runs stored twice; its ``fix`` moves the bad files into ``_quarantine/``
-and compacts. The manifest (:data:`MANIFEST`) records the grid that wrote the store (its
-parameters' values, root seed and the seeds run so far), so a sweep of another grid does
-not pile into it; a store from before manifests gets one at the next sweep of its grid.
+lists both, runs stored twice and runs not of its grid; its ``fix`` moves the bad files
+into ``_quarantine/`` and compacts. The manifest (:data:`MANIFEST`) records the grid
+that wrote the store (its parameters' values, root seed and the seeds run so far), so a
+sweep of another grid does not pile into it; a store from before manifests gets one at
+the next sweep of its grid.
 
 Reading a store: ``swarm_abm.read_results("results")`` gives the newest row per run key
 (in the middle of a sweep, after a crash, past a bad file); ``pandas.read_parquet`` of
