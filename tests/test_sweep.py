@@ -28,14 +28,19 @@ def jobs_with(bad_config, good_config, n_good=3):
     return jobs
 
 
-def test_a_run_that_raises_anything_is_recorded_and_the_others_finish():
+def run_with_a_failing_walk(ticks, processes):
+    """Three good runs and one of FailingWalk (registered meanwhile: shipped to workers)."""
     REGISTRY.register(FailingWalk)
     try:
-        good = RunConfig(robots=4, ticks=30)
-        jobs = jobs_with(RunConfig(robots=4, ticks=30, walk=FailingWalk.name), good)
-        result = run_jobs(jobs, processes=1, progress=False)
+        good = RunConfig(robots=4, ticks=ticks)
+        jobs = jobs_with(RunConfig(robots=4, ticks=ticks, walk=FailingWalk.name), good)
+        return jobs, run_jobs(jobs, processes=processes, progress=False)
     finally:
         REGISTRY.unregister(FailingWalk.name)
+
+
+def test_a_run_that_raises_anything_is_recorded_and_the_others_finish():
+    jobs, result = run_with_a_failing_walk(ticks=30, processes=1)
     assert [j.variant for j, _ in result.records] == ["good"] * 3
     assert len(result.failures) == 1 and not result.complete and not result.interrupted
     job, error = result.failures[0]
@@ -47,13 +52,7 @@ def test_a_run_that_raises_anything_is_recorded_and_the_others_finish():
 
 
 def test_a_failing_run_in_a_worker_process_does_not_stop_the_pool():
-    REGISTRY.register(FailingWalk)  # sent to the workers, where its run raises at tick 6
-    try:
-        good = RunConfig(robots=4, ticks=20)
-        jobs = jobs_with(RunConfig(robots=4, ticks=20, walk=FailingWalk.name), good)
-        result = run_jobs(jobs, processes=2, progress=False)
-    finally:
-        REGISTRY.unregister(FailingWalk.name)
+    _, result = run_with_a_failing_walk(ticks=20, processes=2)  # it raises in a worker
     assert len(result.records) == 3 and len(result.failures) == 1
     assert result.failures[0][1] == "RuntimeError: plugin bug at tick 6"
 
