@@ -521,9 +521,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         _note(f"swarm-abm: error: {err}")
         return 1
     except SweepInterrupted as stop:  # in a race, or in the held-out test
-        spent = getattr(stop.partial, "runs_spent", None)
-        _note(f"swarm-abm: interrupted{f' after {spent} runs' if spent is not None else ''}: "
-              "the same command resumes")  # fmt: skip
+        _note(f"swarm-abm: interrupted after {stop.partial.runs_spent} runs: the same command "
+              "resumes")  # fmt: skip
         return 130
     print(f"swarm-abm {__version__} tune  {result.spec.describe()}  budget "
           f"{result.spec.budget}  seed {result.spec.seed}")  # fmt: skip

@@ -902,8 +902,6 @@ def _held_out(spec: TuneSpec, configs: _Configurations, best_controller: str,
                                 config=dataclasses.replace(j.config, controller=best_controller,
                                                            params=()))
             for j in fresh]  # fmt: skip
-    # Ctrl-C raises SweepInterrupted: the finished test runs are in the store, the same call
-    # resumes
     outcome = run_sweep([*start, *best], store, root_seed=spec.experiment.root_seed,
                         processes=processes, scheduler=scheduler, progress=progress)  # fmt: skip
     if outcome.failed:
@@ -1042,8 +1040,10 @@ def tune(
 
     Raises:
         SwarmConfigError: on bad input, before anything runs.
+        SweepInterrupted: Ctrl-C, in a race or in the held-out test, once everything done
+            so far is kept (the same call resumes); its ``partial`` is the :class:`Tuning`
+            so far (``interrupted`` set).
 
-    An interrupted call (Ctrl-C) keeps everything done so far; the same call resumes.
     """
     started = time.perf_counter()
     spec = make_spec(params, experiment=experiment, budget=budget, objective=objective,
@@ -1132,7 +1132,16 @@ def tune(
     importances, method = _importances(study, spec)
     test_frame = pd.DataFrame()
     if test:
-        test_frame = _held_out(spec, configs, str(best_file), results, jobs, scheduler, progress)
+        try:
+            test_frame = _held_out(spec, configs, str(best_file), results, jobs, scheduler,
+                                   progress)  # fmt: skip
+        except SweepInterrupted:  # its runs are in the store: the partial is the tuning's
+            (folder / OWNER).unlink(missing_ok=True)
+            partial = Tuning(spec, best, float(best_row["value"]), start, frame, test_frame,
+                             importances, method, spent, runner.simulated,
+                             time.perf_counter() - started, folder, interrupted=True)  # fmt: skip
+            raise SweepInterrupted(partial, f"interrupted in the held-out test after {spent} "
+                                   "runs; the same call resumes") from None  # fmt: skip
     result = Tuning(spec, best, float(best_row["value"]), start, frame, test_frame, importances,
                     method, spent, runner.simulated, time.perf_counter() - started,
                     folder)  # fmt: skip

@@ -217,3 +217,26 @@ def test_parse_dimension_takes_ranges_logs_ints_and_choices():
     assert parse_dimension("p_return_rule=constant,time").choices == ("constant", "time")
     with pytest.raises(SwarmConfigError, match="named values takes a list"):
         parse_dimension("p_return_rule=1:2")
+
+
+def test_ctrl_c_in_the_held_out_test_raises_with_the_tuning_so_far_and_the_call_resumes(
+    tmp_path, monkeypatch
+):
+    from swarm_abm import tune as tuning
+    from swarm_abm.sweep import SweepInterrupted
+
+    real = tuning.run_sweep
+
+    def interrupted(jobs, store, **kwargs):  # Ctrl-C at the held-out test's first run
+        raise SweepInterrupted(None, "interrupted")
+
+    monkeypatch.setattr(tuning, "run_sweep", interrupted)
+    with pytest.raises(SweepInterrupted) as stop:
+        small_tuning(tmp_path / "out", budget=12)
+    partial = stop.value.partial
+    assert partial.interrupted and partial.runs_spent == 12 and partial.best
+    assert partial.test.empty and "held-out test" in str(stop.value)
+    assert not (tmp_path / "out" / "test.csv").exists()
+    monkeypatch.setattr(tuning, "run_sweep", real)  # the same call resumes: only the test runs
+    again = small_tuning(tmp_path / "out", budget=12)
+    assert again.runs_spent == 12 and again.best == partial.best and not again.test.empty
